@@ -1,0 +1,149 @@
+//! The interface between generated systems and everything that consumes them.
+//!
+//! A system has `N` active coordinates `q1` (actuated, inputs `u`) and one passive
+//! revolute coordinate `q2`, with dynamics in the partitioned form of Kant, Mukherjee &
+//! Khalil (2021), eqs. (7)-(11):
+//!
+//! ```text
+//! M11 q1dd + M12 q2dd + h1 = u
+//! M12' q1dd + M22 q2dd + h2 = 0
+//! q1dd = A + B u,   B = (M11 - M12 M12' / M22)^-1,   A = (1/M22) B (M12 h2 - h1 M22)
+//! ```
+//!
+//! The generated code implements [`System`]; the controller is generic over it.
+
+use nalgebra::{SMatrix, SVector};
+
+/// A vector of `N` reals (active coordinates, velocities, inputs).
+pub type Vector<const N: usize> = SVector<f64, N>;
+/// An `N x N` real matrix.
+pub type Matrix<const N: usize> = SMatrix<f64, N, N>;
+
+/// Every dynamics term of (7)-(11) at one state, computed together.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Terms<const N: usize> {
+    /// Active block of the mass matrix, `M11(q)`.
+    pub m11: Matrix<N>,
+    /// Coupling block of the mass matrix, `M12(q)`.
+    pub m12: Vector<N>,
+    /// Passive block of the mass matrix, `M22(q)`.
+    pub m22: f64,
+    /// Coriolis, centrifugal and gravity terms of the active equations, eq. (8a).
+    pub h1: Vector<N>,
+    /// Coriolis, centrifugal and gravity term of the passive equation, eq. (8b).
+    pub h2: f64,
+    /// Inverse Schur complement, eq. (10).
+    pub b: Matrix<N>,
+    /// Drift of the active accelerations, eq. (11).
+    pub a: Vector<N>,
+    /// Potential energy `F(q)`.
+    pub potential: f64,
+    /// Total mechanical energy `E = 1/2 qd' M qd + F`, eq. (2).
+    pub energy: f64,
+}
+
+impl<const N: usize> Terms<N> {
+    /// True when every entry is finite (no division by a singular `M22` or Schur complement).
+    pub fn is_finite(&self) -> bool {
+        self.m11.iter().all(|v| v.is_finite())
+            && self.m12.iter().all(|v| v.is_finite())
+            && self.m22.is_finite()
+            && self.h1.iter().all(|v| v.is_finite())
+            && self.h2.is_finite()
+            && self.b.iter().all(|v| v.is_finite())
+            && self.a.iter().all(|v| v.is_finite())
+            && self.potential.is_finite()
+            && self.energy.is_finite()
+    }
+
+    /// Accelerations `(q1dd, q2dd)` under the input `u`, eqs. (9a)-(9b).
+    pub fn accelerations(&self, u: &Vector<N>) -> (Vector<N>, f64) {
+        let q1dd = self.a + self.b * u;
+        let q2dd = -(self.m12.dot(&q1dd) + self.h2) / self.m22;
+        (q1dd, q2dd)
+    }
+}
+
+/// Jacobians of the open-loop accelerations (9a)-(9b) with respect to the state and the
+/// input, at one state and input. Blocks are named `d<output>_d<variable>`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linearization<const N: usize> {
+    /// Accelerations at the point of linearization.
+    pub q1dd: Vector<N>,
+    /// Passive acceleration at the point of linearization.
+    pub q2dd: f64,
+    /// `d q1dd / d q1`, row `i` column `j` is `d q1dd_i / d q1_j`.
+    pub dq1dd_dq1: Matrix<N>,
+    /// `d q1dd / d q2`.
+    pub dq1dd_dq2: Vector<N>,
+    /// `d q1dd / d q1dot`.
+    pub dq1dd_dq1dot: Matrix<N>,
+    /// `d q1dd / d q2dot`.
+    pub dq1dd_dq2dot: Vector<N>,
+    /// `d q1dd / d u` (equals `B`).
+    pub dq1dd_du: Matrix<N>,
+    /// `d q2dd / d q1` (a row, stored as a vector).
+    pub dq2dd_dq1: Vector<N>,
+    /// `d q2dd / d q2`.
+    pub dq2dd_dq2: f64,
+    /// `d q2dd / d q1dot`.
+    pub dq2dd_dq1dot: Vector<N>,
+    /// `d q2dd / d q2dot`.
+    pub dq2dd_dq2dot: f64,
+    /// `d q2dd / d u`.
+    pub dq2dd_du: Vector<N>,
+}
+
+/// One physical parameter of a system, as its description declares it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamInfo {
+    /// Identifier in the description and field name in the parameter struct.
+    pub name: &'static str,
+    /// Default value (the description's).
+    pub default: f64,
+    /// Unit, as written in the description.
+    pub unit: &'static str,
+}
+
+/// Static facts about a system: names and coordinates, for reports and the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SystemInfo {
+    /// Command-line name, for example `rotary-pendulum`.
+    pub name: &'static str,
+    /// Rust type name.
+    pub type_name: &'static str,
+    /// One-line description.
+    pub doc: &'static str,
+    /// Where the model comes from (paper, equation numbers).
+    pub source: &'static str,
+    /// Names of the active coordinates, in order.
+    pub active: &'static [&'static str],
+    /// Name of the passive coordinate.
+    pub passive: &'static str,
+    /// Physical parameters.
+    pub params: &'static [ParamInfo],
+}
+
+/// A mechanical system with `N` active coordinates and one passive revolute coordinate.
+///
+/// Implemented by the generated code; all methods are allocation-free.
+pub trait System<const N: usize> {
+    /// Static description of the system.
+    fn info(&self) -> &'static SystemInfo;
+
+    /// Every term at once, sharing subexpressions.
+    fn terms(&self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N>;
+
+    /// Potential energy `F(q)`.
+    fn potential(&self, q1: &Vector<N>, q2: f64) -> f64;
+
+    /// Jacobians of the open-loop accelerations with respect to state and input.
+    fn linearize(
+        &self,
+        q1: &Vector<N>,
+        q2: f64,
+        q1dot: &Vector<N>,
+        q2dot: f64,
+        u: &Vector<N>,
+    ) -> Linearization<N>;
+}

@@ -1,0 +1,174 @@
+//! The parsed description, before any symbolic processing. Every value keeps its span.
+
+/// Byte range `start..end` into the description's source text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Span {
+    pub start: usize,
+    pub end: usize,
+}
+
+/// A value with the span of the text it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spanned<T> {
+    pub value: T,
+    pub span: Span,
+}
+
+/// Binary operators of the expression language.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+/// Functions of the expression language.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Func {
+    Sin,
+    Cos,
+    Tan,
+    Sqrt,
+    Exp,
+    Ln,
+}
+
+impl Func {
+    /// Looks a function up by its name in the description language.
+    pub fn from_name(name: &str) -> Option<Func> {
+        Some(match name {
+            "sin" => Func::Sin,
+            "cos" => Func::Cos,
+            "tan" => Func::Tan,
+            "sqrt" => Func::Sqrt,
+            "exp" => Func::Exp,
+            "ln" => Func::Ln,
+            _ => return None,
+        })
+    }
+
+    /// The name in the description language.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Tan => "tan",
+            Func::Sqrt => "sqrt",
+            Func::Exp => "exp",
+            Func::Ln => "ln",
+        }
+    }
+}
+
+/// An expression as written. Numbers keep their text so that decimals stay exact.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ast {
+    /// A numeric literal such as `2`, `0.5`, `1e-3` (text as written).
+    Num { text: String, span: Span },
+    /// An identifier: a coordinate, parameter, lumped parameter, or `pi`.
+    Ident { name: String, span: Span },
+    /// Unary minus.
+    Neg { arg: Box<Ast>, span: Span },
+    /// A binary operation.
+    Binary { op: BinOp, lhs: Box<Ast>, rhs: Box<Ast>, span: Span },
+    /// A function call with one argument.
+    Call { func: Func, arg: Box<Ast>, span: Span },
+}
+
+impl Ast {
+    /// Span of the whole expression.
+    pub fn span(&self) -> Span {
+        match self {
+            Ast::Num { span, .. }
+            | Ast::Ident { span, .. }
+            | Ast::Neg { span, .. }
+            | Ast::Binary { span, .. }
+            | Ast::Call { span, .. } => *span,
+        }
+    }
+}
+
+/// A physical parameter with its default value and unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    pub name: Spanned<String>,
+    pub value: Spanned<f64>,
+    pub unit: Spanned<String>,
+}
+
+/// A lumped parameter, defined as an expression of the physical parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lumped {
+    pub name: Spanned<String>,
+    pub expr: Ast,
+}
+
+/// A point mass: its mass (an expression of parameters) and its position (2 or 3 coordinates).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointMass {
+    pub mass: Ast,
+    pub position: Vec<Ast>,
+    /// Span of the whole `[[point_mass]]` entry (for errors about it as a whole).
+    pub span: Span,
+}
+
+/// How the mass matrix is given.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Inertia {
+    /// Explicit blocks. `m11[i]` holds row `i`: either the upper triangle (row `i` has
+    /// entries for columns `i..n`) or, when every row is full, the full matrix.
+    Blocks {
+        m11: Vec<Vec<Ast>>,
+        /// True when `m11` was given as a full square matrix (symmetry must be checked).
+        m11_full: bool,
+        m12: Vec<Ast>,
+        m22: Ast,
+        span: Span,
+    },
+    /// Point masses; `M = sum m J^T J`.
+    PointMasses(Vec<PointMass>),
+}
+
+/// A whole description file, parsed and checked for names, sizes and syntax.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Description {
+    /// Path the source was read from (as given), for error messages.
+    pub path: String,
+    /// The source text.
+    pub text: String,
+    /// Rust type name, for example `RotaryPendulum`.
+    pub name: Spanned<String>,
+    /// One-line documentation.
+    pub doc: Spanned<String>,
+    /// Where the model comes from.
+    pub source: Spanned<String>,
+    /// Active coordinates, in order.
+    pub active: Vec<Spanned<String>>,
+    /// The passive coordinate.
+    pub passive: Spanned<String>,
+    pub params: Vec<Param>,
+    pub lumped: Vec<Lumped>,
+    pub inertia: Inertia,
+    /// The potential energy `F`.
+    pub potential: Ast,
+    /// The paper's control choices for this system, when the description gives them.
+    pub control: Option<Control>,
+}
+
+/// Optional `[control]` table: the level set, the upright equilibrium, an initial state and gains.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Control {
+    /// `E_des`, an expression of the parameters.
+    pub energy_target: Ast,
+    /// The equilibrium to catch, `[q1.., q2]`.
+    pub upright: Spanned<Vec<f64>>,
+    /// Initial state `[q1.., q2, q1dot.., q2dot]`.
+    pub initial_state: Spanned<Vec<f64>>,
+    /// Diagonals of `Kp`, `Kd`, `Kc` (length `n_active` each) and `Ke`.
+    pub kp: Spanned<Vec<f64>>,
+    pub kd: Spanned<Vec<f64>>,
+    pub kc: Spanned<Vec<f64>>,
+    pub ke: Spanned<f64>,
+}

@@ -1,0 +1,1 @@
+//! Proc-macro front end for dynamics-gen.
