@@ -124,6 +124,27 @@ pub struct SystemInfo {
     pub params: &'static [ParamInfo],
 }
 
+/// The paper's choices for a system, from the `[control]` table of its description.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Defaults<const N: usize> {
+    /// `E_des`, evaluated at the system's current parameters.
+    pub energy_target: f64,
+    /// The upright equilibrium to catch: active coordinates.
+    pub upright_q1: Vector<N>,
+    /// The upright equilibrium: passive coordinate (in `[-3 pi/2, pi/2]`).
+    pub upright_q2: f64,
+    /// Initial state: `q1`, `q2`, `q1dot`, `q2dot`.
+    pub q1: Vector<N>,
+    pub q2: f64,
+    pub q1dot: Vector<N>,
+    pub q2dot: f64,
+    /// Diagonals of the gain matrices `Kp`, `Kd`, `Kc`, and the gain `Ke`.
+    pub kp: Vector<N>,
+    pub kd: Vector<N>,
+    pub kc: Vector<N>,
+    pub ke: f64,
+}
+
 /// A mechanical system with `N` active coordinates and one passive revolute coordinate.
 ///
 /// Implemented by the generated code; all methods are allocation-free.
@@ -137,6 +158,9 @@ pub trait System<const N: usize> {
     /// Potential energy `F(q)`.
     fn potential(&self, q1: &Vector<N>, q2: f64) -> f64;
 
+    /// The paper's control choices, if the description has them.
+    fn defaults(&self) -> Option<Defaults<N>>;
+
     /// Jacobians of the open-loop accelerations with respect to state and input.
     fn linearize(
         &self,
@@ -146,4 +170,16 @@ pub trait System<const N: usize> {
         q2dot: f64,
         u: &Vector<N>,
     ) -> Linearization<N>;
+}
+
+/// Calls generic code with a system whose number of active coordinates is known only at run
+/// time (the command line picks systems by name). `systems` implements the dispatch.
+pub trait Visitor {
+    /// What the visit returns.
+    type Output;
+    /// Called with the concrete system.
+    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(
+        self,
+        system: &S,
+    ) -> Self::Output;
 }
