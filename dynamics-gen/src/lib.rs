@@ -5,3 +5,8 @@
 //! [`emit`] writes Rust for them.
 
 pub mod desc;
+pub mod diff;
+pub mod eval;
+pub mod expand;
+pub mod expr;
+pub mod num;
