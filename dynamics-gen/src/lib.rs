@@ -10,3 +10,4 @@ pub mod eval;
 pub mod expand;
 pub mod expr;
 pub mod num;
+#[cfg(feature = "casadi")] pub mod casadi;

@@ -1,0 +1,306 @@
+//! The dynamics terms of a description, built and differentiated by CasADi.
+//!
+//! Inputs of the CasADi function, in order: `q1` (N), `q2`, `q1dot` (N), `q2dot`, and the
+//! physical parameters `p` (declaration order). Outputs: [`OUTPUT_NAMES`], all dense and
+//! column-major. `h` comes from the Euler-Lagrange equations with CasADi's jacobians:
+//! `h = (d(M qd)/dq) qd - d(1/2 qd' M qd)/dq + dF/dq`.
+
+use super::{CasadiError, Function, Sx};
+use crate::desc::{Ast, BinOp, Description, Func, Inertia};
+use std::collections::HashMap;
+
+/// Names of the outputs, in order: `M11, M12, M22, h1, h2, B, A, F, E`.
+pub const OUTPUT_NAMES: [&str; 9] = [
+    "m11",
+    "m12",
+    "m22",
+    "h1",
+    "h2",
+    "b",
+    "a",
+    "potential",
+    "energy",
+];
+
+/// Numeric values of every term at one state (matrices column-major).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CasadiTerms {
+    pub m11: Vec<f64>,
+    pub m12: Vec<f64>,
+    pub m22: f64,
+    pub h1: Vec<f64>,
+    pub h2: f64,
+    pub b: Vec<f64>,
+    pub a: Vec<f64>,
+    pub potential: f64,
+    pub energy: f64,
+}
+
+impl CasadiTerms {
+    /// Assembles the terms from the function's outputs, in [`OUTPUT_NAMES`] order.
+    pub fn from_outputs(mut out: Vec<Vec<f64>>) -> CasadiTerms {
+        let mut take = |i: usize| std::mem::take(&mut out[i]);
+        CasadiTerms {
+            m11: take(0),
+            m12: take(1),
+            m22: take(2)[0],
+            h1: take(3),
+            h2: take(4)[0],
+            b: take(5),
+            a: take(6),
+            potential: take(7)[0],
+            energy: take(8)[0],
+        }
+    }
+}
+
+/// A description's dynamics as CasADi expressions, and the CasADi function (with CSE) of them.
+pub struct CasadiModel {
+    /// Number of active coordinates.
+    pub n: usize,
+    /// Parameter names and default values, in input order.
+    pub params: Vec<(String, f64)>,
+    /// Symbolic inputs: `q1, q2, q1dot, q2dot, p`.
+    pub inputs: [Sx; 5],
+    /// Outputs in [`OUTPUT_NAMES`] order.
+    pub outputs: [Sx; 9],
+    /// `name(q1, q2, q1dot, q2dot, p) -> outputs`, built with the `cse` option.
+    pub function: Function,
+}
+
+struct Lowering<'a> {
+    desc: &'a Description,
+    names: HashMap<String, Sx>,
+    lumped: HashMap<&'a str, &'a Ast>,
+    in_progress: Vec<String>,
+}
+
+impl<'a> Lowering<'a> {
+    fn ident(&mut self, name: &str) -> Result<Sx, CasadiError> {
+        if let Some(x) = self.names.get(name) {
+            return Ok(x.clone());
+        }
+        if let Some(ast) = self.lumped.get(name).copied() {
+            if self.in_progress.iter().any(|n| n == name) {
+                return Err(CasadiError::Model(format!(
+                    "{}: lumped parameter `{name}` is defined in terms of itself",
+                    self.desc.path
+                )));
+            }
+            self.in_progress.push(name.to_string());
+            let x = self.lower(ast)?;
+            self.in_progress.pop();
+            self.names.insert(name.to_string(), x.clone());
+            return Ok(x);
+        }
+        if name == "pi" {
+            return Sx::constant(std::f64::consts::PI);
+        }
+        Err(CasadiError::Model(format!(
+            "{}: unknown identifier `{name}`",
+            self.desc.path
+        )))
+    }
+
+    fn lower(&mut self, ast: &Ast) -> Result<Sx, CasadiError> {
+        match ast {
+            Ast::Num { text, .. } => {
+                let v: f64 = text.parse().map_err(|_| {
+                    CasadiError::Model(format!("{}: `{text}` is not a number", self.desc.path))
+                })?;
+                Sx::constant(v)
+            }
+            Ast::Ident { name, .. } => self.ident(name),
+            Ast::Neg { arg, .. } => self.lower(arg)?.neg(),
+            Ast::Binary { op, lhs, rhs, .. } => {
+                let (a, b) = (self.lower(lhs)?, self.lower(rhs)?);
+                match op {
+                    BinOp::Add => a.add(&b),
+                    BinOp::Sub => a.sub(&b),
+                    BinOp::Mul => a.mul(&b),
+                    BinOp::Div => a.div(&b),
+                    BinOp::Pow => a.pow(&b),
+                }
+            }
+            Ast::Call { func, arg, .. } => {
+                let x = self.lower(arg)?;
+                match func {
+                    Func::Sin => x.sin(),
+                    Func::Cos => x.cos(),
+                    Func::Tan => x.tan(),
+                    Func::Sqrt => x.sqrt(),
+                    Func::Exp => x.exp(),
+                    Func::Ln => x.ln(),
+                }
+            }
+        }
+    }
+}
+
+/// The rows `rows` and columns `cols` of `x`, as a new matrix.
+fn block(
+    x: &Sx,
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
+) -> Result<Sx, CasadiError> {
+    let mut row_parts = Vec::new();
+    for i in rows {
+        let elems = cols
+            .clone()
+            .map(|j| x.get(i, j))
+            .collect::<Result<Vec<_>, _>>()?;
+        row_parts.push(Sx::horzcat(&elems.iter().collect::<Vec<_>>())?);
+    }
+    Sx::vertcat(&row_parts.iter().collect::<Vec<_>>())
+}
+
+impl CasadiModel {
+    /// Builds every term of `desc`; `name` names the CasADi function (and its generated C).
+    pub fn new(desc: &Description, name: &str) -> Result<CasadiModel, CasadiError> {
+        let n = desc.active.len();
+        let q1 = Sx::sym("q1", n, 1)?;
+        let q2 = Sx::sym(&desc.passive.value, 1, 1)?;
+        let q1dot = Sx::sym("q1dot", n, 1)?;
+        let q2dot = Sx::sym("q2dot", 1, 1)?;
+        let p = Sx::sym("p", desc.params.len(), 1)?;
+
+        let mut names = HashMap::new();
+        for (i, c) in desc.active.iter().enumerate() {
+            names.insert(c.value.clone(), q1.get(i, 0)?);
+        }
+        names.insert(desc.passive.value.clone(), q2.clone());
+        for (k, param) in desc.params.iter().enumerate() {
+            names.insert(param.name.value.clone(), p.get(k, 0)?);
+        }
+        let mut low = Lowering {
+            desc,
+            names,
+            lumped: desc
+                .lumped
+                .iter()
+                .map(|l| (l.name.value.as_str(), &l.expr))
+                .collect(),
+            in_progress: Vec::new(),
+        };
+
+        let q = Sx::vertcat(&[&q1, &q2])?;
+        let qd = Sx::vertcat(&[&q1dot, &q2dot])?;
+        let m = match &desc.inertia {
+            Inertia::Blocks {
+                m11,
+                m11_full,
+                m12,
+                m22,
+                ..
+            } => {
+                // Upper triangle (i <= j) as written; the lower one mirrors it.
+                let upper = |i: usize, j: usize| -> &Ast {
+                    if *m11_full {
+                        &m11[i][j]
+                    } else {
+                        &m11[i][j - i]
+                    }
+                };
+                let mut rows = Vec::with_capacity(n + 1);
+                for i in 0..=n {
+                    let mut row = Vec::with_capacity(n + 1);
+                    for j in 0..=n {
+                        let ast = match (i.min(j), i.max(j)) {
+                            (a, b) if b < n => upper(a, b),
+                            (a, _) if a < n => &m12[a],
+                            _ => m22,
+                        };
+                        row.push(low.lower(ast)?);
+                    }
+                    rows.push(Sx::horzcat(&row.iter().collect::<Vec<_>>())?);
+                }
+                Sx::vertcat(&rows.iter().collect::<Vec<_>>())?
+            }
+            Inertia::PointMasses(masses) => {
+                let mut m = Sx::zeros(n + 1, n + 1)?;
+                for pm in masses {
+                    let mass = low.lower(&pm.mass)?;
+                    let pos = pm
+                        .position
+                        .iter()
+                        .map(|c| low.lower(c))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    let pos = Sx::vertcat(&pos.iter().collect::<Vec<_>>())?;
+                    let j = pos.jacobian(&q)?;
+                    m = m.add(&mass.mul(&j.t()?.mtimes(&j)?)?)?;
+                }
+                m
+            }
+        };
+        let f = low.lower(&desc.potential)?;
+
+        let mqd = m.mtimes(&qd)?;
+        let kinetic = Sx::constant(0.5)?.mul(&qd.t()?.mtimes(&mqd)?)?;
+        let h = mqd
+            .jacobian(&q)?
+            .mtimes(&qd)?
+            .sub(&kinetic.jacobian(&q)?.t()?)?
+            .add(&f.jacobian(&q)?.t()?)?;
+
+        let m11 = block(&m, 0..n, 0..n)?;
+        let m12 = block(&m, 0..n, n..n + 1)?;
+        let m22 = m.get(n, n)?;
+        let h1 = block(&h, 0..n, 0..1)?;
+        let h2 = h.get(n, 0)?;
+        let schur = m11.sub(&m12.mtimes(&m12.t()?)?.div(&m22)?)?;
+        let b = schur.inv()?;
+        let a = b.mtimes(&m12.mul(&h2)?.sub(&h1.mul(&m22)?)?)?.div(&m22)?;
+        let energy = kinetic.add(&f)?;
+
+        let outputs = [m11, m12, m22, h1, h2, b, a, f, energy].map(|x| x.densify());
+        let [m11, m12, m22, h1, h2, b, a, f, energy] = outputs;
+        let outputs = [m11?, m12?, m22?, h1?, h2?, b?, a?, f?, energy?];
+        let inputs = [q1, q2, q1dot, q2dot, p];
+        let function = Function::new(
+            name,
+            &inputs.iter().collect::<Vec<_>>(),
+            &outputs.iter().collect::<Vec<_>>(),
+            true,
+        )?;
+        Ok(CasadiModel {
+            n,
+            params: desc
+                .params
+                .iter()
+                .map(|p| (p.name.value.clone(), p.value.value))
+                .collect(),
+            inputs,
+            outputs,
+            function,
+        })
+    }
+
+    /// The parameters' default values, in input order.
+    pub fn default_params(&self) -> Vec<f64> {
+        self.params.iter().map(|(_, v)| *v).collect()
+    }
+
+    /// Every term at one state, with the parameters `params` (CasADi's own evaluation).
+    pub fn terms_with(
+        &self,
+        params: &[f64],
+        q1: &[f64],
+        q2: f64,
+        q1dot: &[f64],
+        q2dot: f64,
+    ) -> Result<CasadiTerms, CasadiError> {
+        let out = self.function.eval(&[q1, &[q2], q1dot, &[q2dot], params])?;
+        Ok(CasadiTerms::from_outputs(out))
+    }
+
+    /// Every term at one state, with the default parameters.
+    pub fn terms(
+        &self,
+        q1: &[f64],
+        q2: f64,
+        q1dot: &[f64],
+        q2dot: f64,
+    ) -> Result<CasadiTerms, CasadiError> {
+        self.terms_with(&self.default_params(), q1, q2, q1dot, q2dot)
+    }
+}
