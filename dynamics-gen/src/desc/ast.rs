@@ -72,9 +72,18 @@ pub enum Ast {
     /// Unary minus.
     Neg { arg: Box<Ast>, span: Span },
     /// A binary operation.
-    Binary { op: BinOp, lhs: Box<Ast>, rhs: Box<Ast>, span: Span },
+    Binary {
+        op: BinOp,
+        lhs: Box<Ast>,
+        rhs: Box<Ast>,
+        span: Span,
+    },
     /// A function call with one argument.
-    Call { func: Func, arg: Box<Ast>, span: Span },
+    Call {
+        func: Func,
+        arg: Box<Ast>,
+        span: Span,
+    },
 }
 
 impl Ast {

@@ -87,7 +87,11 @@ impl fmt::Display for DescError {
         let pad = " ".repeat(num.len());
         writeln!(f, "{pad} |")?;
         writeln!(f, "{num} | {}", self.source_line)?;
-        let width = self.snippet.lines().next().map_or(1, |l| l.chars().count().max(1));
+        let width = self
+            .snippet
+            .lines()
+            .next()
+            .map_or(1, |l| l.chars().count().max(1));
         writeln!(
             f,
             "{pad} | {}{}",
