@@ -162,6 +162,11 @@ fn span(r: Range<usize>) -> Span {
     }
 }
 
+/// `n` with the singular or plural noun.
+fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 const NO_SPAN: Span = Span { start: 0, end: 0 };
 
 fn is_identifier(s: &str) -> bool {
@@ -208,7 +213,7 @@ impl<'a> Cx<'a> {
         let hint = if kind == ErrorKind::Syntax {
             "fix the TOML syntax here: strings in quotes, one `key = value` per line"
         } else if message.starts_with("unknown field") {
-            "remove or rename the key; the allowed keys are listed above"
+            "remove or rename the key; the allowed keys are listed in the message"
         } else {
             "give a value of the type the schema expects here"
         };
@@ -717,7 +722,10 @@ impl<'a> Cx<'a> {
         self.err(
             ErrorKind::WrongSize,
             span(v.span()),
-            format!("`{what}` has {} entries, expected {n}", v.get_ref().len()),
+            format!(
+                "`{what}` has {}, expected {n}",
+                count(v.get_ref().len(), "entry", "entries")
+            ),
             hint,
         )
     }
@@ -734,8 +742,8 @@ impl<'a> Cx<'a> {
                 ErrorKind::WrongSize,
                 span(m11.span()),
                 format!(
-                    "`M11` has {} rows, but there are {n} active coordinates",
-                    rows.len()
+                    "`M11` has {}, but there are {n} active coordinates",
+                    count(rows.len(), "row", "rows")
                 ),
                 "give one row per active coordinate",
             ));
@@ -753,9 +761,9 @@ impl<'a> Cx<'a> {
                     ErrorKind::WrongSize,
                     span(row.span()),
                     format!(
-                        "row {} of `M11` has {} entries, expected {expected} for {form}",
+                        "row {} of `M11` has {}, expected {expected} for {form}",
                         i + 1,
-                        row.get_ref().len()
+                        count(row.get_ref().len(), "entry", "entries")
                     ),
                     "give the upper triangle (row i has n - i + 1 entries) or every row in full (n entries)",
                 ));
@@ -792,7 +800,10 @@ impl<'a> Cx<'a> {
             return Err(self.err(
                 ErrorKind::WrongSize,
                 span(position.span()),
-                format!("`position` has {len} entries, expected 2 (planar) or 3 (spatial)"),
+                format!(
+                    "`position` has {}, expected 2 (planar) or 3 (spatial)",
+                    count(len, "entry", "entries")
+                ),
                 "give the point's coordinates as a list of 2 or 3 expressions",
             ));
         }

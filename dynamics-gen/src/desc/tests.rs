@@ -754,7 +754,7 @@ fn m11_wrong_number_of_rows() {
         20,
         7,
         "[[\"m + a\", \"0\"]]",
-        "`M11` has 1 rows, but there are 2",
+        "`M11` has 1 row, but there are 2",
     );
 }
 
@@ -770,7 +770,7 @@ fn m11_neither_triangle_nor_full() {
         20,
         8,
         "[\"m + a\"]",
-        "row 1 of `M11` has 1 entries, expected 2",
+        "row 1 of `M11` has 1 entry, expected 2",
     );
     let e = err(
         "M11 = [[\"m + a\", \"0\"], [\"m\"]]",
@@ -795,7 +795,7 @@ fn m12_wrong_length() {
         21,
         7,
         "[\"a * cos(th)\"]",
-        "`M12` has 1 entries, expected 2",
+        "`M12` has 1 entry, expected 2",
     );
 }
 
