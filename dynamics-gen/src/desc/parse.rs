@@ -12,6 +12,7 @@ use std::ops::Range;
 type TStr = toml::Spanned<String>;
 type Table<V> = toml::Spanned<BTreeMap<TStr, toml::Spanned<V>>>;
 type Numbers = toml::Spanned<Vec<toml::Spanned<f64>>>;
+type RawPointMasses = toml::Spanned<Vec<toml::Spanned<RawPointMass>>>;
 type Result<T> = std::result::Result<T, DescError>;
 
 #[derive(Deserialize)]
@@ -22,7 +23,7 @@ struct RawFile {
     parameters: Option<Table<RawParam>>,
     lumped: Option<Table<String>>,
     mass_matrix: Option<toml::Spanned<RawMassMatrix>>,
-    point_mass: Option<toml::Spanned<Vec<toml::Spanned<RawPointMass>>>>,
+    point_mass: Option<RawPointMasses>,
     potential: Option<toml::Spanned<RawPotential>>,
     control: Option<toml::Spanned<RawControl>>,
 }
@@ -65,6 +66,11 @@ struct RawMassMatrix {
 struct RawPointMass {
     mass: Option<TStr>,
     position: Option<toml::Spanned<Vec<TStr>>>,
+}
+
+enum RawInertia {
+    Blocks(toml::Spanned<RawMassMatrix>),
+    PointMasses(RawPointMasses),
 }
 
 #[derive(Deserialize)]
@@ -324,7 +330,7 @@ impl<'a> Cx<'a> {
             "[coordinates]",
             "add a [coordinates] table with `active = [...]` and `passive = \"...\"`",
         )?;
-        self.check_inertia_present(&raw.mass_matrix, &raw.point_mass)?;
+        let inertia = self.inertia_source(raw.mass_matrix, raw.point_mass)?;
         let potential = self.require_table(
             raw.potential,
             "[potential]",
@@ -338,10 +344,9 @@ impl<'a> Cx<'a> {
             .map_or(Ok(Vec::new()), |l| self.lumped_names(l))?;
         let names = self.declare(&active, &passive, &params, &lumped_raw)?;
         let lumped = self.lumped(&lumped_raw, &names)?;
-        let inertia = match (raw.mass_matrix, raw.point_mass) {
-            (Some(m), _) => self.blocks(m, active.len(), &names)?,
-            (None, Some(p)) => self.point_masses(p, &names)?,
-            (None, None) => unreachable!("checked by check_inertia_present"),
+        let inertia = match inertia {
+            RawInertia::Blocks(m) => self.blocks(m, active.len(), &names)?,
+            RawInertia::PointMasses(p) => self.point_masses(p, &names)?,
         };
         let potential = self.potential(potential, &names)?;
         let control = raw
@@ -364,13 +369,14 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn check_inertia_present(
+    /// Exactly one of the two ways to give the inertia.
+    fn inertia_source(
         &self,
-        blocks: &Option<toml::Spanned<RawMassMatrix>>,
-        masses: &Option<toml::Spanned<Vec<toml::Spanned<RawPointMass>>>>,
-    ) -> Result<()> {
-        let first_mass = masses.as_ref().and_then(|m| m.get_ref().first());
-        match (blocks, first_mass) {
+        blocks: Option<toml::Spanned<RawMassMatrix>>,
+        masses: Option<RawPointMasses>,
+    ) -> Result<RawInertia> {
+        let masses = masses.filter(|m| !m.get_ref().is_empty());
+        match (blocks, masses) {
             (None, None) => Err(self.err(
                 ErrorKind::MissingBlock,
                 NO_SPAN,
@@ -378,7 +384,8 @@ impl<'a> Cx<'a> {
                 "add a [mass_matrix] table (M11, M12, M22) or [[point_mass]] entries",
             )),
             (Some(b), Some(m)) => {
-                let later = span(std::cmp::max_by_key(b.span(), m.span(), |r| r.start));
+                let first_mass = m.get_ref()[0].span();
+                let later = span(std::cmp::max_by_key(b.span(), first_mass, |r| r.start));
                 Err(self.err(
                     ErrorKind::MissingBlock,
                     self.header(later),
@@ -386,7 +393,8 @@ impl<'a> Cx<'a> {
                     "describe the inertia one way only: remove one of them",
                 ))
             }
-            _ => Ok(()),
+            (Some(b), None) => Ok(RawInertia::Blocks(b)),
+            (None, Some(m)) => Ok(RawInertia::PointMasses(m)),
         }
     }
 
@@ -772,11 +780,7 @@ impl<'a> Cx<'a> {
         Ok(full)
     }
 
-    fn point_masses(
-        &self,
-        raw: toml::Spanned<Vec<toml::Spanned<RawPointMass>>>,
-        names: &[Decl],
-    ) -> Result<Inertia> {
+    fn point_masses(&self, raw: RawPointMasses, names: &[Decl]) -> Result<Inertia> {
         let mut dim = None;
         raw.into_inner()
             .into_iter()

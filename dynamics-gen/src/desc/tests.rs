@@ -995,3 +995,24 @@ fn errors_display_with_location() {
     assert!(shown.contains("test.toml:25:14"), "{shown}");
     assert!(shown.contains("^^^"), "{shown}");
 }
+
+#[test]
+fn empty_file_and_crlf() {
+    let e = parse("empty.toml", "").unwrap_err();
+    expect(
+        &e,
+        ErrorKind::MissingBlock,
+        1,
+        1,
+        "",
+        "missing table [system]",
+    );
+    let crlf = BASE.replace('\n', "\r\n");
+    assert!(parse("crlf.toml", &crlf).is_ok());
+    let e = err_in(
+        &crlf,
+        "F = \"b * sin(th)\"",
+        "F = \"\"\"\r\nb * sin(tth)\"\"\"",
+    );
+    expect(&e, ErrorKind::UnknownIdentifier, 26, 9, "tth", "`tth`");
+}
