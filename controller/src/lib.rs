@@ -1,1 +1,91 @@
 //! Energy-level-set controller, hybrid simulator, LQR and the gain checks of Theorem 2.
+//!
+//! Everything here is generic over [`dynamics_api::System`]; no concrete system is named.
+//! The state ordering is `x = [q1, q2, q1dot, q2dot]`, as in eq. (18) of Kant, Mukherjee &
+//! Khalil (2021).
+
+pub mod baseline;
+pub mod brake;
+pub mod conditions;
+pub mod dopri;
+pub mod events;
+pub mod levelset;
+pub mod linalg;
+pub mod lqr;
+pub mod sim;
+pub mod state;
+pub mod switch;
+
+pub use baseline::FantoniLozano;
+pub use brake::Brake;
+pub use levelset::{Gains, LevelSet};
+
+pub use sim::{simulate, Catch, Config, Event, EventKind, Mode, Run, Sample, Summary, SwingLaw};
+pub use state::{wrap_angle, State};
+pub use switch::{LinearLaw, SwitchRule};
+
+
+/// Everything that can go wrong in this crate, with where and why.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum Error {
+    /// A gain vector has the wrong number of entries.
+    #[error("gain {name}: expected {expected} entries (one per active joint), got {got}")]
+    GainSize {
+        name: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// A gain is not a positive finite number.
+    #[error("gain {name}[{index}] = {value}: must be finite and > 0")]
+    GainSign {
+        name: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A parameter of the simulation or controller is invalid.
+    #[error("invalid {name} = {value}: {why}")]
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        why: &'static str,
+    },
+    /// The initial state has a non-finite component.
+    #[error("initial state {state} has a non-finite component (index {index})")]
+    NonFiniteState { state: String, index: usize },
+    /// The initial state has the wrong length.
+    #[error("initial state has {got} components, expected {expected} = 2N + 2")]
+    StateSize { expected: usize, got: usize },
+    /// The state is outside the domain `D` (condition (22): `-3 pi/2 < q2 < pi/2`).
+    #[error("state {state} is outside the domain: q2 = {q2} must satisfy -3pi/2 < q2 < pi/2 (eq. 22)")]
+    OutsideDomain { state: String, q2: f64 },
+    /// The dynamics terms are not finite (singular mass matrix) at a state.
+    #[error("dynamics terms are not finite at t = {t}, state {state}")]
+    SingularDynamics { t: f64, state: String },
+    /// The matrix of the control law (23a) or (Remark 6) is singular.
+    #[error("control law matrix is singular at t = {t}, state {state} (condition (i) violated?)")]
+    SingularLaw { t: f64, state: String },
+    /// The simulation blew up: the state became non-finite.
+    #[error("simulation blew up at t = {t}: non-finite state; last good state at t = {t_good}: {last_good}")]
+    BlowUp {
+        t: f64,
+        t_good: f64,
+        last_good: String,
+    },
+    /// The integrator cannot meet its tolerance.
+    #[error("integrator cannot meet its tolerance at t = {t}: step size {h:e} below the minimum (state {state})")]
+    Tolerance { t: f64, h: f64, state: String },
+    /// Too many steps.
+    #[error("integrator exceeded {max_steps} steps at t = {t}")]
+    TooManySteps { t: f64, max_steps: usize },
+    /// Too many jumps per unit time (Zeno behaviour).
+    #[error("Zeno guard: {jumps} jumps within {window} s up to t = {t}, state {state}")]
+    Zeno {
+        t: f64,
+        jumps: usize,
+        window: f64,
+        state: String,
+    },
+    /// A linear-algebra step failed (Riccati, Lyapunov).
+    #[error("linear algebra: {0}")]
+    Linear(String),
+}

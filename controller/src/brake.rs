@@ -1,0 +1,97 @@
+//! Models of the brake: ideal impulsive braking (17), or a non-ideal brake engaged when the
+//! braking condition fires and released when `|q1dot| <= mu`, with the motor torque zero
+//! while it is engaged.
+
+use crate::levelset::b_inverse;
+use crate::state::State;
+use crate::Error;
+use dynamics_api::{Terms, Vector};
+
+/// How braking is applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Brake {
+    /// The impulsive jump (17): `q1dot` to zero instantly.
+    Ideal,
+    /// High-gain feedback `u = -B^-1 q1dot / time_constant` (it decelerates the active
+    /// joints with that time constant), released when `|q1dot| <= mu`.
+    HighGain { time_constant: f64, mu: f64 },
+    /// A friction brake: the same stiff feedback, each joint's torque clamped to
+    /// `+-limit` (the holding limit), released when `|q1dot| <= mu`.
+    Friction {
+        time_constant: f64,
+        limit: f64,
+        mu: f64,
+    },
+}
+
+impl Brake {
+    /// The default high-gain brake: time constant 10 ms, `mu = 0.1 rad/s` (Sect. 6.3).
+    pub fn high_gain() -> Self {
+        Brake::HighGain {
+            time_constant: 0.01,
+            mu: 0.1,
+        }
+    }
+
+    /// The default friction brake: holding limit 3.4 N m (the rig's brake, footnote 7),
+    /// time constant 1 ms, `mu = 0.1 rad/s`.
+    pub fn friction() -> Self {
+        Brake::Friction {
+            time_constant: 0.001,
+            limit: 3.4,
+            mu: 0.1,
+        }
+    }
+
+    /// Checks the parameters.
+    pub fn validate(&self) -> Result<(), Error> {
+        let pos = |name, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::BadParameter {
+                    name,
+                    value,
+                    why: "must be finite and > 0",
+                })
+            }
+        };
+        match *self {
+            Brake::Ideal => Ok(()),
+            Brake::HighGain { time_constant, mu } => {
+                pos("brake time constant", time_constant)?;
+                pos("mu", mu)
+            }
+            Brake::Friction {
+                time_constant,
+                limit,
+                mu,
+            } => {
+                pos("brake time constant", time_constant)?;
+                pos("brake holding limit", limit)?;
+                pos("mu", mu)
+            }
+        }
+    }
+
+    /// Release threshold `mu` (zero for the ideal brake).
+    pub fn mu(&self) -> f64 {
+        match *self {
+            Brake::Ideal => 0.0,
+            Brake::HighGain { mu, .. } | Brake::Friction { mu, .. } => mu,
+        }
+    }
+
+    /// Torque of an engaged non-ideal brake (zero for the ideal brake).
+    pub fn torque<const N: usize>(&self, terms: &Terms<N>, x: &State<N>) -> Vector<N> {
+        match *self {
+            Brake::Ideal => Vector::zeros(),
+            Brake::HighGain { time_constant, .. } => -(b_inverse(terms) * x.q1dot) / time_constant,
+            Brake::Friction {
+                time_constant,
+                limit,
+                ..
+            } => (-(b_inverse(terms) * x.q1dot) / time_constant).map(|v| v.clamp(-limit, limit)),
+        }
+    }
+}

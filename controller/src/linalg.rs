@@ -1,0 +1,71 @@
+//! Small dense helpers for fixed-size matrices (nalgebra's decompositions need typenum
+//! bounds that a const generic `N` does not carry).
+
+use dynamics_api::{Matrix, Vector};
+use nalgebra::DMatrix;
+
+/// Solves `m x = b` by Gaussian elimination with partial pivoting; `None` when `m` is
+/// singular to working precision or the result is not finite.
+pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
+    let mut a = *m;
+    let mut x = *b;
+    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    if !(scale.is_finite() && scale > 0.0) {
+        return None;
+    }
+    for k in 0..N {
+        let (p, piv) = (k..N)
+            .map(|i| (i, a[(i, k)].abs()))
+            .fold((k, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
+        if piv <= scale * 1e-14 {
+            return None;
+        }
+        if p != k {
+            a.swap_rows(k, p);
+            x.swap_rows(k, p);
+        }
+        for i in k + 1..N {
+            let f = a[(i, k)] / a[(k, k)];
+            for j in k..N {
+                a[(i, j)] -= f * a[(k, j)];
+            }
+            x[i] -= f * x[k];
+        }
+    }
+    for k in (0..N).rev() {
+        let mut s = x[k];
+        for j in k + 1..N {
+            s -= a[(k, j)] * x[j];
+        }
+        x[k] = s / a[(k, k)];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Eigenvalues of the symmetric part of `m`, ascending.
+pub fn sym_eigenvalues<const N: usize>(m: &Matrix<N>) -> Vec<f64> {
+    let d = DMatrix::from_fn(N, N, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
+    let mut e: Vec<f64> = d.symmetric_eigenvalues().iter().copied().collect();
+    e.sort_by(f64::total_cmp);
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve_matches_product() {
+        let m = Matrix::<3>::new(0.0, 2.0, 1.0, 1.0, -1.0, 4.0, 3.0, 0.5, 0.0);
+        let x = Vector::<3>::new(1.0, -2.0, 0.5);
+        let b = m * x;
+        assert!((solve(&m, &b).unwrap() - x).norm() < 1e-14);
+        assert!(solve(&Matrix::<2>::new(1.0, 2.0, 2.0, 4.0), &Vector::<2>::new(1.0, 1.0)).is_none());
+    }
+
+    #[test]
+    fn eigenvalues_of_a_known_matrix() {
+        let e = sym_eigenvalues(&Matrix::<2>::new(2.0, 1.0, 1.0, 2.0));
+        assert!((e[0] - 1.0).abs() < 1e-14 && (e[1] - 3.0).abs() < 1e-14);
+    }
+}
