@@ -1,0 +1,2 @@
+//! The race (written below).
+fn main() {}

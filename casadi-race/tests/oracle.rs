@@ -1,0 +1,103 @@
+//! CasADi's generated C (compiled with cc) against CasADi's own evaluation, for every system.
+
+use casadi_race::{FlatTerms, RaceError, SYSTEMS};
+use dynamics_gen::casadi::{CasadiModel, CasadiTerms};
+use rand::{rngs::SmallRng, Rng, SeedableRng};
+
+/// `|a_i - b_i| <= tol * max(max |a|, max |b|)` for every entry of one output block.
+fn close(what: &str, a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
+    assert_eq!(a.len(), b.len(), "{what}: lengths differ");
+    let scale = a
+        .iter()
+        .chain(b)
+        .fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        if !x.is_finite() || !y.is_finite() || (x - y).abs() > tol * scale {
+            return Err(format!(
+                "{what}[{i}]: {x:e} vs {y:e} (block scale {scale:e})"
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn compare(c: &FlatTerms, v: &CasadiTerms, tol: f64) -> Result<(), String> {
+    close("M11", &c.m11, &v.m11, tol)?;
+    close("M12", &c.m12, &v.m12, tol)?;
+    close("M22", &[c.m22], &[v.m22], tol)?;
+    close("h1", &c.h1, &v.h1, tol)?;
+    close("h2", &[c.h2], &[v.h2], tol)?;
+    close("B", &c.b, &v.b, tol)?;
+    close("A", &c.a, &v.a, tol)?;
+    close("F", &[c.potential], &[v.potential], tol)?;
+    close("E", &[c.energy], &[v.energy], tol)
+}
+
+fn model(file: &str, type_name: &str) -> CasadiModel {
+    let path = format!(
+        "{}/../systems/descriptions/{file}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let desc = dynamics_gen::desc::parse(&path, &text).unwrap();
+    CasadiModel::new(&desc, &format!("oracle_{type_name}")).unwrap()
+}
+
+#[test]
+fn every_description_is_in_the_race() {
+    let dir = format!("{}/../systems/descriptions", env!("CARGO_MANIFEST_DIR"));
+    let n_files = std::fs::read_dir(dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "toml")
+        })
+        .count();
+    assert_eq!(SYSTEMS.len(), n_files);
+    assert!(casadi_race::system("rotary-pendulum").is_ok());
+    assert!(casadi_race::system("Tiptoebot").is_ok());
+}
+
+#[test]
+fn generated_c_equals_casadi_evaluation_at_100_random_states() {
+    let mut rng = SmallRng::seed_from_u64(4);
+    for sys in SYSTEMS {
+        let m = model(sys.file, sys.type_name);
+        assert_eq!(m.n, sys.n);
+        assert_eq!(m.default_params(), sys.default_params);
+        for _ in 0..100 {
+            let q1: Vec<f64> = (0..sys.n).map(|_| rng.gen_range(-3.2..3.2)).collect();
+            let q1dot: Vec<f64> = (0..sys.n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let (q2, q2dot) = (rng.gen_range(-3.2..3.2), rng.gen_range(-3.0..3.0));
+            let c = sys.terms(&q1, q2, &q1dot, q2dot).unwrap();
+            let v = m.terms(&q1, q2, &q1dot, q2dot).unwrap();
+            if let Err(e) = compare(&c, &v, 1e-12) {
+                panic!(
+                    "{} at q1={q1:?} q2={q2} q1dot={q1dot:?} q2dot={q2dot}: {e}",
+                    sys.file
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn wrong_sizes_are_errors() {
+    let rp = casadi_race::system("rotary-pendulum").unwrap();
+    assert_eq!(
+        rp.terms(&[0.0, 1.0], 0.0, &[0.0], 0.0),
+        Err(RaceError::Size {
+            what: "q1",
+            expected: 1,
+            got: 2
+        })
+    );
+    assert!(rp.terms_with(&[1.0], &[0.0], 0.0, &[0.0], 0.0).is_err());
+    assert!(matches!(
+        casadi_race::terms("no-such-system", &[], 0.0, &[], 0.0),
+        Err(RaceError::UnknownSystem(_))
+    ));
+}
