@@ -183,3 +183,34 @@ pub trait Visitor {
         system: &S,
     ) -> Self::Output;
 }
+
+impl<const N: usize> Linearization<N> {
+    /// Every entry NaN: what a system returns when its mass matrix is singular at the state.
+    pub fn nan() -> Self {
+        let v = Vector::<N>::from_element(f64::NAN);
+        let m = Matrix::<N>::from_element(f64::NAN);
+        Linearization {
+            q1dd: v,
+            q2dd: f64::NAN,
+            dq1dd_dq1: m,
+            dq1dd_dq2: v,
+            dq1dd_dq1dot: m,
+            dq1dd_dq2dot: v,
+            dq1dd_du: m,
+            dq2dd_dq1: v,
+            dq2dd_dq2: f64::NAN,
+            dq2dd_dq1dot: v,
+            dq2dd_dq2dot: f64::NAN,
+            dq2dd_du: v,
+        }
+    }
+
+    /// True when every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        let vs = [self.q1dd, self.dq1dd_dq2, self.dq1dd_dq2dot, self.dq2dd_dq1, self.dq2dd_dq1dot, self.dq2dd_du];
+        let ms = [self.dq1dd_dq1, self.dq1dd_dq1dot, self.dq1dd_du];
+        vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && ms.iter().all(|m| m.iter().all(|x| x.is_finite()))
+            && [self.q2dd, self.dq2dd_dq2, self.dq2dd_dq2dot].iter().all(|x| x.is_finite())
+    }
+}

@@ -65,6 +65,11 @@ impl Graph {
         &self.nodes[id.0 as usize]
     }
 
+    /// The id of `node` if it is already interned (nothing is inserted).
+    pub fn node_id(&self, node: &Node) -> Option<Id> {
+        self.index.get(node).copied()
+    }
+
     /// Interns `node`, returning the existing id when an equal node exists.
     fn intern(&mut self, node: Node) -> Id {
         if let Some(&id) = self.index.get(&node) {
@@ -115,15 +120,6 @@ impl Graph {
         match self.node(id) {
             Node::Num(n) => Some(*n),
             _ => None,
-        }
-    }
-
-    /// Splits `id` into `(coefficient, rest)` with `id = coefficient * rest`.
-    fn split_coeff(&self, id: Id) -> (Num, Option<Id>) {
-        match self.node(id) {
-            Node::Num(n) => (*n, None),
-            Node::Add(terms, c) if terms.len() == 1 && c.is_zero() => (terms[0].1, Some(terms[0].0)),
-            _ => (Num::ONE, Some(id)),
         }
     }
 

@@ -155,8 +155,35 @@ fn block(
 }
 
 impl CasadiModel {
-    /// Builds every term of `desc`; `name` names the CasADi function (and its generated C).
+    /// Builds every term of `desc`, with the parameters as the input `p`; `name` names the
+    /// CasADi function (and its generated C).
     pub fn new(desc: &Description, name: &str) -> Result<CasadiModel, CasadiError> {
+        CasadiModel::build(desc, name, None)
+    }
+
+    /// Like [`CasadiModel::new`], but with the parameters fixed to `values` (declaration
+    /// order) as constants, so CasADi folds them; the input `p` is still there, unused.
+    pub fn with_fixed_params(
+        desc: &Description,
+        name: &str,
+        values: &[f64],
+    ) -> Result<CasadiModel, CasadiError> {
+        if values.len() != desc.params.len() {
+            return Err(CasadiError::Model(format!(
+                "{}: {} parameter values given, the description declares {}",
+                desc.path,
+                values.len(),
+                desc.params.len()
+            )));
+        }
+        CasadiModel::build(desc, name, Some(values))
+    }
+
+    fn build(
+        desc: &Description,
+        name: &str,
+        fixed: Option<&[f64]>,
+    ) -> Result<CasadiModel, CasadiError> {
         let n = desc.active.len();
         let q1 = Sx::sym("q1", n, 1)?;
         let q2 = Sx::sym(&desc.passive.value, 1, 1)?;
@@ -170,7 +197,11 @@ impl CasadiModel {
         }
         names.insert(desc.passive.value.clone(), q2.clone());
         for (k, param) in desc.params.iter().enumerate() {
-            names.insert(param.name.value.clone(), p.get(k, 0)?);
+            let x = match fixed {
+                Some(values) => Sx::constant(values[k])?,
+                None => p.get(k, 0)?,
+            };
+            names.insert(param.name.value.clone(), x);
         }
         let mut low = Lowering {
             desc,

@@ -1,0 +1,1008 @@
+//! Rust source for a model: a parameter struct, a system struct holding the lumped
+//! parameters and every parameter-only subexpression (computed once in `new`), and
+//! allocation-free methods over fixed-size nalgebra types, formatted with prettyplease.
+
+use crate::cse::{self, Schedule};
+use crate::desc::Func;
+use crate::expr::{Graph, Id, Node, Sym};
+use crate::model::Model;
+use crate::num::Num;
+use crate::trig::TrigLowering;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+use std::collections::{HashMap, HashSet};
+
+/// Operation counts of one generated function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FnStats {
+    pub name: String,
+    /// Operations of the expression trees, every shared node recomputed ("before CSE").
+    pub ops_before: f64,
+    /// Operations of the emitted code, each shared node once ("after CSE"), not counting
+    /// the parameter-only work done once in `new` nor a numeric Cholesky solve.
+    pub ops_after: u64,
+}
+
+/// What [`emit`] measured.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Stats {
+    pub functions: Vec<FnStats>,
+    /// Parameter-only subexpressions computed once per parameter set.
+    pub precomputed: usize,
+    /// Nodes in the expression graph after derivation.
+    pub nodes: usize,
+}
+
+impl Stats {
+    /// The counts of one function.
+    pub fn function(&self, name: &str) -> Option<&FnStats> {
+        self.functions.iter().find(|f| f.name == name)
+    }
+}
+
+/// Generated source with its statistics.
+#[derive(Debug, Clone)]
+pub struct Emitted {
+    pub code: String,
+    pub stats: Stats,
+}
+
+/// How symbols are written: inside methods (`self.params.m1`) or inside `new` (`m1`).
+#[derive(Clone, Copy, PartialEq)]
+enum Scope {
+    Method,
+    Constructor,
+}
+
+#[derive(Clone, Copy, PartialEq, PartialOrd)]
+enum Prec {
+    Sum,
+    Neg,
+    Product,
+    Atom,
+}
+
+struct Emitter<'m> {
+    model: &'m Model,
+    g: Graph,
+    lowering: TrigLowering,
+    /// Local name of each coordinate and velocity.
+    state_names: HashMap<Sym, String>,
+    /// Accelerations, as auxiliary symbols of the linearization.
+    qdd: Vec<Sym>,
+    param_syms: HashSet<Sym>,
+    lumped_syms: HashSet<Sym>,
+    /// Parameter-only nodes stored in `self.k`.
+    hoisted: HashMap<Id, usize>,
+    reserved: HashSet<String>,
+}
+
+fn ident(name: &str) -> proc_macro2::Ident {
+    format_ident!("{}", name)
+}
+
+fn float(v: f64) -> TokenStream {
+    let text = format!("{v:?}");
+    let lit = syn::LitFloat::new(&text, proc_macro2::Span::call_site());
+    quote!(#lit)
+}
+
+fn num_tokens(n: Num) -> (TokenStream, Prec) {
+    let v = n.to_f64();
+    if v < 0.0 {
+        let t = float(-v);
+        (quote!(-#t), Prec::Neg)
+    } else {
+        (float(v), Prec::Atom)
+    }
+}
+
+fn wrap((t, p): (TokenStream, Prec), min: Prec) -> TokenStream {
+    if p < min {
+        quote!((#t))
+    } else {
+        t
+    }
+}
+
+/// A block of straight-line code: statements, then one expression per root.
+struct Block {
+    stmts: Vec<TokenStream>,
+    exprs: Vec<TokenStream>,
+    ops: u64,
+}
+
+impl<'m> Emitter<'m> {
+    fn new(model: &'m Model) -> Emitter<'m> {
+        let mut g = model.graph.clone();
+        let qdd = (0..model.m.len()).map(|i| g.symbol(&format!("qdd_{i}")).0).collect();
+        let mut state_names = HashMap::new();
+        let mut reserved: HashSet<String> =
+            ["q1", "q2", "q1dot", "q2dot", "u", "m", "s", "r", "chol", "qdd", "jx", "ju", "k", "params"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+        for s in model.coords().into_iter().chain(model.velocities()) {
+            let name = sanitize(model.graph.name(s));
+            reserved.insert(name.clone());
+            state_names.insert(s, name);
+        }
+        for p in &model.params {
+            reserved.insert(p.name.clone());
+        }
+        for l in &model.lumped {
+            reserved.insert(l.name.clone());
+        }
+        Emitter {
+            model,
+            g,
+            lowering: TrigLowering::new(&model.coords()),
+            state_names,
+            qdd,
+            param_syms: model.params.iter().map(|p| p.sym).collect(),
+            lumped_syms: model.lumped.iter().map(|l| l.sym).collect(),
+            hoisted: HashMap::new(),
+            reserved,
+        }
+    }
+
+    fn is_state(&self, s: Sym) -> bool {
+        self.state_names.contains_key(&s) || self.qdd.contains(&s)
+    }
+
+    /// Chooses the parameter-only subexpressions to compute once, given every root the
+    /// methods will need (already lowered).
+    fn hoist(&mut self, roots: &[Id]) {
+        let order = self.g.topo(roots);
+        let mut dep: HashMap<Id, bool> = HashMap::new();
+        for &id in &order {
+            let d = match self.g.node(id) {
+                Node::Sym(s) => self.is_state(*s),
+                Node::Num(_) | Node::Pi => false,
+                _ => self.g.children(id).iter().any(|c| dep[c]),
+            };
+            dep.insert(id, d);
+        }
+        let compound = |g: &Graph, id: Id| !matches!(g.node(id), Node::Sym(_) | Node::Num(_) | Node::Pi);
+        let mut chosen: Vec<Id> = Vec::new();
+        let mut mark = HashSet::new();
+        for &id in &order {
+            if !dep[&id] {
+                continue;
+            }
+            for c in self.g.children(id) {
+                if !dep[&c] && compound(&self.g, c) && mark.insert(c) {
+                    chosen.push(c);
+                }
+            }
+        }
+        for &r in roots {
+            if !dep[&r] && compound(&self.g, r) && mark.insert(r) {
+                chosen.push(r);
+            }
+        }
+        let pos: HashMap<Id, usize> = order.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        chosen.sort_by_key(|id| pos[id]);
+        self.hoisted = chosen.into_iter().enumerate().map(|(i, id)| (id, i)).collect();
+    }
+
+    fn sym_tokens(&self, s: Sym, scope: Scope) -> TokenStream {
+        let name = self.g.name(s);
+        if let Some(n) = self.state_names.get(&s) {
+            let i = ident(n);
+            return quote!(#i);
+        }
+        if let Some(i) = self.qdd.iter().position(|&q| q == s) {
+            let i = format_ident!("qdd_{}", i);
+            return quote!(#i);
+        }
+        let i = ident(&sanitize(name));
+        match (scope, self.param_syms.contains(&s), self.lumped_syms.contains(&s)) {
+            (Scope::Method, true, _) => quote!(self.params.#i),
+            (Scope::Method, _, true) => quote!(self.#i),
+            _ => quote!(#i),
+        }
+    }
+
+    /// Writes `id`, referring to `named` nodes by name.
+    fn render(&self, id: Id, named: &HashMap<Id, TokenStream>, scope: Scope) -> (TokenStream, Prec) {
+        if let Some(t) = named.get(&id) {
+            return (t.clone(), Prec::Atom);
+        }
+        if scope == Scope::Method {
+            if let Some(&k) = self.hoisted.get(&id) {
+                let k = proc_macro2::Literal::usize_unsuffixed(k);
+                return (quote!(self.k[#k]), Prec::Atom);
+            }
+        }
+        match self.g.node(id) {
+            Node::Num(n) => num_tokens(*n),
+            Node::Pi => (quote!(::core::f64::consts::PI), Prec::Atom),
+            Node::Sym(s) => (self.sym_tokens(*s, scope), Prec::Atom),
+            Node::Add(ts, c) => {
+                let mut out = TokenStream::new();
+                for (i, &(t, k)) in ts.iter().enumerate() {
+                    let neg = k.is_negative();
+                    let mag = if neg { k.neg() } else { k };
+                    let body = if mag.is_one() {
+                        wrap(self.render(t, named, scope), Prec::Product)
+                    } else {
+                        let m = float(mag.to_f64());
+                        let b = wrap(self.render(t, named, scope), Prec::Product);
+                        quote!(#m * #b)
+                    };
+                    out = match (i, neg) {
+                        (0, false) => body,
+                        (0, true) => quote!(-#body),
+                        (_, false) => quote!(#out + #body),
+                        (_, true) => quote!(#out - #body),
+                    };
+                }
+                if !c.is_zero() {
+                    let m = float(c.to_f64().abs());
+                    out = if c.is_negative() { quote!(#out - #m) } else { quote!(#out + #m) };
+                }
+                let single = ts.len() == 1 && c.is_zero();
+                let prec = match (single, ts[0].1.is_negative()) {
+                    (true, true) => Prec::Neg,
+                    (true, false) => Prec::Product,
+                    _ => Prec::Sum,
+                };
+                (out, prec)
+            }
+            Node::Mul(fs) => {
+                let mut num = Vec::new();
+                let mut den = Vec::new();
+                for &(b, e) in fs.iter() {
+                    if e.is_negative() {
+                        den.push(self.power(b, e.neg(), named, scope, true));
+                    } else {
+                        num.push(self.power(b, e, named, scope, false));
+                    }
+                }
+                let mut out = match num.split_first() {
+                    None => quote!(1.0),
+                    Some((first, rest)) => rest.iter().fold(first.clone(), |acc, f| quote!(#acc * #f)),
+                };
+                for d in den {
+                    out = quote!(#out / #d);
+                }
+                (out, Prec::Product)
+            }
+            Node::Call(f, a) => {
+                let recv = wrap(self.render(*a, named, scope), Prec::Atom);
+                let m = ident(f.name());
+                (quote!(#recv.#m()), Prec::Atom)
+            }
+        }
+    }
+
+    /// `b^e` for `e > 0`; as a divisor it must be atomic.
+    fn power(&self, b: Id, e: Num, named: &HashMap<Id, TokenStream>, scope: Scope, divisor: bool) -> TokenStream {
+        let base = self.render(b, named, scope);
+        let atomic_name = named.contains_key(&b) || matches!(self.g.node(b), Node::Sym(_));
+        let t = match e.as_int() {
+            Some(1) => {
+                let t = wrap(base, if divisor { Prec::Atom } else { Prec::Product });
+                return t;
+            }
+            Some(2) if atomic_name => {
+                let t = base.0;
+                quote!(#t * #t)
+            }
+            Some(n) => {
+                let r = wrap(base, Prec::Atom);
+                let n = proc_macro2::Literal::i32_unsuffixed(n as i32);
+                quote!(#r.powi(#n))
+            }
+            None if e == Num::rat(1, 2) => {
+                let r = wrap(base, Prec::Atom);
+                quote!(#r.sqrt())
+            }
+            None => {
+                let r = wrap(base, Prec::Atom);
+                let v = float(e.to_f64());
+                quote!(#r.powf(#v))
+            }
+        };
+        if divisor && e.as_int() == Some(2) && atomic_name {
+            quote!((#t))
+        } else {
+            t
+        }
+    }
+
+    fn fresh(&self, taken: &mut HashSet<String>, want: &str) -> String {
+        let mut name = sanitize(want);
+        while self.reserved.contains(&name) || taken.contains(&name) {
+            name.push('_');
+        }
+        taken.insert(name.clone());
+        name
+    }
+
+    /// Straight-line code for `roots` (already lowered). `named` holds what earlier blocks
+    /// of the same function bound; it is extended with this block's names.
+    fn block(
+        &self,
+        roots: &[Id],
+        named: &mut HashMap<Id, TokenStream>,
+        taken: &mut HashSet<String>,
+        scope: Scope,
+    ) -> Block {
+        let hoisted = &self.hoisted;
+        let g = &self.g;
+        let is_leaf = |id: Id| {
+            named.contains_key(&id)
+                || (scope == Scope::Method && hoisted.contains_key(&id))
+                || matches!(g.node(id), Node::Sym(_) | Node::Num(_) | Node::Pi)
+        };
+        let Schedule { bound, .. } = cse::schedule(g, roots, &is_leaf);
+        let ops = cse::schedule(g, roots, &is_leaf).ops;
+        let mut stmts = Vec::new();
+        let mut counter = 0usize;
+        let mut paired: HashSet<Id> = HashSet::new();
+        let bound_set: HashSet<Id> = bound.iter().copied().collect();
+        for &id in &bound {
+            if paired.contains(&id) {
+                continue;
+            }
+            if let Node::Call(f @ (Func::Sin | Func::Cos), a) = *g.node(id) {
+                let other = if f == Func::Sin { Func::Cos } else { Func::Sin };
+                let twin = g.node_id(&Node::Call(other, a)).filter(|t| bound_set.contains(t));
+                let base = self.angle_label(a);
+                let (sin_id, cos_id) = if f == Func::Sin { (Some(id), twin) } else { (twin, Some(id)) };
+                let recv = wrap(self.render(a, named, scope), Prec::Atom);
+                match (sin_id, cos_id) {
+                    (Some(s), Some(c)) => {
+                        let sn = ident(&self.fresh(taken, &format!("s_{base}")));
+                        let cn = ident(&self.fresh(taken, &format!("c_{base}")));
+                        stmts.push(quote!(let (#sn, #cn) = #recv.sin_cos();));
+                        named.insert(s, quote!(#sn));
+                        named.insert(c, quote!(#cn));
+                        paired.insert(s);
+                        paired.insert(c);
+                    }
+                    _ => {
+                        let prefix = if f == Func::Sin { "s" } else { "c" };
+                        let n = ident(&self.fresh(taken, &format!("{prefix}_{base}")));
+                        let m = ident(f.name());
+                        stmts.push(quote!(let #n = #recv.#m();));
+                        named.insert(id, quote!(#n));
+                    }
+                }
+                continue;
+            }
+            let want = match self.lowering.names.get(&id) {
+                Some(n) => n.clone(),
+                None => {
+                    counter += 1;
+                    format!("t{counter}")
+                }
+            };
+            let n = ident(&self.fresh(taken, &want));
+            let (e, _) = self.render(id, named, scope);
+            stmts.push(quote!(let #n = #e;));
+            named.insert(id, quote!(#n));
+        }
+        let exprs = roots.iter().map(|&r| self.render(r, named, scope).0).collect();
+        Block { stmts, exprs, ops }
+    }
+
+    /// A short label for an angle, for `s_<label>` names.
+    fn angle_label(&self, a: Id) -> String {
+        match self.g.node(a) {
+            Node::Sym(s) => sanitize(self.g.name(*s)),
+            _ => format!("a{}", a.0),
+        }
+    }
+
+    /// Input bindings for the coordinates and velocities the code refers to.
+    fn bind_inputs(&self, roots: &[Id]) -> (Vec<TokenStream>, [bool; 4]) {
+        let used: HashSet<Sym> = self
+            .g
+            .topo(roots)
+            .into_iter()
+            .filter_map(|id| match self.g.node(id) {
+                Node::Sym(s) => Some(*s),
+                _ => None,
+            })
+            .collect();
+        let mut out = Vec::new();
+        let mut flags = [false; 4];
+        let groups: [(&[Sym], &str, usize); 4] = [
+            (&self.model.q1, "q1", 0),
+            (std::slice::from_ref(&self.model.q2), "q2", 1),
+            (&self.model.q1dot, "q1dot", 2),
+            (std::slice::from_ref(&self.model.q2dot), "q2dot", 3),
+        ];
+        for (syms, input, flag) in groups {
+            let src = ident(input);
+            for (i, s) in syms.iter().enumerate() {
+                if !used.contains(s) {
+                    continue;
+                }
+                flags[flag] = true;
+                let n = ident(&self.state_names[s]);
+                if flag == 1 || flag == 3 {
+                    out.push(quote!(let #n = #src;));
+                } else {
+                    let i = proc_macro2::Literal::usize_unsuffixed(i);
+                    out.push(quote!(let #n = #src[#i];));
+                }
+            }
+        }
+        (out, flags)
+    }
+}
+
+fn sanitize(name: &str) -> String {
+    const KEYWORDS: &[&str] = &[
+        "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl",
+        "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static",
+        "struct", "super", "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn",
+        "abstract", "become", "box", "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual",
+        "yield", "try", "gen",
+    ];
+    if KEYWORDS.contains(&name) {
+        format!("{name}_")
+    } else {
+        name.to_string()
+    }
+}
+
+
+/// The outputs every method needs, in normal form (before trig lowering).
+struct Roots {
+    m11: Vec<Id>,
+    m12: Vec<Id>,
+    m22: Id,
+    h1: Vec<Id>,
+    h2: Id,
+    b: Vec<Id>,
+    a: Vec<Id>,
+    s: Vec<Id>,
+    r: Vec<Id>,
+    f: Id,
+    e: Id,
+    m_full: Vec<Id>,
+    jac: Vec<Id>,
+}
+
+/// Generates the Rust source for `model`.
+pub fn emit(model: &Model) -> Emitted {
+    let mut em = Emitter::new(model);
+    let na = model.n_active();
+    let n = na + 1;
+    let g = &mut em.g;
+    // Implicit differentiation of M(q) qdd + h(q, qd) = [u; 0]: column k of
+    // M d(qdd)/dx_k = -(dM/dx_k qdd + dh/dx_k), with qdd bound to numbers at run time.
+    let qdd_ids: Vec<Id> = em.qdd.iter().map(|&s| g.sym(s)).collect();
+    let mut jac = Vec::with_capacity(n * 2 * n);
+    let coords = model.coords();
+    let vels = model.velocities();
+    for i in 0..n {
+        for &qk in &coords {
+            let mut items = Vec::new();
+            for (j, &qdd_j) in qdd_ids.iter().enumerate() {
+                let d = g.diff(model.m[i][j], qk);
+                items.push(g.mul(d, qdd_j));
+            }
+            items.push(g.diff(model.h[i], qk));
+            jac.push(g.sum(&items));
+        }
+        for &vk in &vels {
+            jac.push(g.diff(model.h[i], vk));
+        }
+    }
+    let (b, a) = match &model.closed_form {
+        Some((b, a)) => (b.iter().flatten().copied().collect(), a.clone()),
+        None => (vec![], vec![]),
+    };
+    let raw = Roots {
+        m11: (0..na).flat_map(|i| (0..na).map(move |j| (i, j))).map(|(i, j)| model.m[i][j]).collect(),
+        m12: (0..na).map(|i| model.m[i][na]).collect(),
+        m22: model.m[na][na],
+        h1: model.h[..na].to_vec(),
+        h2: model.h[na],
+        b,
+        a,
+        s: model.s.iter().flatten().copied().collect(),
+        r: model.r.clone(),
+        f: model.f,
+        e: model.e,
+        m_full: model.m.iter().flatten().copied().collect(),
+        jac,
+    };
+    let before = |g: &Graph, roots: &[Id]| cse::tree_ops(g, roots);
+    let lower_all = |em: &mut Emitter, v: &[Id]| -> Vec<Id> {
+        v.iter().map(|&id| em.lowering.lower(&mut em.g, id)).collect()
+    };
+    let l = Roots {
+        m11: lower_all(&mut em, &raw.m11),
+        m12: lower_all(&mut em, &raw.m12),
+        m22: lower_all(&mut em, &[raw.m22])[0],
+        h1: lower_all(&mut em, &raw.h1),
+        h2: lower_all(&mut em, &[raw.h2])[0],
+        b: lower_all(&mut em, &raw.b),
+        a: lower_all(&mut em, &raw.a),
+        s: lower_all(&mut em, &raw.s),
+        r: lower_all(&mut em, &raw.r),
+        f: lower_all(&mut em, &[raw.f])[0],
+        e: lower_all(&mut em, &[raw.e])[0],
+        m_full: lower_all(&mut em, &raw.m_full),
+        jac: lower_all(&mut em, &raw.jac),
+    };
+    let all: Vec<Id> = [&l.m11, &l.m12, &l.h1, &l.b, &l.a, &l.s, &l.r, &l.m_full, &l.jac]
+        .iter()
+        .flat_map(|v| v.iter().copied())
+        .chain([l.m22, l.h2, l.f, l.e])
+        .collect();
+    em.hoist(&all);
+
+    let closed = model.closed_form.is_some();
+    let mut stats = Stats { precomputed: em.hoisted.len(), nodes: em.g.len(), ..Stats::default() };
+    let cat = |parts: &[&[Id]]| -> Vec<Id> { parts.iter().flat_map(|p| p.iter().copied()).collect() };
+
+    let mut methods = Vec::new();
+    let ty = format_ident!("{}", model.type_name);
+    let nlit = proc_macro2::Literal::usize_unsuffixed(na);
+    let nfull = proc_macro2::Literal::usize_unsuffixed(n);
+    let ncols = proc_macro2::Literal::usize_unsuffixed(2 * n);
+
+    // Simple methods: one block, one return expression built from the block's outputs.
+    struct Spec {
+        name: &'static str,
+        doc: &'static str,
+        roots: Vec<Id>,
+        raw: Vec<Id>,
+        velocities: bool,
+        ret: &'static str,
+    }
+    let mut specs = vec![
+        Spec { name: "m11", doc: "Active block of the mass matrix, `M11(q)`.", roots: l.m11.clone(), raw: raw.m11.clone(), velocities: false, ret: "matrix" },
+        Spec { name: "m12", doc: "Coupling block of the mass matrix, `M12(q)`.", roots: l.m12.clone(), raw: raw.m12.clone(), velocities: false, ret: "vector" },
+        Spec { name: "m22", doc: "Passive block of the mass matrix, `M22(q)`.", roots: vec![l.m22], raw: vec![raw.m22], velocities: false, ret: "scalar" },
+        Spec { name: "h1", doc: "Coriolis, centrifugal and gravity terms of the active equations, eq. (8a).", roots: l.h1.clone(), raw: raw.h1.clone(), velocities: true, ret: "vector" },
+        Spec { name: "h2", doc: "Coriolis, centrifugal and gravity term of the passive equation, eq. (8b).", roots: vec![l.h2], raw: vec![raw.h2], velocities: true, ret: "scalar" },
+        Spec { name: "potential", doc: "Potential energy `F(q)`.", roots: vec![l.f], raw: vec![raw.f], velocities: false, ret: "scalar" },
+        Spec { name: "energy", doc: "Total mechanical energy `E = 1/2 qd' M qd + F`, eq. (2).", roots: vec![l.e], raw: vec![raw.e], velocities: true, ret: "scalar" },
+    ];
+    if closed {
+        specs.push(Spec { name: "b", doc: "Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10), in closed form.", roots: l.b.clone(), raw: raw.b.clone(), velocities: false, ret: "matrix" });
+        specs.push(Spec { name: "a", doc: "Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11), in closed form.", roots: l.a.clone(), raw: raw.a.clone(), velocities: true, ret: "vector" });
+    }
+    for spec in &specs {
+        let mut named = HashMap::new();
+        let mut taken = HashSet::new();
+        let (inputs, used) = em.bind_inputs(&spec.roots);
+        let blk = em.block(&spec.roots, &mut named, &mut taken, Scope::Method);
+        stats.functions.push(FnStats { name: spec.name.into(), ops_before: before(&em.g, &spec.raw), ops_after: blk.ops });
+        let exprs = &blk.exprs;
+        let (ret_ty, ret) = match spec.ret {
+            "matrix" => (quote!(Matrix<#nlit>), quote!(Matrix::<#nlit>::from_row_slice(&[#(#exprs),*]))),
+            "vector" => (quote!(Vector<#nlit>), quote!(Vector::<#nlit>::from_row_slice(&[#(#exprs),*]))),
+            _ => (quote!(f64), quote!(#(#exprs)*)),
+        };
+        let args = signature(used, spec.velocities, &nlit);
+        let doc = format!(" {}", spec.doc);
+        let name = ident(spec.name);
+        let stmts = blk.stmts;
+        methods.push(quote! {
+            #[doc = #doc]
+            pub fn #name(&self, #args) -> #ret_ty {
+                #(#inputs)*
+                #(#stmts)*
+                #ret
+            }
+        });
+    }
+    if !closed {
+        // B and A by a fixed-size Cholesky solve with the Schur complement.
+        for (name, doc, with_a) in [
+            ("b", " Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10), by a Cholesky factorization; NaN if `S` is not positive definite.", false),
+            ("a", " Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11), by a Cholesky solve; NaN if `S` is not positive definite.", true),
+        ] {
+            let roots = if with_a { cat(&[&l.s, &l.r]) } else { l.s.clone() };
+            let raw_roots = if with_a { cat(&[&raw.s, &raw.r]) } else { raw.s.clone() };
+            let mut named = HashMap::new();
+            let mut taken = HashSet::new();
+            let (inputs, used) = em.bind_inputs(&roots);
+            let blk = em.block(&roots, &mut named, &mut taken, Scope::Method);
+            stats.functions.push(FnStats { name: name.into(), ops_before: before(&em.g, &raw_roots), ops_after: blk.ops });
+            let s_exprs = &blk.exprs[..na * na];
+            let stmts = blk.stmts;
+            let body = if with_a {
+                let r_exprs = &blk.exprs[na * na..];
+                quote! {
+                    let s = Matrix::<#nlit>::from_row_slice(&[#(#s_exprs),*]);
+                    let r = Vector::<#nlit>::from_row_slice(&[#(#r_exprs),*]);
+                    match s.cholesky() {
+                        Some(chol) => chol.solve(&r),
+                        None => Vector::<#nlit>::from_element(f64::NAN),
+                    }
+                }
+            } else {
+                quote! {
+                    let s = Matrix::<#nlit>::from_row_slice(&[#(#s_exprs),*]);
+                    match s.cholesky() {
+                        Some(chol) => chol.inverse(),
+                        None => Matrix::<#nlit>::from_element(f64::NAN),
+                    }
+                }
+            };
+            let args = signature(used, with_a, &nlit);
+            let name = ident(name);
+            let ret_ty = if with_a { quote!(Vector<#nlit>) } else { quote!(Matrix<#nlit>) };
+            methods.push(quote! {
+                #[doc = #doc]
+                pub fn #name(&self, #args) -> #ret_ty {
+                    #(#inputs)*
+                    #(#stmts)*
+                    #body
+                }
+            });
+        }
+    }
+
+    // `terms`: everything at once.
+    {
+        let mut roots = cat(&[&l.m11, &l.m12, &[l.m22], &l.h1, &[l.h2], &[l.f], &[l.e]]);
+        let mut raw_roots = cat(&[&raw.m11, &raw.m12, &[raw.m22], &raw.h1, &[raw.h2], &[raw.f], &[raw.e]]);
+        if closed {
+            roots.extend(cat(&[&l.b, &l.a]));
+            raw_roots.extend(cat(&[&raw.b, &raw.a]));
+        } else {
+            roots.extend(cat(&[&l.s, &l.r]));
+            raw_roots.extend(cat(&[&raw.s, &raw.r]));
+        }
+        let mut named = HashMap::new();
+        let mut taken = HashSet::new();
+        let (inputs, used) = em.bind_inputs(&roots);
+        let blk = em.block(&roots, &mut named, &mut taken, Scope::Method);
+        stats.functions.push(FnStats { name: "terms".into(), ops_before: before(&em.g, &raw_roots), ops_after: blk.ops });
+        let x = &blk.exprs;
+        let mut at = 0;
+        let mut take = |k: usize| {
+            let v = x[at..at + k].to_vec();
+            at += k;
+            v
+        };
+        let m11 = take(na * na);
+        let m12 = take(na);
+        let m22 = take(1);
+        let h1 = take(na);
+        let h2 = take(1);
+        let f = take(1);
+        let e = take(1);
+        let stmts = blk.stmts;
+        let tail = if closed {
+            let b = take(na * na);
+            let a = take(na);
+            quote! {
+                let b = Matrix::<#nlit>::from_row_slice(&[#(#b),*]);
+                let a = Vector::<#nlit>::from_row_slice(&[#(#a),*]);
+            }
+        } else {
+            let s = take(na * na);
+            let r = take(na);
+            quote! {
+                let s = Matrix::<#nlit>::from_row_slice(&[#(#s),*]);
+                let r = Vector::<#nlit>::from_row_slice(&[#(#r),*]);
+                let (b, a) = match s.cholesky() {
+                    Some(chol) => (chol.inverse(), chol.solve(&r)),
+                    None => (Matrix::<#nlit>::from_element(f64::NAN), Vector::<#nlit>::from_element(f64::NAN)),
+                };
+            }
+        };
+        let args = signature(used, true, &nlit);
+        let (m22, h2, f, e) = (&m22[0], &h2[0], &f[0], &e[0]);
+        methods.push(quote! {
+            /// Every term at once, sharing subexpressions (see [`Terms`]).
+            pub fn terms(&self, #args) -> Terms<#nlit> {
+                #(#inputs)*
+                #(#stmts)*
+                #tail
+                Terms {
+                    m11: Matrix::<#nlit>::from_row_slice(&[#(#m11),*]),
+                    m12: Vector::<#nlit>::from_row_slice(&[#(#m12),*]),
+                    m22: #m22,
+                    h1: Vector::<#nlit>::from_row_slice(&[#(#h1),*]),
+                    h2: #h2,
+                    b,
+                    a,
+                    potential: #f,
+                    energy: #e,
+                }
+            }
+        });
+    }
+
+    // `linearize`: implicit differentiation with a numeric Cholesky solve.
+    {
+        let mut named = HashMap::new();
+        let mut taken = HashSet::new();
+        let first = cat(&[&l.m_full, &l.h1, &[l.h2]]);
+        let all_roots = cat(&[&first, &l.jac]);
+        let (inputs, used) = em.bind_inputs(&all_roots);
+        let blk1 = em.block(&first, &mut named, &mut taken, Scope::Method);
+        for (i, &q) in em.qdd.iter().enumerate() {
+            let id = em.g.node_id(&Node::Sym(q)).unwrap_or(Id(0));
+            let n = format_ident!("qdd_{}", i);
+            named.insert(id, quote!(#n));
+        }
+        let blk2 = em.block(&l.jac, &mut named, &mut taken, Scope::Method);
+        let raw_roots = cat(&[&raw.m_full, &raw.h1, &[raw.h2], &raw.jac]);
+        stats.functions.push(FnStats { name: "linearize".into(), ops_before: before(&em.g, &raw_roots), ops_after: blk1.ops + blk2.ops });
+        let m_exprs = &blk1.exprs[..n * n];
+        let h_exprs = &blk1.exprs[n * n..];
+        let rhs: Vec<TokenStream> = (0..n)
+            .map(|i| {
+                let h = &h_exprs[i];
+                if i < na {
+                    let i = proc_macro2::Literal::usize_unsuffixed(i);
+                    quote!(u[#i] - (#h))
+                } else {
+                    quote!(-(#h))
+                }
+            })
+            .collect();
+        let qdd_binds: Vec<TokenStream> = (0..n)
+            .map(|i| {
+                let nm = format_ident!("qdd_{}", i);
+                let i = proc_macro2::Literal::usize_unsuffixed(i);
+                quote!(let #nm = qdd[#i];)
+            })
+            .collect();
+        let jac_exprs = &blk2.exprs;
+        let eye: Vec<TokenStream> = (0..n)
+            .flat_map(|i| (0..na).map(move |j| if i == j { float(1.0) } else { float(0.0) }))
+            .collect();
+        let (s1, s2) = (blk1.stmts, blk2.stmts);
+        let args = signature(used, true, &nlit);
+        let na_lit = nlit.clone();
+        methods.push(quote! {
+            /// Jacobians of the open-loop accelerations (9a)-(9b) with respect to the state and
+            /// the input. Computed by implicit differentiation of `M(q) qdd + h(q, qd) = [u; 0]`:
+            /// `M d(qdd)/dx = -(dM/dx qdd + dh/dx)` and `M d(qdd)/du = [I; 0]`, with the symbolic
+            /// derivatives of `M` and `h` and one numeric Cholesky factorization of `M`
+            /// (never a symbolic inverse). NaN if `M` is not positive definite.
+            pub fn linearize(&self, #args, u: &Vector<#nlit>) -> Linearization<#nlit> {
+                #(#inputs)*
+                #(#s1)*
+                let m = SMatrix::<f64, #nfull, #nfull>::from_row_slice(&[#(#m_exprs),*]);
+                let Some(chol) = m.cholesky() else {
+                    return Linearization::<#nlit>::nan();
+                };
+                let qdd = chol.solve(&SVector::<f64, #nfull>::from_row_slice(&[#(#rhs),*]));
+                #(#qdd_binds)*
+                #(#s2)*
+                let jx = -chol.solve(&SMatrix::<f64, #nfull, #ncols>::from_row_slice(&[#(#jac_exprs),*]));
+                let ju = chol.solve(&SMatrix::<f64, #nfull, #na_lit>::from_row_slice(&[#(#eye),*]));
+                Linearization {
+                    q1dd: qdd.fixed_rows::<#na_lit>(0).into_owned(),
+                    q2dd: qdd[#na_lit],
+                    dq1dd_dq1: jx.fixed_view::<#na_lit, #na_lit>(0, 0).into_owned(),
+                    dq1dd_dq2: jx.fixed_view::<#na_lit, 1>(0, #na_lit).into_owned(),
+                    dq1dd_dq1dot: jx.fixed_view::<#na_lit, #na_lit>(0, #nfull).into_owned(),
+                    dq1dd_dq2dot: jx.fixed_view::<#na_lit, 1>(0, 2 * #na_lit + 1).into_owned(),
+                    dq1dd_du: ju.fixed_view::<#na_lit, #na_lit>(0, 0).into_owned(),
+                    dq2dd_dq1: jx.fixed_view::<1, #na_lit>(#na_lit, 0).transpose(),
+                    dq2dd_dq2: jx[(#na_lit, #na_lit)],
+                    dq2dd_dq1dot: jx.fixed_view::<1, #na_lit>(#na_lit, #nfull).transpose(),
+                    dq2dd_dq2dot: jx[(#na_lit, 2 * #na_lit + 1)],
+                    dq2dd_du: ju.fixed_view::<1, #na_lit>(#na_lit, 0).transpose(),
+                }
+            }
+        });
+    }
+
+    let code = assemble(&em, &ty, &nlit, methods);
+    Emitted { code, stats }
+}
+
+/// The argument list of a method; unused inputs get a leading underscore.
+fn signature(used: [bool; 4], velocities: bool, n: &proc_macro2::Literal) -> TokenStream {
+    let name = |i: usize, s: &str| if used[i] { ident(s) } else { format_ident!("_{}", s) };
+    let (q1, q2) = (name(0, "q1"), name(1, "q2"));
+    if velocities {
+        let (q1d, q2d) = (name(2, "q1dot"), name(3, "q2dot"));
+        quote!(#q1: &Vector<#n>, #q2: f64, #q1d: &Vector<#n>, #q2d: f64)
+    } else {
+        quote!(#q1: &Vector<#n>, #q2: f64)
+    }
+}
+
+fn assemble(em: &Emitter, ty: &proc_macro2::Ident, n: &proc_macro2::Literal, methods: Vec<TokenStream>) -> String {
+    let model = em.model;
+    let params_ty = format_ident!("{}Params", model.type_name);
+    let pnames: Vec<_> = model.params.iter().map(|p| ident(&sanitize(&p.name))).collect();
+    let pvals: Vec<_> = model.params.iter().map(|p| float(p.value)).collect();
+    let pdocs: Vec<String> = model.params.iter().map(|p| format!("`{}` [{}]", p.name, p.unit)).collect();
+    let lnames: Vec<_> = model.lumped.iter().map(|l| ident(&sanitize(&l.name))).collect();
+    let ldocs: Vec<String> = model
+        .lumped
+        .iter()
+        .map(|l| format!("Lumped parameter `{} = {}`.", l.name, model.graph.display(l.def)))
+        .collect();
+    let mut taken = HashSet::new();
+    let mut named = HashMap::new();
+    let ldefs: Vec<TokenStream> = model.lumped.iter().map(|l| em.render(l.def, &named, Scope::Constructor).0).collect();
+    let hoisted: Vec<Id> = {
+        let mut v: Vec<(usize, Id)> = em.hoisted.iter().map(|(&id, &k)| (k, id)).collect();
+        v.sort();
+        v.into_iter().map(|(_, id)| id).collect()
+    };
+    let kblk = em.block(&hoisted, &mut named, &mut taken, Scope::Constructor);
+    let ctor_roots: Vec<Id> = model.lumped.iter().map(|l| l.def).chain(hoisted.iter().copied()).collect();
+    let ctor_syms: HashSet<Sym> = em
+        .g
+        .topo(&ctor_roots)
+        .into_iter()
+        .filter_map(|id| match em.g.node(id) {
+            Node::Sym(s) => Some(*s),
+            _ => None,
+        })
+        .collect();
+    let pbinds: Vec<TokenStream> = model
+        .params
+        .iter()
+        .filter(|p| ctor_syms.contains(&p.sym))
+        .map(|p| {
+            let i = ident(&sanitize(&p.name));
+            quote!(let #i = params.#i;)
+        })
+        .collect();
+    let (kstmts, kexprs) = (kblk.stmts, kblk.exprs);
+    let nk = proc_macro2::Literal::usize_unsuffixed(hoisted.len());
+    let doc = &model.doc;
+    let source = format!("Source: {}.", model.source);
+    let header = format!(
+        "Generated from `{}`: {} active coordinate(s), one passive revolute coordinate.",
+        model.cli_name,
+        model.n_active()
+    );
+    let cli = &model.cli_name;
+    let tyname = &model.type_name;
+    let active: Vec<String> = model.q1.iter().map(|s| model.graph.name(*s).to_string()).collect();
+    let passive = model.graph.name(model.q2);
+    let units: Vec<&str> = model.params.iter().map(|p| p.unit.as_str()).collect();
+    let pstr: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    let defaults = match &model.control {
+        Some(c) => {
+            let et = em.render(c.energy_target, &HashMap::new(), Scope::Method).0;
+            let na = model.n_active();
+            let fl = |v: &[f64]| -> Vec<TokenStream> { v.iter().map(|x| float(*x)).collect() };
+            let up1 = fl(&c.upright[..na]);
+            let up2 = float(c.upright[na]);
+            let x = &c.initial_state;
+            let (q1, q2, q1d, q2d) = (fl(&x[..na]), float(x[na]), fl(&x[na + 1..2 * na + 1]), float(x[2 * na + 1]));
+            let (kp, kd, kc, ke) = (fl(&c.kp), fl(&c.kd), fl(&c.kc), float(c.ke));
+            quote! {
+                Some(Defaults {
+                    energy_target: #et,
+                    upright_q1: Vector::<#n>::from_row_slice(&[#(#up1),*]),
+                    upright_q2: #up2,
+                    q1: Vector::<#n>::from_row_slice(&[#(#q1),*]),
+                    q2: #q2,
+                    q1dot: Vector::<#n>::from_row_slice(&[#(#q1d),*]),
+                    q2dot: #q2d,
+                    kp: Vector::<#n>::from_row_slice(&[#(#kp),*]),
+                    kd: Vector::<#n>::from_row_slice(&[#(#kd),*]),
+                    kc: Vector::<#n>::from_row_slice(&[#(#kc),*]),
+                    ke: #ke,
+                })
+            }
+        }
+        None => quote!(None),
+    };
+    let params_doc = format!("Physical parameters of [`{tyname}`], with the description's values as `Default`.");
+    let info_name = format_ident!("{}_INFO", to_upper_snake(tyname));
+    let file = quote! {
+        use dynamics_api::{Defaults, Linearization, Matrix, ParamInfo, System, SystemInfo, Terms, Vector};
+        use nalgebra::{SMatrix, SVector};
+
+        #[doc = #params_doc]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct #params_ty {
+            #(#[doc = #pdocs] pub #pnames: f64,)*
+        }
+
+        impl Default for #params_ty {
+            fn default() -> Self {
+                Self { #(#pnames: #pvals,)* }
+            }
+        }
+
+        #[doc = #doc]
+        ///
+        #[doc = #source]
+        ///
+        #[doc = #header]
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct #ty {
+            params: #params_ty,
+            #(#[doc = #ldocs] pub #lnames: f64,)*
+            /// Parameter-only subexpressions, computed once in `new`.
+            k: [f64; #nk],
+        }
+
+        /// Static facts about the system.
+        pub static #info_name: SystemInfo = SystemInfo {
+            name: #cli,
+            type_name: #tyname,
+            doc: #doc,
+            source: #source,
+            active: &[#(#active),*],
+            passive: #passive,
+            params: &[#(ParamInfo { name: #pstr, default: #pvals, unit: #units }),*],
+        };
+
+        impl Default for #ty {
+            fn default() -> Self {
+                Self::new(#params_ty::default())
+            }
+        }
+
+        impl #ty {
+            /// Builds the system, computing the lumped parameters once.
+            pub fn new(params: #params_ty) -> Self {
+                #(#pbinds)*
+                #(let #lnames = #ldefs;)*
+                #(#kstmts)*
+                Self { params, #(#lnames,)* k: [#(#kexprs),*] }
+            }
+
+            /// The physical parameters.
+            pub fn params(&self) -> &#params_ty {
+                &self.params
+            }
+
+            #(#methods)*
+        }
+
+        impl System<#n> for #ty {
+            fn info(&self) -> &'static SystemInfo {
+                &#info_name
+            }
+
+            fn terms(&self, q1: &Vector<#n>, q2: f64, q1dot: &Vector<#n>, q2dot: f64) -> Terms<#n> {
+                #ty::terms(self, q1, q2, q1dot, q2dot)
+            }
+
+            fn potential(&self, q1: &Vector<#n>, q2: f64) -> f64 {
+                #ty::potential(self, q1, q2)
+            }
+
+            fn defaults(&self) -> Option<Defaults<#n>> {
+                #defaults
+            }
+
+            fn linearize(&self, q1: &Vector<#n>, q2: f64, q1dot: &Vector<#n>, q2dot: f64, u: &Vector<#n>) -> Linearization<#n> {
+                #ty::linearize(self, q1, q2, q1dot, q2dot, u)
+            }
+        }
+    };
+    let parsed: syn::File = match syn::parse2(file.clone()) {
+        Ok(f) => f,
+        Err(e) => return format!("compile_error!({:?});\n// {file}", e.to_string()),
+    };
+    let body = prettyplease::unparse(&parsed);
+    let mut out = format!(
+        "// @generated by dynamics-gen from {}. Do not edit: change the description and rebuild.\n",
+        model.cli_name
+    );
+    out.push_str(&body);
+    out
+}
+
+fn to_upper_snake(name: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in name.chars().enumerate() {
+        if c.is_uppercase() && i > 0 {
+            out.push('_');
+        }
+        out.extend(c.to_uppercase());
+    }
+    out
+}

@@ -1,0 +1,582 @@
+//! The symbolic model: a description lowered into the DAG, and the dynamics derived from it.
+//!
+//! `h = C(q, qd) qd + dF/dq` from the Christoffel symbols of `M` (eq. (8)),
+//! `S = M11 - M12 M12^T / M22`, `B = S^-1` and `A = B (M12 h2 / M22 - h1)` (eqs. (10)-(11)),
+//! `E = 1/2 qd^T M qd + F`. `M` is never inverted symbolically: `B` and `A` have closed forms
+//! for one and two active coordinates, and are left to a numeric Cholesky solve beyond.
+
+use crate::desc::{self, Ast, BinOp, DescError, Description, ErrorKind, Inertia, Span};
+use crate::expr::{Graph, Id, Sym};
+use crate::num::Num;
+use nalgebra::DMatrix;
+use std::collections::HashMap;
+
+/// A physical parameter of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamDef {
+    pub sym: Sym,
+    pub name: String,
+    pub value: f64,
+    pub unit: String,
+}
+
+/// A lumped parameter: a symbol with its definition over the physical (and earlier lumped)
+/// parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LumpedDef {
+    pub sym: Sym,
+    pub name: String,
+    pub def: Id,
+}
+
+/// The `[control]` table, lowered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlDef {
+    pub energy_target: Id,
+    pub upright: Vec<f64>,
+    pub initial_state: Vec<f64>,
+    pub kp: Vec<f64>,
+    pub kd: Vec<f64>,
+    pub kc: Vec<f64>,
+    pub ke: f64,
+}
+
+/// A system's symbolic dynamics. All expressions live in `graph`.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub graph: Graph,
+    /// The description file, as given.
+    pub path: String,
+    /// Rust type name.
+    pub type_name: String,
+    /// Command-line name (the file stem).
+    pub cli_name: String,
+    pub doc: String,
+    pub source: String,
+    /// Active coordinates, passive coordinate, and their velocities.
+    pub q1: Vec<Sym>,
+    pub q2: Sym,
+    pub q1dot: Vec<Sym>,
+    pub q2dot: Sym,
+    pub params: Vec<ParamDef>,
+    pub lumped: Vec<LumpedDef>,
+    /// The full mass matrix, coordinates ordered `[q1.., q2]`, symmetric.
+    pub m: Vec<Vec<Id>>,
+    /// `h = [h1; h2]`.
+    pub h: Vec<Id>,
+    /// Potential energy.
+    pub f: Id,
+    /// Total energy.
+    pub e: Id,
+    /// Schur complement `S = M11 - M12 M12^T / M22`.
+    pub s: Vec<Vec<Id>>,
+    /// `r = M12 h2 / M22 - h1`, so that `A = B r`.
+    pub r: Vec<Id>,
+    /// `B` and `A` in closed form, for at most two active coordinates.
+    pub closed_form: Option<(Vec<Vec<Id>>, Vec<Id>)>,
+    pub control: Option<ControlDef>,
+}
+
+/// A deterministic generator for sampled checks (splitmix64).
+pub(crate) struct Rng(u64);
+
+impl Rng {
+    pub(crate) fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub(crate) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+}
+
+/// Number of sampled states for the positive-definiteness and periodicity checks.
+const SAMPLES: usize = 64;
+
+struct Lowerer<'a> {
+    desc: &'a Description,
+    graph: Graph,
+    names: HashMap<String, Id>,
+}
+
+impl Lowerer<'_> {
+    fn err(&self, kind: ErrorKind, span: Span, msg: impl Into<String>, hint: impl Into<String>) -> DescError {
+        DescError::new(kind, &self.desc.path, &self.desc.text, span, msg, hint)
+    }
+
+    fn lower(&mut self, ast: &Ast) -> Result<Id, DescError> {
+        Ok(match ast {
+            Ast::Num { text, span } => {
+                let n = Num::parse(text).ok_or_else(|| {
+                    self.err(ErrorKind::Syntax, *span, format!("`{text}` is not a number"), "write a decimal such as 0.5 or 1e-3")
+                })?;
+                self.graph.num(n)
+            }
+            Ast::Ident { name, span } => {
+                if name == "pi" {
+                    self.graph.pi()
+                } else {
+                    *self.names.get(name).ok_or_else(|| {
+                        self.err(
+                            ErrorKind::UnknownIdentifier,
+                            *span,
+                            format!("unknown identifier `{name}`"),
+                            "declare it under [parameters], [lumped] or [coordinates]",
+                        )
+                    })?
+                }
+            }
+            Ast::Neg { arg, .. } => {
+                let a = self.lower(arg)?;
+                self.graph.neg(a)
+            }
+            Ast::Binary { op, lhs, rhs, .. } => {
+                let a = self.lower(lhs)?;
+                let b = self.lower(rhs)?;
+                match op {
+                    BinOp::Add => self.graph.add(a, b),
+                    BinOp::Sub => self.graph.sub(a, b),
+                    BinOp::Mul => self.graph.mul(a, b),
+                    BinOp::Div => {
+                        if self.graph.as_num(b) == Some(Num::ZERO) {
+                            return Err(self.err(ErrorKind::InvalidValue, rhs.span(), "division by zero", "divide by a nonzero expression"));
+                        }
+                        self.graph.div(a, b)
+                    }
+                    BinOp::Pow => {
+                        let e = self.graph.as_num(b).ok_or_else(|| {
+                            self.err(
+                                ErrorKind::InvalidValue,
+                                rhs.span(),
+                                "the exponent of `^` must be a constant number",
+                                "write exp(b * ln(a)) for a variable exponent",
+                            )
+                        })?;
+                        self.graph.pow(a, e)
+                    }
+                }
+            }
+            Ast::Call { func, arg, .. } => {
+                let a = self.lower(arg)?;
+                self.graph.call(*func, a)
+            }
+        })
+    }
+}
+
+/// Parses and lowers a description file's text.
+pub fn load(path: &str, text: &str) -> Result<Model, DescError> {
+    let desc = desc::parse(path, text)?;
+    Model::from_description(&desc)
+}
+
+impl Model {
+    /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
+    /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
+    pub fn from_description(desc: &Description) -> Result<Model, DescError> {
+        let mut lw = Lowerer { desc, graph: Graph::new(), names: HashMap::new() };
+        let mut params = Vec::new();
+        for p in &desc.params {
+            let (sym, id) = lw.graph.symbol(&p.name.value);
+            lw.names.insert(p.name.value.clone(), id);
+            params.push(ParamDef { sym, name: p.name.value.clone(), value: p.value.value, unit: p.unit.value.clone() });
+        }
+        let mut lumped = Vec::new();
+        for l in &desc.lumped {
+            let def = lw.lower(&l.expr)?;
+            let (sym, id) = lw.graph.symbol(&l.name.value);
+            lw.names.insert(l.name.value.clone(), id);
+            lumped.push(LumpedDef { sym, name: l.name.value.clone(), def });
+        }
+        let coord = |lw: &mut Lowerer, name: &str| {
+            let (s, id) = lw.graph.symbol(name);
+            lw.names.insert(name.to_string(), id);
+            s
+        };
+        let q1: Vec<Sym> = desc.active.iter().map(|a| coord(&mut lw, &a.value)).collect();
+        let q2 = coord(&mut lw, &desc.passive.value);
+        let q1dot: Vec<Sym> = desc.active.iter().map(|a| lw.graph.symbol(&format!("{}_dot", a.value)).0).collect();
+        let q2dot = lw.graph.symbol(&format!("{}_dot", desc.passive.value)).0;
+        let n = q1.len() + 1;
+        let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
+        let qd: Vec<Sym> = q1dot.iter().copied().chain([q2dot]).collect();
+
+        let (m, m_spans) = lower_mass_matrix(&mut lw, &q)?;
+        let f_raw = lw.lower(&desc.potential)?;
+        let control = match &desc.control {
+            Some(c) => Some(ControlDef {
+                energy_target: lw.lower(&c.energy_target)?,
+                upright: c.upright.value.clone(),
+                initial_state: c.initial_state.value.clone(),
+                kp: c.kp.value.clone(),
+                kd: c.kd.value.clone(),
+                kc: c.kc.value.clone(),
+                ke: c.ke.value,
+            }),
+            None => None,
+        };
+        let g = &mut lw.graph;
+        let f = g.expand(f_raw);
+
+        let qd_ids: Vec<Id> = qd.iter().map(|&s| g.sym(s)).collect();
+        let dm: Vec<Vec<Vec<Id>>> = q
+            .iter()
+            .map(|&qk| m.iter().map(|row| row.iter().map(|&e| { let d = g.diff(e, qk); g.expand(d) }).collect()).collect())
+            .collect();
+        let mut h = Vec::with_capacity(n);
+        for i in 0..n {
+            let mut items = Vec::new();
+            for j in 0..n {
+                for k in j..n {
+                    // Christoffel symbols of the first kind, summed over the symmetric pair (j, k).
+                    let mut c = vec![(dm[k][i][j], Num::ONE), (dm[i][j][k], Num::rat(-1, 2))];
+                    if j != k {
+                        c.push((dm[j][i][k], Num::ONE));
+                        c.push((dm[i][k][j], Num::rat(-1, 2)));
+                    }
+                    let c = g.linear(&c);
+                    let c = g.expand(c);
+                    if g.as_num(c) == Some(Num::ZERO) {
+                        continue;
+                    }
+                    let t = g.product(&[(c, Num::ONE), (qd_ids[j], Num::ONE), (qd_ids[k], Num::ONE)]);
+                    items.push((t, Num::ONE));
+                }
+            }
+            let df = g.diff(f, q[i]);
+            let df = g.expand(df);
+            items.push((df, Num::ONE));
+            h.push(g.linear(&items));
+        }
+        let mut ke_items = Vec::new();
+        for i in 0..n {
+            for j in i..n {
+                let k = if i == j { Num::rat(1, 2) } else { Num::ONE };
+                let t = g.product(&[(m[i][j], Num::ONE), (qd_ids[i], Num::ONE), (qd_ids[j], Num::ONE)]);
+                ke_items.push((t, k));
+            }
+        }
+        ke_items.push((f, Num::ONE));
+        let e = g.linear(&ke_items);
+
+        let na = n - 1;
+        let m22 = m[na][na];
+        let inv_m22 = g.pow(m22, Num::MINUS_ONE);
+        let s: Vec<Vec<Id>> = (0..na)
+            .map(|i| {
+                (0..na)
+                    .map(|j| {
+                        let p = g.product(&[(m[i][na], Num::ONE), (m[j][na], Num::ONE), (inv_m22, Num::ONE)]);
+                        g.sub(m[i][j], p)
+                    })
+                    .collect()
+            })
+            .collect();
+        let r: Vec<Id> = (0..na)
+            .map(|i| {
+                let p = g.product(&[(m[i][na], Num::ONE), (h[na], Num::ONE), (inv_m22, Num::ONE)]);
+                g.sub(p, h[i])
+            })
+            .collect();
+        let closed_form = closed_form_inverse(g, &s).map(|b| {
+            let a = (0..na)
+                .map(|i| {
+                    let items: Vec<Id> = (0..na).map(|j| g.mul(b[i][j], r[j])).collect();
+                    g.sum(&items)
+                })
+                .collect();
+            (b, a)
+        });
+
+        let model = Model {
+            graph: lw.graph,
+            path: desc.path.clone(),
+            type_name: desc.name.value.clone(),
+            cli_name: cli_name(&desc.path),
+            doc: desc.doc.value.clone(),
+            source: desc.source.value.clone(),
+            q1,
+            q2,
+            q1dot,
+            q2dot,
+            params,
+            lumped,
+            m,
+            h,
+            f,
+            e,
+            s,
+            r,
+            closed_form,
+            control,
+        };
+        model.check_periodic(desc, &m_spans, f_raw)?;
+        model.check_positive_definite(desc, &m_spans)?;
+        Ok(model)
+    }
+
+    /// Number of active coordinates.
+    pub fn n_active(&self) -> usize {
+        self.q1.len()
+    }
+
+    /// All coordinates `[q1.., q2]`.
+    pub fn coords(&self) -> Vec<Sym> {
+        self.q1.iter().copied().chain([self.q2]).collect()
+    }
+
+    /// All velocities `[q1dot.., q2dot]`.
+    pub fn velocities(&self) -> Vec<Sym> {
+        self.q1dot.iter().copied().chain([self.q2dot]).collect()
+    }
+
+    /// Symbol values for the default parameters (lumped ones computed), other symbols NaN.
+    pub fn default_values(&self) -> Vec<f64> {
+        let mut v = vec![f64::NAN; self.graph.n_symbols()];
+        for p in &self.params {
+            v[p.sym.0 as usize] = p.value;
+        }
+        for l in &self.lumped {
+            v[l.sym.0 as usize] = self.graph.eval(l.def, &v);
+        }
+        v
+    }
+
+    /// Sets coordinates and velocities in a value table.
+    pub fn set_state(&self, v: &mut [f64], q: &[f64], qd: &[f64]) {
+        for (s, x) in self.coords().iter().zip(q) {
+            v[s.0 as usize] = *x;
+        }
+        for (s, x) in self.velocities().iter().zip(qd) {
+            v[s.0 as usize] = *x;
+        }
+    }
+
+    /// Evaluates the full mass matrix numerically.
+    pub fn eval_m(&self, v: &[f64]) -> DMatrix<f64> {
+        let n = self.m.len();
+        let flat: Vec<Id> = self.m.iter().flatten().copied().collect();
+        let vals = self.graph.eval_many(&flat, v);
+        DMatrix::from_row_slice(n, n, &vals)
+    }
+
+    fn random_state(&self, rng: &mut Rng, values: &mut [f64]) -> Vec<f64> {
+        let n = self.m.len();
+        let q: Vec<f64> = (0..n).map(|_| rng.uniform(-std::f64::consts::PI, std::f64::consts::PI)).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        self.set_state(values, &q, &qd);
+        q
+    }
+
+    fn check_positive_definite(&self, desc: &Description, spans: &[Vec<Span>]) -> Result<(), DescError> {
+        let mut rng = Rng::new(0x5EED);
+        let mut v = self.default_values();
+        for _ in 0..SAMPLES {
+            let q = self.random_state(&mut rng, &mut v);
+            let m = self.eval_m(&v);
+            if m.iter().all(|x| x.is_finite()) && m.clone().cholesky().is_some() {
+                continue;
+            }
+            let state: Vec<String> = self
+                .coords()
+                .iter()
+                .zip(&q)
+                .map(|(s, x)| format!("{} = {x:.4}", self.graph.name(*s)))
+                .collect();
+            let eig = m.symmetric_eigen().eigenvalues.min();
+            return Err(DescError::new(
+                ErrorKind::NotPositiveDefinite,
+                &desc.path,
+                &desc.text,
+                spans[0][0],
+                format!(
+                    "the mass matrix is not positive definite at {} with the default parameters (smallest eigenvalue {eig:.3e})",
+                    state.join(", ")
+                ),
+                "check the signs and the masses; M must be symmetric positive definite at every configuration",
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_periodic(&self, desc: &Description, spans: &[Vec<Span>], f_raw: Id) -> Result<(), DescError> {
+        let mut rng = Rng::new(0xF00D);
+        let mut v = self.default_values();
+        let q2 = self.q2.0 as usize;
+        let n = self.m.len();
+        let mut exprs: Vec<(Id, Span)> = Vec::new();
+        for i in 0..n {
+            for j in i..n {
+                exprs.push((self.m[i][j], spans[i][j]));
+            }
+        }
+        exprs.push((f_raw, desc.potential.span()));
+        for _ in 0..SAMPLES / 4 {
+            self.random_state(&mut rng, &mut v);
+            for &(id, span) in &exprs {
+                let a = self.graph.eval(id, &v);
+                v[q2] += 2.0 * std::f64::consts::PI;
+                let b = self.graph.eval(id, &v);
+                v[q2] -= 2.0 * std::f64::consts::PI;
+                if (a - b).abs() > 1e-9 * (1.0 + a.abs()) || a.is_finite() != b.is_finite() {
+                    return Err(DescError::new(
+                        ErrorKind::NotPeriodic,
+                        &desc.path,
+                        &desc.text,
+                        span,
+                        format!(
+                            "this expression is not 2*pi-periodic in the passive coordinate `{}` ({a:.6} at {} = {:.4}, {b:.6} at {} + 2*pi)",
+                            self.graph.name(self.q2),
+                            self.graph.name(self.q2),
+                            v[q2],
+                            self.graph.name(self.q2)
+                        ),
+                        "Assumption 1: the passive joint must be revolute, so M and F may depend on it only through sin and cos",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The command-line name of a description: its file stem.
+pub fn cli_name(path: &str) -> String {
+    std::path::Path::new(path)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(path)
+        .to_string()
+}
+
+/// Builds the full, symmetric `M` in normal form, and the span of each entry's source.
+fn lower_mass_matrix(lw: &mut Lowerer, q: &[Sym]) -> Result<(Vec<Vec<Id>>, Vec<Vec<Span>>), DescError> {
+    let n = q.len();
+    let na = n - 1;
+    match &lw.desc.inertia {
+        Inertia::Blocks { m11, m11_full, m12, m22, span } => {
+            let mut m = vec![vec![Id(0); n]; n];
+            let mut spans = vec![vec![*span; n]; n];
+            for (i, row) in m11.iter().enumerate() {
+                let start = if *m11_full { 0 } else { i };
+                for (k, ast) in row.iter().enumerate() {
+                    let j = start + k;
+                    let id = lw.lower(ast)?;
+                    let id = lw.graph.expand(id);
+                    if *m11_full && j < i {
+                        check_symmetric(lw, m[j][i], id, ast.span(), i, j)?;
+                        continue;
+                    }
+                    m[i][j] = id;
+                    m[j][i] = id;
+                    spans[i][j] = ast.span();
+                    spans[j][i] = ast.span();
+                }
+            }
+            for (i, ast) in m12.iter().enumerate() {
+                let id = lw.lower(ast)?;
+                let id = lw.graph.expand(id);
+                m[i][na] = id;
+                m[na][i] = id;
+                spans[i][na] = ast.span();
+                spans[na][i] = ast.span();
+            }
+            let id = lw.lower(m22)?;
+            m[na][na] = lw.graph.expand(id);
+            spans[na][na] = m22.span();
+            Ok((m, spans))
+        }
+        Inertia::PointMasses(masses) => {
+            let mut items: Vec<Vec<Vec<(Id, Num)>>> = vec![vec![Vec::new(); n]; n];
+            for pm in masses {
+                let mass = lw.lower(&pm.mass)?;
+                let mut jac = Vec::with_capacity(pm.position.len());
+                for p in &pm.position {
+                    let x = lw.lower(p)?;
+                    let x = lw.graph.expand(x);
+                    let row: Vec<Id> = q.iter().map(|&qk| lw.graph.diff(x, qk)).collect();
+                    jac.push(row);
+                }
+                for a in 0..n {
+                    for b in a..n {
+                        for row in &jac {
+                            let t = lw.graph.product(&[(mass, Num::ONE), (row[a], Num::ONE), (row[b], Num::ONE)]);
+                            items[a][b].push((t, Num::ONE));
+                        }
+                    }
+                }
+            }
+            let mut m = vec![vec![Id(0); n]; n];
+            for a in 0..n {
+                for b in a..n {
+                    let s = lw.graph.linear(&items[a][b]);
+                    let s = lw.graph.expand(s);
+                    m[a][b] = s;
+                    m[b][a] = s;
+                }
+            }
+            let span = masses.first().map_or(Span::default(), |p| p.span);
+            Ok((m, vec![vec![span; n]; n]))
+        }
+    }
+}
+
+fn check_symmetric(lw: &Lowerer, upper: Id, lower: Id, span: Span, i: usize, j: usize) -> Result<(), DescError> {
+    if upper == lower {
+        return Ok(());
+    }
+    let mut rng = Rng::new(0xC0FFEE);
+    let nsym = lw.graph.n_symbols();
+    for _ in 0..SAMPLES {
+        let v: Vec<f64> = (0..nsym).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let (a, b) = (lw.graph.eval(upper, &v), lw.graph.eval(lower, &v));
+        if (a - b).abs() > 1e-9 * (1.0 + a.abs()) {
+            return Err(lw.err(
+                ErrorKind::NotSymmetric,
+                span,
+                format!(
+                    "M11 is not symmetric: entry ({}, {}) differs from entry ({}, {}) = {}",
+                    i + 1,
+                    j + 1,
+                    j + 1,
+                    i + 1,
+                    lw.graph.display(upper)
+                ),
+                "make the two entries equal, or give only the upper triangle",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `S^-1` as expressions, for `S` of size 1 or 2.
+fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
+    match s.len() {
+        1 => Some(vec![vec![g.pow(s[0][0], Num::MINUS_ONE)]]),
+        2 => {
+            let ad = g.mul(s[0][0], s[1][1]);
+            let bc = g.mul(s[0][1], s[1][0]);
+            let det = g.sub(ad, bc);
+            let inv = g.pow(det, Num::MINUS_ONE);
+            let e = |g: &mut Graph, x: Id, k: Num| {
+                let p = g.mul(x, inv);
+                g.scale(p, k)
+            };
+            Some(vec![
+                vec![e(g, s[1][1], Num::ONE), e(g, s[0][1], Num::MINUS_ONE)],
+                vec![e(g, s[1][0], Num::MINUS_ONE), e(g, s[0][0], Num::ONE)],
+            ])
+        }
+        _ => None,
+    }
+}
