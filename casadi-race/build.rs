@@ -1,5 +1,6 @@
-//! With the `casadi` feature: builds every description in `systems/descriptions/` with CasADi,
-//! writes CasADi's generated C, compiles it with `cc -O3`, and writes the Rust wrappers.
+//! With the `casadi` feature: builds every description in `systems/descriptions/` with CasADi
+//! (twice: parameters as an input, and parameters folded in as constants), writes CasADi's
+//! generated C, compiles it with `cc -O3`, and writes the Rust wrappers.
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     #[cfg(feature = "casadi")]
@@ -8,7 +9,7 @@ fn main() {
 
 #[cfg(feature = "casadi")]
 mod race {
-    use dynamics_gen::casadi::{CasadiModel, OUTPUT_NAMES};
+    use dynamics_gen::casadi::{CasadiModel, WorkSizes, OUTPUT_NAMES};
     use std::fmt::Write as _;
     use std::path::{Path, PathBuf};
 
@@ -62,32 +63,38 @@ mod race {
             let module = snake(&ty);
             let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
             let symbol = format!("casadi_race_{module}");
+            let folded_symbol = format!("{symbol}_folded");
             let model =
                 CasadiModel::new(&desc, &symbol).unwrap_or_else(|e| fail(format!("{path}: {e}")));
-            let code = model
-                .function
-                .codegen(&format!("{symbol}.c"))
-                .unwrap_or_else(|e| fail(format!("{path}: {e}")));
-            let c_path = out.join(format!("{symbol}.c"));
-            write_if_changed(&c_path, &code);
-            build.file(&c_path);
-
-            let ws = model
-                .function
-                .work_sizes()
-                .unwrap_or_else(|e| fail(e.to_string()));
-            let instructions = model
-                .function
-                .n_instructions()
-                .unwrap_or_else(|e| fail(e.to_string()));
-            let n = model.n;
             let params = model.default_params();
+            let folded = CasadiModel::with_fixed_params(&desc, &folded_symbol, &params)
+                .unwrap_or_else(|e| fail(format!("{path}: {e}")));
+            let n = model.n;
             let k = params.len();
+            let mut raw_fns = String::new();
+            let mut counts = Vec::new();
+            for (m, sym) in [(&model, &symbol), (&folded, &folded_symbol)] {
+                let code = m
+                    .function
+                    .codegen(&format!("{sym}.c"))
+                    .unwrap_or_else(|e| fail(format!("{path}: {e}")));
+                let c_path = out.join(format!("{sym}.c"));
+                write_if_changed(&c_path, &code);
+                build.file(&c_path);
+                let ws = m
+                    .function
+                    .work_sizes()
+                    .unwrap_or_else(|e| fail(e.to_string()));
+                counts.push(
+                    m.function
+                        .n_instructions()
+                        .unwrap_or_else(|e| fail(e.to_string())),
+                );
+                raw_fns.push_str(&raw_call(sym, n, k, ws));
+            }
             let names: Vec<String> = model.params.iter().map(|(n, _)| format!("{n:?}")).collect();
             let values: Vec<String> = params.iter().map(|v| format!("{v:?}")).collect();
-            let sz_arg = ws.arg.max(5);
-            let sz_res = ws.res.max(OUTPUT_NAMES.len());
-            let (sz_iw, sz_w) = (ws.iw, ws.w);
+            let (instructions, folded_instructions) = (counts[0], counts[1]);
             writeln!(
                 rust,
                 r#"
@@ -104,43 +111,39 @@ pub mod {module} {{
     pub const PARAM_NAMES: [&str; {k}] = [{names}];
     /// Default parameter values, in input order.
     pub const DEFAULT_PARAMS: [f64; {k}] = [{values}];
-    /// CasADi's instruction count for the function (with `cse`).
+    /// CasADi's instruction count (with `cse`), parameters as an input.
     pub const CASADI_INSTRUCTIONS: usize = {instructions};
-    extern "C" {{
-        fn {symbol}(arg: *const *const f64, res: *const *mut f64, iw: *mut i64, w: *mut f64, mem: i32) -> i32;
-    }}
+    /// CasADi's instruction count (with `cse`), parameters folded in as constants.
+    pub const CASADI_FOLDED_INSTRUCTIONS: usize = {folded_instructions};
+{raw_fns}
     /// Every term at one state with the parameters `p`, computed by CasADi's generated C.
     #[inline]
     pub fn terms_with(p: &[f64; {k}], q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
-        let mut t = Terms::<N> {{
-            m11: Default::default(), m12: Default::default(), m22: 0.0, h1: Default::default(), h2: 0.0,
-            b: Default::default(), a: Default::default(), potential: 0.0, energy: 0.0,
-        }};
-        let mut arg = [std::ptr::null::<f64>(); {sz_arg}];
-        arg[0] = q1.as_ptr(); arg[1] = &q2; arg[2] = q1dot.as_ptr(); arg[3] = &q2dot; arg[4] = p.as_ptr();
-        let mut res = [std::ptr::null_mut::<f64>(); {sz_res}];
-        res[0] = t.m11.as_mut_ptr(); res[1] = t.m12.as_mut_ptr(); res[2] = &mut t.m22;
-        res[3] = t.h1.as_mut_ptr(); res[4] = &mut t.h2; res[5] = t.b.as_mut_ptr();
-        res[6] = t.a.as_mut_ptr(); res[7] = &mut t.potential; res[8] = &mut t.energy;
-        let mut iw = [0i64; {sz_iw}];
-        let mut w = [0f64; {sz_w}];
-        // SAFETY: the inputs and outputs are dense, column-major buffers of exactly the sizes
-        // of the function's inputs and outputs; the work arrays have the sizes CasADi reported.
-        let rc = unsafe {{ {symbol}(arg.as_ptr(), res.as_ptr(), iw.as_mut_ptr(), w.as_mut_ptr(), 0) }};
-        debug_assert_eq!(rc, 0);
-        t
+        raw_{symbol}(p, q1, q2, q1dot, q2dot)
     }}
-    /// Every term at one state with the default parameters.
+    /// Every term at one state with the default parameters (passed as an input).
     #[inline]
     pub fn terms(q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
-        terms_with(&DEFAULT_PARAMS, q1, q2, q1dot, q2dot)
+        raw_{symbol}(&DEFAULT_PARAMS, q1, q2, q1dot, q2dot)
+    }}
+    /// Every term at one state, from C in which CasADi folded the default parameters.
+    #[inline]
+    pub fn terms_folded(q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
+        raw_{folded_symbol}(&DEFAULT_PARAMS, q1, q2, q1dot, q2dot)
+    }}
+    fn check(q1: &[f64], q1dot: &[f64]) -> Result<(Vector<N>, Vector<N>), crate::RaceError> {{
+        if q1.len() != N {{ return Err(crate::RaceError::Size {{ what: "q1", expected: N, got: q1.len() }}); }}
+        if q1dot.len() != N {{ return Err(crate::RaceError::Size {{ what: "q1dot", expected: N, got: q1dot.len() }}); }}
+        Ok((Vector::<N>::from_column_slice(q1), Vector::<N>::from_column_slice(q1dot)))
     }}
     pub(crate) fn terms_dyn(p: &[f64], q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Result<crate::FlatTerms, crate::RaceError> {{
         let p: &[f64; {k}] = p.try_into().map_err(|_| crate::RaceError::Size {{ what: "p", expected: {k}, got: p.len() }})?;
-        if q1.len() != N {{ return Err(crate::RaceError::Size {{ what: "q1", expected: N, got: q1.len() }}); }}
-        if q1dot.len() != N {{ return Err(crate::RaceError::Size {{ what: "q1dot", expected: N, got: q1dot.len() }}); }}
-        let t = terms_with(p, &Vector::<N>::from_column_slice(q1), q2, &Vector::<N>::from_column_slice(q1dot), q2dot);
-        Ok(crate::FlatTerms::from_terms(&t))
+        let (q1, q1dot) = check(q1, q1dot)?;
+        Ok(crate::FlatTerms::from_terms(&terms_with(p, &q1, q2, &q1dot, q2dot)))
+    }}
+    pub(crate) fn terms_folded_dyn(q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Result<crate::FlatTerms, crate::RaceError> {{
+        let (q1, q1dot) = check(q1, q1dot)?;
+        Ok(crate::FlatTerms::from_terms(&terms_folded(&q1, q2, &q1dot, q2dot)))
     }}
 }}"#,
                 names = names.join(", "),
@@ -150,7 +153,9 @@ pub mod {module} {{
             writeln!(list, "        $m!({module}, {ty}, {n}, {stem:?});").unwrap();
             writeln!(
                 table,
-                "    RaceSystem {{ file: {stem:?}, type_name: {ty:?}, n: {n}, default_params: &{module}::DEFAULT_PARAMS, casadi_instructions: {instructions}, terms: {module}::terms_dyn }},"
+                "    RaceSystem {{ file: {stem:?}, type_name: {ty:?}, n: {n}, default_params: &{module}::DEFAULT_PARAMS, \
+                 casadi_instructions: {instructions}, casadi_folded_instructions: {folded_instructions}, \
+                 terms: {module}::terms_dyn, terms_folded: {module}::terms_folded_dyn }},"
             )
             .unwrap();
         }
@@ -171,6 +176,40 @@ pub static SYSTEMS: &[RaceSystem] = &[
         .unwrap();
         write_if_changed(&out.join("systems.rs"), &rust);
         build.compile("casadi_race_generated");
+    }
+
+    /// A Rust function `raw_<symbol>` calling the generated C function `symbol`.
+    fn raw_call(symbol: &str, n: usize, k: usize, ws: WorkSizes) -> String {
+        let sz_arg = ws.arg.max(5);
+        let sz_res = ws.res.max(OUTPUT_NAMES.len());
+        let (sz_iw, sz_w) = (ws.iw, ws.w);
+        format!(
+            r#"
+    extern "C" {{
+        fn {symbol}(arg: *const *const f64, res: *const *mut f64, iw: *mut i64, w: *mut f64, mem: i32) -> i32;
+    }}
+    #[inline]
+    fn raw_{symbol}(p: &[f64; {k}], q1: &Vector<{n}>, q2: f64, q1dot: &Vector<{n}>, q2dot: f64) -> Terms<{n}> {{
+        let mut t = Terms::<{n}> {{
+            m11: Default::default(), m12: Default::default(), m22: 0.0, h1: Default::default(), h2: 0.0,
+            b: Default::default(), a: Default::default(), potential: 0.0, energy: 0.0,
+        }};
+        let mut arg = [std::ptr::null::<f64>(); {sz_arg}];
+        arg[0] = q1.as_ptr(); arg[1] = &q2; arg[2] = q1dot.as_ptr(); arg[3] = &q2dot; arg[4] = p.as_ptr();
+        let mut res = [std::ptr::null_mut::<f64>(); {sz_res}];
+        res[0] = t.m11.as_mut_ptr(); res[1] = t.m12.as_mut_ptr(); res[2] = &mut t.m22;
+        res[3] = t.h1.as_mut_ptr(); res[4] = &mut t.h2; res[5] = t.b.as_mut_ptr();
+        res[6] = t.a.as_mut_ptr(); res[7] = &mut t.potential; res[8] = &mut t.energy;
+        let mut iw = [0i64; {sz_iw}];
+        let mut w = [0f64; {sz_w}];
+        // SAFETY: inputs and outputs are dense column-major buffers of exactly the sizes of the
+        // function's inputs and outputs; the work arrays have the sizes CasADi reported.
+        let rc = unsafe {{ {symbol}(arg.as_ptr(), res.as_ptr(), iw.as_mut_ptr(), w.as_mut_ptr(), 0) }};
+        debug_assert_eq!(rc, 0);
+        t
+    }}
+"#
+        )
     }
 
     fn write_if_changed(path: &Path, text: &str) {

@@ -53,6 +53,7 @@ impl FlatTerms {
 }
 
 type DynTerms = fn(&[f64], &[f64], f64, &[f64], f64) -> Result<FlatTerms, RaceError>;
+type FoldedTerms = fn(&[f64], f64, &[f64], f64) -> Result<FlatTerms, RaceError>;
 
 /// One system's generated C, callable with slices.
 pub struct RaceSystem {
@@ -66,7 +67,10 @@ pub struct RaceSystem {
     pub default_params: &'static [f64],
     /// CasADi's instruction count (function built with `cse`).
     pub casadi_instructions: usize,
+    /// CasADi's instruction count with the default parameters folded in.
+    pub casadi_folded_instructions: usize,
     terms: DynTerms,
+    terms_folded: FoldedTerms,
 }
 
 impl RaceSystem {
@@ -91,6 +95,19 @@ impl RaceSystem {
         q2dot: f64,
     ) -> Result<FlatTerms, RaceError> {
         self.terms_with(self.default_params, q1, q2, q1dot, q2dot)
+    }
+}
+
+impl RaceSystem {
+    /// Every term at one state, from the C in which CasADi folded the default parameters.
+    pub fn terms_folded(
+        &self,
+        q1: &[f64],
+        q2: f64,
+        q1dot: &[f64],
+        q2dot: f64,
+    ) -> Result<FlatTerms, RaceError> {
+        (self.terms_folded)(q1, q2, q1dot, q2dot)
     }
 }
 
