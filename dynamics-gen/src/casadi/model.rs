@@ -8,6 +8,7 @@
 use super::{CasadiError, Function, Sx};
 use crate::desc::{Ast, BinOp, Description, Func, Inertia};
 use std::collections::HashMap;
+use std::time::{Duration, Instant};
 
 /// Names of the outputs, in order: `M11, M12, M22, h1, h2, B, A, F, E`.
 pub const OUTPUT_NAMES: [&str; 9] = [
@@ -66,6 +67,16 @@ pub struct CasadiModel {
     pub outputs: [Sx; 9],
     /// `name(q1, q2, q1dot, q2dot, p) -> outputs`, built with the `cse` option.
     pub function: Function,
+    /// Wall-clock time to build the expressions (with CasADi's jacobians), and to make the
+    /// `Function` (with `cse`) of them.
+    pub timings: CasadiTimings,
+}
+
+/// Where the time of [`CasadiModel::new`] went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CasadiTimings {
+    pub build: Duration,
+    pub function: Duration,
 }
 
 struct Lowering<'a> {
@@ -185,6 +196,7 @@ impl CasadiModel {
         fixed: Option<&[f64]>,
     ) -> Result<CasadiModel, CasadiError> {
         let n = desc.active.len();
+        let t0 = Instant::now();
         let q1 = Sx::sym("q1", n, 1)?;
         let q2 = Sx::sym(&desc.passive.value, 1, 1)?;
         let q1dot = Sx::sym("q1dot", n, 1)?;
@@ -287,13 +299,19 @@ impl CasadiModel {
         let [m11, m12, m22, h1, h2, b, a, f, energy] = outputs;
         let outputs = [m11?, m12?, m22?, h1?, h2?, b?, a?, f?, energy?];
         let inputs = [q1, q2, q1dot, q2dot, p];
+        let t1 = Instant::now();
         let function = Function::new(
             name,
             &inputs.iter().collect::<Vec<_>>(),
             &outputs.iter().collect::<Vec<_>>(),
             true,
         )?;
+        let timings = CasadiTimings {
+            build: t1 - t0,
+            function: t1.elapsed(),
+        };
         Ok(CasadiModel {
+            timings,
             n,
             params: desc
                 .params
