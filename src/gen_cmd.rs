@@ -1,5 +1,8 @@
 //! `generate` and `eval`: the two commands for people adding systems.
 
+use anyhow::{bail, Context};
+use dynamics_api::{System, Vector, Visitor};
+use serde_json::{json, Value};
 use std::path::Path;
 
 /// Arguments of `eval`.
@@ -21,10 +24,89 @@ pub struct EvalArgs {
     pub q2dot: f64,
 }
 
-pub fn generate(_file: &Path) -> anyhow::Result<()> {
-    anyhow::bail!("generate: not wired yet")
+/// Prints the generated Rust for a description, preceded by the operation counts.
+pub fn generate(file: &Path) -> anyhow::Result<()> {
+    let g = dynamics_gen::generate_file(file)?;
+    println!("// {} ({}): operation counts per call", g.model.type_name, g.model.cli_name);
+    println!("// {:<10} {:>14} {:>12}", "function", "before CSE", "after CSE");
+    for f in &g.stats.functions {
+        println!("// {:<10} {:>14.0} {:>12}", f.name, f.ops_before, f.ops_after);
+    }
+    println!(
+        "// {} parameter-only subexpressions computed once per parameter set; {} graph nodes",
+        g.stats.precomputed, g.stats.nodes
+    );
+    println!(
+        "// generation: parse {:?}, derive {:?}, emit {:?}",
+        g.timings.parse, g.timings.derive, g.timings.emit
+    );
+    print!("{}", g.code);
+    Ok(())
 }
 
-pub fn eval(_args: &EvalArgs) -> anyhow::Result<()> {
-    anyhow::bail!("eval: not wired yet")
+fn matrix_rows<'a>(rows: impl Iterator<Item = Vec<f64>> + 'a) -> Value {
+    Value::Array(rows.map(|r| json!(r)).collect())
+}
+
+struct EvalVisitor<'a>(&'a EvalArgs);
+
+impl Visitor for EvalVisitor<'_> {
+    type Output = anyhow::Result<Value>;
+
+    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(self, system: &S) -> Self::Output {
+        let a = self.0;
+        if a.q1.len() != N || a.q1dot.len() != N {
+            bail!(
+                "{} has {N} active coordinate(s) ({}): --q1 and --q1dot need {N} comma-separated values each",
+                system.info().name,
+                system.info().active.join(", ")
+            );
+        }
+        let t = system.terms(&Vector::<N>::from_column_slice(&a.q1), a.q2, &Vector::<N>::from_column_slice(&a.q1dot), a.q2dot);
+        let rows = |m: &dynamics_api::Matrix<N>| matrix_rows((0..N).map(|i| m.row(i).iter().copied().collect()));
+        Ok(json!({
+            "M11": rows(&t.m11),
+            "M12": t.m12.iter().collect::<Vec<_>>(),
+            "M22": t.m22,
+            "h1": t.h1.iter().collect::<Vec<_>>(),
+            "h2": t.h2,
+            "B": rows(&t.b),
+            "A": t.a.iter().collect::<Vec<_>>(),
+            "F": t.potential,
+            "E": t.energy,
+        }))
+    }
+}
+
+/// Prints one JSON object with every term at the given state. A system name evaluates the
+/// generated code; a file evaluates its symbolic model directly, with no code generation.
+pub fn eval(args: &EvalArgs) -> anyhow::Result<()> {
+    for (name, v) in [("--q1", &args.q1), ("--q1dot", &args.q1dot)] {
+        if v.iter().any(|x| !x.is_finite()) {
+            bail!("{name} must be finite");
+        }
+    }
+    if !args.q2.is_finite() || !args.q2dot.is_finite() {
+        bail!("--q2 and --q2dot must be finite");
+    }
+    let value = if Path::new(&args.target).extension().is_some_and(|e| e == "toml") {
+        let path = Path::new(&args.target);
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let model = dynamics_gen::model::load(&args.target, &text)?;
+        let n = model.n_active();
+        let e = model.evaluate(&args.q1, args.q2, &args.q1dot, args.q2dot).with_context(|| {
+            format!("{} has {n} active coordinate(s): --q1 and --q1dot need {n} comma-separated values each", args.target)
+        })?;
+        json!({
+            "M11": e.m11, "M12": e.m12, "M22": e.m22, "h1": e.h1, "h2": e.h2,
+            "B": e.b, "A": e.a, "F": e.f, "E": e.e,
+        })
+    } else {
+        match systems::visit(&args.target, EvalVisitor(args)) {
+            Some(v) => v?,
+            None => bail!("unknown system `{}`; known: {}", args.target, systems::NAMES.join(", ")),
+        }
+    };
+    println!("{value}");
+    Ok(())
 }

@@ -104,15 +104,17 @@ impl Rng {
 const SAMPLES: usize = 64;
 
 struct Lowerer<'a> {
-    desc: &'a Description,
+    path: &'a str,
+    text: &'a str,
     graph: Graph,
     names: HashMap<String, Id>,
 }
 
 impl Lowerer<'_> {
     fn err(&self, kind: ErrorKind, span: Span, msg: impl Into<String>, hint: impl Into<String>) -> DescError {
-        DescError::new(kind, &self.desc.path, &self.desc.text, span, msg, hint)
+        DescError::new(kind, self.path, self.text, span, msg, hint)
     }
+
 
     fn lower(&mut self, ast: &Ast) -> Result<Id, DescError> {
         Ok(match ast {
@@ -184,7 +186,7 @@ impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        let mut lw = Lowerer { desc, graph: Graph::new(), names: HashMap::new() };
+        let mut lw = Lowerer { path: &desc.path, text: &desc.text, graph: Graph::new(), names: HashMap::new() };
         let mut params = Vec::new();
         for p in &desc.params {
             let (sym, id) = lw.graph.symbol(&p.name.value);
@@ -211,7 +213,7 @@ impl Model {
         let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
         let qd: Vec<Sym> = q1dot.iter().copied().chain([q2dot]).collect();
 
-        let (m, m_spans) = lower_mass_matrix(&mut lw, &q)?;
+        let (m, m_spans) = lower_mass_matrix(&mut lw, desc, &q)?;
         let f_raw = lw.lower(&desc.potential)?;
         let control = match &desc.control {
             Some(c) => Some(ControlDef {
@@ -323,6 +325,33 @@ impl Model {
         model.check_periodic(desc, &m_spans, f_raw)?;
         model.check_positive_definite(desc, &m_spans)?;
         Ok(model)
+    }
+
+    /// Parses `text` in the description language and lowers it into this model's graph,
+    /// resolving names against its coordinates, velocities (`<coordinate>_dot`) and parameters.
+    pub fn expr(&mut self, text: &str) -> Result<Id, DescError> {
+        let ast = desc::parse_expr("<expression>", text, 0, text)?;
+        let names: HashMap<String, Id> = (0..self.graph.n_symbols() as u32)
+            .map(|i| {
+                let s = Sym(i);
+                (self.graph.name(s).to_string(), self.graph.sym(s))
+            })
+            .collect();
+        let graph = std::mem::take(&mut self.graph);
+        let mut lw = Lowerer { path: "<expression>", text, graph, names };
+        let r = lw.lower(&ast);
+        self.graph = lw.graph;
+        r
+    }
+
+    /// `id` with every lumped parameter replaced by its definition, in normal form.
+    pub fn inline_lumped(&mut self, id: Id) -> Id {
+        let mut cur = id;
+        for l in self.lumped.iter().rev() {
+            let map = HashMap::from([(l.sym, l.def)]);
+            cur = self.graph.substitute(cur, &map);
+        }
+        self.graph.expand(cur)
     }
 
     /// Number of active coordinates.
@@ -460,10 +489,10 @@ pub fn cli_name(path: &str) -> String {
 }
 
 /// Builds the full, symmetric `M` in normal form, and the span of each entry's source.
-fn lower_mass_matrix(lw: &mut Lowerer, q: &[Sym]) -> Result<(Vec<Vec<Id>>, Vec<Vec<Span>>), DescError> {
+fn lower_mass_matrix(lw: &mut Lowerer, desc: &Description, q: &[Sym]) -> Result<(Vec<Vec<Id>>, Vec<Vec<Span>>), DescError> {
     let n = q.len();
     let na = n - 1;
-    match &lw.desc.inertia {
+    match &desc.inertia {
         Inertia::Blocks { m11, m11_full, m12, m22, span } => {
             let mut m = vec![vec![Id(0); n]; n];
             let mut spans = vec![vec![*span; n]; n];
@@ -578,5 +607,65 @@ fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
             ])
         }
         _ => None,
+    }
+}
+
+/// All terms of a model evaluated numerically at one state, by interpreting the DAG (no
+/// generated code involved). Matrices are row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluated {
+    pub m11: Vec<Vec<f64>>,
+    pub m12: Vec<f64>,
+    pub m22: f64,
+    pub h1: Vec<f64>,
+    pub h2: f64,
+    pub b: Vec<Vec<f64>>,
+    pub a: Vec<f64>,
+    pub f: f64,
+    pub e: f64,
+}
+
+impl Model {
+    /// Evaluates every term at `(q1, q2, q1dot, q2dot)` with the default parameters.
+    /// `B` and `A` come from their closed forms when there are any, otherwise from a
+    /// numeric inverse of the Schur complement. Returns `None` if the lengths are wrong.
+    pub fn evaluate(&self, q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Option<Evaluated> {
+        let na = self.n_active();
+        if q1.len() != na || q1dot.len() != na {
+            return None;
+        }
+        let mut v = self.default_values();
+        let q: Vec<f64> = q1.iter().copied().chain([q2]).collect();
+        let qd: Vec<f64> = q1dot.iter().copied().chain([q2dot]).collect();
+        self.set_state(&mut v, &q, &qd);
+        let g = &self.graph;
+        let m = self.eval_m(&v);
+        let h = g.eval_many(&self.h, &v);
+        let (b, a) = match &self.closed_form {
+            Some((b, a)) => {
+                let flat: Vec<Id> = b.iter().flatten().copied().collect();
+                let bv = g.eval_many(&flat, &v);
+                (bv.chunks(na).map(|r| r.to_vec()).collect(), g.eval_many(a, &v))
+            }
+            None => {
+                let flat: Vec<Id> = self.s.iter().flatten().copied().collect();
+                let s = DMatrix::from_row_slice(na, na, &g.eval_many(&flat, &v));
+                let r = nalgebra::DVector::from_vec(g.eval_many(&self.r, &v));
+                let b = s.try_inverse().unwrap_or_else(|| DMatrix::from_element(na, na, f64::NAN));
+                let a = &b * r;
+                ((0..na).map(|i| b.row(i).iter().copied().collect()).collect(), a.iter().copied().collect())
+            }
+        };
+        Some(Evaluated {
+            m11: (0..na).map(|i| (0..na).map(|j| m[(i, j)]).collect()).collect(),
+            m12: (0..na).map(|i| m[(i, na)]).collect(),
+            m22: m[(na, na)],
+            h1: h[..na].to_vec(),
+            h2: h[na],
+            b,
+            a,
+            f: g.eval(self.f, &v),
+            e: g.eval(self.e, &v),
+        })
     }
 }
