@@ -29,8 +29,8 @@ impl<const N: usize> FantoniLozano<N> {
     pub fn law(&self, terms: &Terms<N>, x: &State<N>) -> Option<Vector<N>> {
         let g = &self.level_set.gains;
         let kd = Matrix::<N>::from_diagonal(&g.kd);
-        let m = kd * terms.b
-            + Matrix::<N>::identity() * (g.ke * (terms.energy - self.level_set.e_des));
+        let m =
+            kd * terms.b + Matrix::<N>::identity() * (g.ke * (terms.energy - self.level_set.e_des));
         let rhs = -(g.kp.component_mul(&x.q1) + kd * terms.a + self.kdelta.component_mul(&x.q1dot));
         crate::linalg::solve(&m, &rhs)
     }

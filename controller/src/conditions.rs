@@ -193,7 +193,9 @@ pub fn condition_ii<const N: usize, S: System<N>>(
     seeds_per_axis: usize,
 ) -> ConditionII {
     let g = &ls.gains;
-    let fdev = (f_range.0 - ls.e_des).abs().max((f_range.1 - ls.e_des).abs());
+    let fdev = (f_range.0 - ls.e_des)
+        .abs()
+        .max((f_range.1 - ls.e_des).abs());
     let mut half = [0.0; N];
     for j in 0..N {
         half[j] = (1.05 * g.ke * fdev * grad_q1_max[j] / g.kp[j]).max(1e-3);
@@ -225,7 +227,9 @@ pub fn condition_ii<const N: usize, S: System<N>>(
                 xm[j] -= h;
                 jac.set_column(j, &((resid(&xp) - resid(&xm)) / (2.0 * h)));
             }
-            let Some(dx) = jac.lu().solve(&(-&r)) else { break };
+            let Some(dx) = jac.lu().solve(&(-&r)) else {
+                break;
+            };
             // Damped step: at most 0.5 rad per iteration.
             let n = dx.amax();
             let dx = if n > 0.5 { dx * (0.5 / n) } else { dx };
@@ -294,7 +298,11 @@ pub fn check<const N: usize, S: System<N>>(
     let ii = condition_ii(s, ls, (fmin, fmax), &gmax, seeds);
     let t0 = x0.terms(s);
     let v0 = ls.v(&t0, x0);
-    let v_spurious_min = ii.spurious.iter().map(|e| e.v).fold(f64::INFINITY, f64::min);
+    let v_spurious_min = ii
+        .spurious
+        .iter()
+        .map(|e| e.v)
+        .fold(f64::INFINITY, f64::min);
     Report {
         i,
         ii,
@@ -345,7 +353,11 @@ impl fmt::Display for Report {
             yes(i.bound_holds())
         )?;
         if let Some((m, t)) = self.trajectory {
-            writeln!(f, "  (i) along the trajectory: min eig = {m:.6} at t = {t:.4} s: {}", yes(m > 0.0))?;
+            writeln!(
+                f,
+                "  (i) along the trajectory: min eig = {m:.6} at t = {t:.4} s: {}",
+                yes(m > 0.0)
+            )?;
         }
         let ii = &self.ii;
         writeln!(
@@ -358,10 +370,22 @@ impl fmt::Display for Report {
             yes(ii.holds())
         )?;
         for e in &ii.spurious {
-            writeln!(f, "       q1* = {}, q2* = {:.6}, E* = {:.6}, V* = {:.6}", fmt_q(&e.q1), e.q2, e.energy, e.v)?;
+            writeln!(
+                f,
+                "       q1* = {}, q2* = {:.6}, E* = {:.6}, V* = {:.6}",
+                fmt_q(&e.q1),
+                e.q2,
+                e.energy,
+                e.v
+            )?;
         }
         for e in &ii.on_level_set {
-            writeln!(f, "       (level set) q1* = {}, q2* = {:.6}", fmt_q(&e.q1), e.q2)?;
+            writeln!(
+                f,
+                "       (level set) q1* = {}, q2* = {:.6}",
+                fmt_q(&e.q1),
+                e.q2
+            )?;
         }
         write!(
             f,

@@ -213,7 +213,10 @@ impl<const N: usize> Dopri5<N> {
             }
             let (t, y, k1) = (self.t, self.y, self.f);
             let k2 = f(t + C2 * h, &y.add_scaled(h * A21, &k1))?;
-            let k3 = f(t + C3 * h, &y.add_scaled(h * A31, &k1).add_scaled(h * A32, &k2))?;
+            let k3 = f(
+                t + C3 * h,
+                &y.add_scaled(h * A31, &k1).add_scaled(h * A32, &k2),
+            )?;
             let k4 = f(
                 t + C4 * h,
                 &y.add_scaled(h * A41, &k1)
@@ -268,7 +271,11 @@ impl<const N: usize> Dopri5<N> {
                 .scale(h);
             let err = err_norm(&e, &y, &y1, &o);
             if err <= 1.0 {
-                let fac = if err == 0.0 { 10.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 10.0) };
+                let fac = if err == 0.0 {
+                    10.0
+                } else {
+                    (0.9 * err.powf(-0.2)).clamp(0.2, 10.0)
+                };
                 let fac = if last_rejected { fac.min(1.0) } else { fac };
                 if !clipped || fac < 1.0 {
                     self.h = (h * fac).min(o.h_max);
@@ -333,7 +340,11 @@ mod tests {
             }
         }
         assert_eq!(s.t, 10.0);
-        assert!((s.y.q2 - 10f64.cos()).abs() < 1e-8, "{}", s.y.q2 - 10f64.cos());
+        assert!(
+            (s.y.q2 - 10f64.cos()).abs() < 1e-8,
+            "{}",
+            s.y.q2 - 10f64.cos()
+        );
         assert!(worst_dense < 1e-8, "dense error {worst_dense}");
         // The interpolant reproduces both ends exactly.
         assert!(s.accepted > 5);

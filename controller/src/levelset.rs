@@ -18,7 +18,10 @@ pub struct Gains<const N: usize> {
     pub ke: f64,
 }
 
-pub(crate) fn check_diag<const N: usize>(name: &'static str, v: &[f64]) -> Result<Vector<N>, Error> {
+pub(crate) fn check_diag<const N: usize>(
+    name: &'static str,
+    v: &[f64],
+) -> Result<Vector<N>, Error> {
     if v.len() != N {
         return Err(Error::GainSize {
             name,
@@ -118,7 +121,9 @@ impl<const N: usize> LevelSet<N> {
         let binv = b_inverse(terms);
         let w = x.q1dot.dot(&(binv * x.q1dot));
         let e_plus = terms.energy - 0.5 * w;
-        let m = binv * (0.25 * g.ke * w) + Matrix::from_diagonal(&g.kd) + binv * (g.ke * (e_plus - self.e_des));
+        let m = binv * (0.25 * g.ke * w)
+            + Matrix::from_diagonal(&g.kd)
+            + binv * (g.ke * (e_plus - self.e_des));
         -0.5 * x.q1dot.dot(&(m * x.q1dot))
     }
 

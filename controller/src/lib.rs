@@ -24,7 +24,6 @@ pub use sim::{simulate, Catch, Config, Event, EventKind, Mode, Run, Sample, Summ
 pub use state::{wrap_angle, State};
 pub use switch::{LinearLaw, SwitchRule};
 
-
 /// Everything that can go wrong in this crate, with where and why.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum Error {
@@ -56,7 +55,9 @@ pub enum Error {
     #[error("initial state has {got} components, expected {expected} = 2N + 2")]
     StateSize { expected: usize, got: usize },
     /// The state is outside the domain `D` (condition (22): `-3 pi/2 < q2 < pi/2`).
-    #[error("state {state} is outside the domain: q2 = {q2} must satisfy -3pi/2 < q2 < pi/2 (eq. 22)")]
+    #[error(
+        "state {state} is outside the domain: q2 = {q2} must satisfy -3pi/2 < q2 < pi/2 (eq. 22)"
+    )]
     OutsideDomain { state: String, q2: f64 },
     /// The dynamics terms are not finite (singular mass matrix) at a state.
     #[error("dynamics terms are not finite at t = {t}, state {state}")]

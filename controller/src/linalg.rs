@@ -60,7 +60,11 @@ mod tests {
         let x = Vector::<3>::new(1.0, -2.0, 0.5);
         let b = m * x;
         assert!((solve(&m, &b).unwrap() - x).norm() < 1e-14);
-        assert!(solve(&Matrix::<2>::new(1.0, 2.0, 2.0, 4.0), &Vector::<2>::new(1.0, 1.0)).is_none());
+        assert!(solve(
+            &Matrix::<2>::new(1.0, 2.0, 2.0, 4.0),
+            &Vector::<2>::new(1.0, 1.0)
+        )
+        .is_none());
     }
 
     #[test]

@@ -20,23 +20,36 @@ pub fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<DMatrix<f64>, Erro
     let at = a.transpose();
     let l = id.kronecker(&at) + at.kronecker(&id);
     let rhs = -DMatrix::from_column_slice(n * n, 1, c.as_slice());
-    let x = l
-        .lu()
-        .solve(&rhs)
-        .ok_or_else(|| Error::Linear("Lyapunov operator is singular (A has eigenvalues summing to 0)".into()))?;
+    let x = l.lu().solve(&rhs).ok_or_else(|| {
+        Error::Linear("Lyapunov operator is singular (A has eigenvalues summing to 0)".into())
+    })?;
     let x = DMatrix::from_column_slice(n, n, x.as_slice());
     Ok((&x + x.transpose()) * 0.5)
 }
 
 /// Residual `A'X + XA - XGX + Q` of a candidate solution.
-pub fn care_residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
+pub fn care_residual(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> DMatrix<f64> {
     a.transpose() * x + x * a - x * g * x + q
 }
 
 /// The stabilizing solution `X` of the CARE with `G = B R^-1 B'`.
-pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<DMatrix<f64>, Error> {
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, Error> {
     let n = a.nrows();
-    if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (b.ncols(), b.ncols()) {
+    if a.ncols() != n
+        || b.nrows() != n
+        || q.shape() != (n, n)
+        || r.shape() != (b.ncols(), b.ncols())
+    {
         return Err(Error::Linear("CARE: inconsistent matrix sizes".into()));
     }
     let rinv = inverse(r, "R")?;
@@ -49,7 +62,10 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     z.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let m = 2 * n;
     for _ in 0..100 {
-        let zi = inverse(&z, "Hamiltonian iterate (A has imaginary-axis modes that are not stabilizable?)")?;
+        let zi = inverse(
+            &z,
+            "Hamiltonian iterate (A has imaginary-axis modes that are not stabilizable?)",
+        )?;
         let det = z.clone().lu().determinant().abs();
         let c = if det.is_finite() && det > 0.0 {
             det.powf(-1.0 / m as f64)
@@ -79,10 +95,9 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-(&w11 + &id)));
     rhs.view_mut((n, 0), (n, n)).copy_from(&(-&w21));
     let ltl = lhs.transpose() * &lhs;
-    let x = ltl
-        .lu()
-        .solve(&(lhs.transpose() * rhs))
-        .ok_or_else(|| Error::Linear("CARE has no stabilizing solution (sign function is degenerate)".into()))?;
+    let x = ltl.lu().solve(&(lhs.transpose() * rhs)).ok_or_else(|| {
+        Error::Linear("CARE has no stabilizing solution (sign function is degenerate)".into())
+    })?;
     let mut x = (&x + x.transpose()) * 0.5;
     // Newton-Kleinman refinement: (A - GX)'X+ + X+(A - GX) + XGX + Q = 0.
     for _ in 0..3 {
@@ -96,7 +111,7 @@ pub fn care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f6
         }
     }
     let res = care_residual(a, &g, q, &x).norm() / (q.norm() + x.norm()).max(1.0);
-    if !(res < 1e-8) {
+    if res.is_nan() || res >= 1e-8 {
         return Err(Error::Linear(format!("CARE residual too large ({res:e})")));
     }
     Ok(x)

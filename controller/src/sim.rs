@@ -135,7 +135,7 @@ impl<const N: usize> Config<N> {
         if let Some(r) = self.rate {
             pos("controller rate", r)?;
         }
-        if !(self.hold >= 0.0) {
+        if self.hold.is_nan() || self.hold < 0.0 {
             return Err(Error::BadParameter {
                 name: "hold",
                 value: self.hold,
@@ -365,20 +365,39 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     }
 
     /// Motor torque and brake torque at `x` in the current mode (held input if sampled).
-    fn inputs(&self, t: f64, terms: &Terms<N>, x: &State<N>) -> Result<(Vector<N>, Vector<N>), Error> {
+    fn inputs(
+        &self,
+        t: f64,
+        terms: &Terms<N>,
+        x: &State<N>,
+    ) -> Result<(Vector<N>, Vector<N>), Error> {
         match self.mode {
             Mode::Braking => Ok((Vector::zeros(), self.cfg.brake.torque(terms, x))),
-            _ if self.held.is_some() => Ok((self.held.unwrap_or_else(Vector::zeros), Vector::zeros())),
+            _ if self.held.is_some() => {
+                Ok((self.held.unwrap_or_else(Vector::zeros), Vector::zeros()))
+            }
             Mode::Swing => {
-                let u = self.cfg.swing.input(terms, x).ok_or_else(|| Error::SingularLaw {
-                    t,
-                    state: x.to_string(),
-                })?;
+                let u = self
+                    .cfg
+                    .swing
+                    .input(terms, x)
+                    .ok_or_else(|| Error::SingularLaw {
+                        t,
+                        state: x.to_string(),
+                    })?;
                 Ok((saturate(u, self.cfg.torque_limit), Vector::zeros()))
             }
             Mode::Caught => {
-                let law = &self.cfg.catch.as_ref().expect("caught implies a catch law").law;
-                Ok((saturate(law.input(x), self.cfg.torque_limit), Vector::zeros()))
+                let law = &self
+                    .cfg
+                    .catch
+                    .as_ref()
+                    .expect("caught implies a catch law")
+                    .law;
+                Ok((
+                    saturate(law.input(x), self.cfg.torque_limit),
+                    Vector::zeros(),
+                ))
             }
         }
     }
@@ -388,14 +407,23 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         match self.mode {
             Mode::Braking => Ok(Vector::zeros()),
             Mode::Swing => {
-                let u = self.cfg.swing.input(terms, x).ok_or_else(|| Error::SingularLaw {
-                    t,
-                    state: x.to_string(),
-                })?;
+                let u = self
+                    .cfg
+                    .swing
+                    .input(terms, x)
+                    .ok_or_else(|| Error::SingularLaw {
+                        t,
+                        state: x.to_string(),
+                    })?;
                 Ok(saturate(u, self.cfg.torque_limit))
             }
             Mode::Caught => {
-                let law = &self.cfg.catch.as_ref().expect("caught implies a catch law").law;
+                let law = &self
+                    .cfg
+                    .catch
+                    .as_ref()
+                    .expect("caught implies a catch law")
+                    .law;
                 Ok(saturate(law.input(x), self.cfg.torque_limit))
             }
         }
@@ -404,7 +432,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     fn rhs(&self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
         let terms = x.terms(self.sys);
         if !terms.is_finite() {
-            return Ok(State::new(Vector::repeat(f64::NAN), f64::NAN, Vector::zeros(), 0.0));
+            return Ok(State::new(
+                Vector::repeat(f64::NAN),
+                f64::NAN,
+                Vector::zeros(),
+                0.0,
+            ));
         }
         let (u, b) = self.inputs(t, &terms, x)?;
         let (q1dd, q2dd) = terms.accelerations(&(u + b));
@@ -482,13 +515,22 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                     self.brake_value(&terms, x, &u)
                 } else {
                     let v = self.ls().v(&terms, x);
-                    self.cfg.catch.as_ref().map_or(-1.0, |c| c.rule.margin(v, x))
+                    self.cfg
+                        .catch
+                        .as_ref()
+                        .map_or(-1.0, |c| c.rule.margin(v, x))
                 }
             }
         })
     }
 
-    fn log(&mut self, t: f64, kind: EventKind, before: State<N>, after: State<N>) -> Result<(), Error> {
+    fn log(
+        &mut self,
+        t: f64,
+        kind: EventKind,
+        before: State<N>,
+        after: State<N>,
+    ) -> Result<(), Error> {
         let tb = before.terms(self.sys);
         let ta = after.terms(self.sys);
         let ls = *self.ls();
@@ -664,7 +706,8 @@ pub fn simulate<const N: usize, S: System<N>>(
         .catch
         .as_ref()
         .is_some_and(|c| c.rule.holds(sim.ls().v(&terms0, x0), x0));
-    if !starts_caught && !(Q2_LOW < x0.q2 && x0.q2 < Q2_HIGH) {
+    let inside = Q2_LOW < x0.q2 && x0.q2 < Q2_HIGH;
+    if !(starts_caught || inside) {
         return Err(Error::OutsideDomain {
             state: x0.to_string(),
             q2: x0.q2,
@@ -684,7 +727,9 @@ pub fn simulate<const N: usize, S: System<N>>(
     }
     let simultaneous = |t: f64| 1e-12 * t.abs().max(1.0);
     while t < t_end {
-        if sim.run.samples.last().map(|s| s.t) != Some(t) || sim.run.samples.last().map(|s| s.x) != Some(x) {
+        if sim.run.samples.last().map(|s| s.t) != Some(t)
+            || sim.run.samples.last().map(|s| s.x) != Some(x)
+        {
             sim.push_sample(t, &x)?;
         }
         let active = sim.active();
@@ -742,7 +787,8 @@ pub fn simulate<const N: usize, S: System<N>>(
                     armed[i] = true;
                 }
                 if ta < step.t1 {
-                    if let Some(te) = first_crossing(&mut g, ta, ga, step.t1, cfg.samples_per_step) {
+                    if let Some(te) = first_crossing(&mut g, ta, ga, step.t1, cfg.samples_per_step)
+                    {
                         hits.push((te, f));
                     }
                 }
@@ -800,4 +846,117 @@ pub fn simulate<const N: usize, S: System<N>>(
         sim.push_sample(t, &x)?;
     }
     Ok(sim.run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::levelset::Gains;
+    use dynamics_api::{Defaults, Linearization, Matrix, SystemInfo};
+
+    /// Constant `M = [[1, c], [c, 1]]`, no forces.
+    struct Coupled(f64);
+
+    static INFO: SystemInfo = SystemInfo {
+        name: "coupled",
+        type_name: "Coupled",
+        doc: "",
+        source: "",
+        active: &["a"],
+        passive: "p",
+        params: &[],
+    };
+
+    impl System<1> for Coupled {
+        fn info(&self) -> &'static SystemInfo {
+            &INFO
+        }
+        fn terms(&self, _q1: &Vector<1>, _q2: f64, q1dot: &Vector<1>, q2dot: f64) -> Terms<1> {
+            let c = self.0;
+            let schur = 1.0 - c * c;
+            let e = 0.5 * (q1dot[0] * q1dot[0] + 2.0 * c * q1dot[0] * q2dot + q2dot * q2dot);
+            Terms {
+                m11: Matrix::<1>::new(1.0),
+                m12: Vector::<1>::new(c),
+                m22: 1.0,
+                h1: Vector::<1>::zeros(),
+                h2: 0.0,
+                b: Matrix::<1>::new(1.0 / schur),
+                a: Vector::<1>::zeros(),
+                potential: 0.0,
+                energy: e,
+            }
+        }
+        fn potential(&self, _q1: &Vector<1>, _q2: f64) -> f64 {
+            0.0
+        }
+        fn defaults(&self) -> Option<Defaults<1>> {
+            None
+        }
+        fn linearize(
+            &self,
+            _: &Vector<1>,
+            _: f64,
+            _: &Vector<1>,
+            _: f64,
+            _: &Vector<1>,
+        ) -> Linearization<1> {
+            unimplemented!("not needed here")
+        }
+    }
+
+    fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
+        let mut s = Sim {
+            sys,
+            cfg,
+            mode: Mode::Swing,
+            held: None,
+            run: Run {
+                samples: vec![],
+                events: vec![],
+                t_level_set: None,
+                t_switch: None,
+                rhs_evals: 0,
+                steps: 0,
+            },
+            jumps: VecDeque::new(),
+        };
+        let x = State::new(Vector::<1>::new(0.0), Q2_HIGH, Vector::<1>::new(1.0), 0.3);
+        let after = s.apply(2.0, x, &[Fn::ResetDown, Fn::Brake]).unwrap();
+        let mut ev = s.run.events.clone();
+        ev.push(Event {
+            t: f64::NAN,
+            kind: EventKind::Switch,
+            before: after,
+            after,
+            e_before: 0.0,
+            e_after: 0.0,
+            v_before: 0.0,
+            v_after: 0.0,
+        });
+        ev
+    }
+
+    #[test]
+    fn braking_and_reset_at_the_same_instant() {
+        let ls = LevelSet::new(Gains::new(&[1.0], &[1.0], &[1.0], 1.0).unwrap(), 1.0).unwrap();
+        let cfg = Config::new(SwingLaw::LevelSet(ls), 1.0);
+        // c = 0.5: after braking q2dot = 0.3 + 0.5 = 0.8 > 0, so the reset follows.
+        let ev = sim(&Coupled(0.5), &cfg);
+        let kinds: Vec<EventKind> = ev.iter().map(|e| e.kind).collect();
+        assert_eq!(
+            kinds,
+            [EventKind::Braking, EventKind::ResetDown, EventKind::Switch]
+        );
+        let end = ev[2].after;
+        assert_eq!(end.q1dot[0], 0.0);
+        assert!((end.q2dot - 0.8).abs() < 1e-15);
+        assert!((end.q2 - (Q2_HIGH - 2.0 * PI)).abs() < 1e-15);
+        assert!(ev[0].e_after < ev[0].e_before);
+        // c = -0.5: braking turns q2dot to 0.3 - 0.5 < 0 (inward), so no reset.
+        let ev = sim(&Coupled(-0.5), &cfg);
+        let kinds: Vec<EventKind> = ev.iter().map(|e| e.kind).collect();
+        assert_eq!(kinds, [EventKind::Braking, EventKind::Switch]);
+        assert!((ev[1].after.q2 - Q2_HIGH).abs() < 1e-15 && ev[1].after.q2dot < 0.0);
+    }
 }

@@ -27,7 +27,12 @@ pub struct State<const N: usize> {
 impl<const N: usize> State<N> {
     /// The state from its parts.
     pub fn new(q1: Vector<N>, q2: f64, q1dot: Vector<N>, q2dot: f64) -> Self {
-        Self { q1, q2, q1dot, q2dot }
+        Self {
+            q1,
+            q2,
+            q1dot,
+            q2dot,
+        }
     }
 
     /// All zeros.

@@ -157,7 +157,11 @@ impl<const N: usize> LinearLaw<N> {
 }
 
 /// `V` at a state.
-pub fn v_at<const N: usize, S: System<N>>(system: &S, ls: &LevelSet<N>, x: &State<N>) -> (Terms<N>, f64) {
+pub fn v_at<const N: usize, S: System<N>>(
+    system: &S,
+    ls: &LevelSet<N>,
+    x: &State<N>,
+) -> (Terms<N>, f64) {
     let t = x.terms(system);
     let v = ls.v(&t, x);
     (t, v)

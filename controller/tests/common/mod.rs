@@ -54,7 +54,9 @@ impl<const N: usize, M: Model<N>> System<N> for Fixture<M> {
         let m22 = m[(N, N)];
         let schur = m11 - m12 * m12.transpose() / m22;
         let sd = DMatrix::from_fn(N, N, |i, j| schur[(i, j)]);
-        let bd = sd.try_inverse().unwrap_or_else(|| DMatrix::from_element(N, N, f64::NAN));
+        let bd = sd
+            .try_inverse()
+            .unwrap_or_else(|| DMatrix::from_element(N, N, f64::NAN));
         let b = Matrix::<N>::from_fn(|i, j| bd[(i, j)]);
         let h1 = Vector::<N>::from_fn(|i, _| h[i]);
         let h2 = h[N];
@@ -62,7 +64,17 @@ impl<const N: usize, M: Model<N>> System<N> for Fixture<M> {
         let qdv = nalgebra::DVector::from_vec(qd.clone());
         let potential = self.0.pot(&q);
         let energy = 0.5 * qdv.dot(&(&m * &qdv)) + potential;
-        Terms { m11, m12, m22, h1, h2, b, a, potential, energy }
+        Terms {
+            m11,
+            m12,
+            m22,
+            h1,
+            h2,
+            b,
+            a,
+            potential,
+            energy,
+        }
     }
 
     fn potential(&self, q1: &Vector<N>, q2: f64) -> f64 {
@@ -73,7 +85,14 @@ impl<const N: usize, M: Model<N>> System<N> for Fixture<M> {
         Some(self.0.defaults())
     }
 
-    fn linearize(&self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64, u: &Vector<N>) -> Linearization<N> {
+    fn linearize(
+        &self,
+        q1: &Vector<N>,
+        q2: f64,
+        q1dot: &Vector<N>,
+        q2dot: f64,
+        u: &Vector<N>,
+    ) -> Linearization<N> {
         let acc = |q1: &Vector<N>, q2: f64, q1d: &Vector<N>, q2d: f64, u: &Vector<N>| {
             self.terms(q1, q2, q1d, q2d).accelerations(u)
         };
@@ -206,9 +225,18 @@ impl Model<2> for Tiptoe {
         let [a1, a2, a3, a4, a5, a6] = self.a;
         let (c2, c3, c23) = (q[0].cos(), q[1].cos(), (q[0] + q[1]).cos());
         let m11 = [a2 + a3 + 2.0 * a5 * c3, a3 + a5 * c3, a3];
-        let m12 = [a2 + a3 + a4 * c2 + 2.0 * a5 * c3 + a6 * c23, a3 + a5 * c3 + a6 * c23];
+        let m12 = [
+            a2 + a3 + a4 * c2 + 2.0 * a5 * c3 + a6 * c23,
+            a3 + a5 * c3 + a6 * c23,
+        ];
         let m22 = a1 + a2 + a3 + 2.0 * a4 * c2 + 2.0 * a5 * c3 + 2.0 * a6 * c23;
-        DMatrix::from_row_slice(3, 3, &[m11[0], m11[1], m12[0], m11[1], m11[2], m12[1], m12[0], m12[1], m22])
+        DMatrix::from_row_slice(
+            3,
+            3,
+            &[
+                m11[0], m11[1], m12[0], m11[1], m11[2], m12[1], m12[0], m12[1], m22,
+            ],
+        )
     }
     fn dmass(&self, q: &[f64], k: usize) -> DMatrix<f64> {
         let [_, _, _, a4, a5, a6] = self.a;
@@ -217,13 +245,23 @@ impl Model<2> for Tiptoe {
             0 => {
                 let m12 = [-a4 * s2 - a6 * s23, -a6 * s23];
                 let m22 = -2.0 * a4 * s2 - 2.0 * a6 * s23;
-                DMatrix::from_row_slice(3, 3, &[0.0, 0.0, m12[0], 0.0, 0.0, m12[1], m12[0], m12[1], m22])
+                DMatrix::from_row_slice(
+                    3,
+                    3,
+                    &[0.0, 0.0, m12[0], 0.0, 0.0, m12[1], m12[0], m12[1], m22],
+                )
             }
             1 => {
                 let m11 = [-2.0 * a5 * s3, -a5 * s3, 0.0];
                 let m12 = [-2.0 * a5 * s3 - a6 * s23, -a5 * s3 - a6 * s23];
                 let m22 = -2.0 * a5 * s3 - 2.0 * a6 * s23;
-                DMatrix::from_row_slice(3, 3, &[m11[0], m11[1], m12[0], m11[1], m11[2], m12[1], m12[0], m12[1], m22])
+                DMatrix::from_row_slice(
+                    3,
+                    3,
+                    &[
+                        m11[0], m11[1], m12[0], m11[1], m11[2], m12[1], m12[0], m12[1], m22,
+                    ],
+                )
             }
             _ => DMatrix::zeros(3, 3),
         }
@@ -236,7 +274,11 @@ impl Model<2> for Tiptoe {
         let [b1, b2, b3] = self.b;
         let c12 = (q[2] + q[0]).cos();
         let c123 = (q[2] + q[0] + q[1]).cos();
-        vec![b2 * c12 + b3 * c123, b3 * c123, b1 * q[2].cos() + b2 * c12 + b3 * c123]
+        vec![
+            b2 * c12 + b3 * c123,
+            b3 * c123,
+            b1 * q[2].cos() + b2 * c12 + b3 * c123,
+        ]
     }
     fn defaults(&self) -> Defaults<2> {
         Defaults {
@@ -261,7 +303,104 @@ impl Model<2> for Tiptoe {
 pub fn tiptoebot() -> Fixture<Tiptoe> {
     let (m, l, g) = (0.1, 0.6, 9.8);
     Fixture(Tiptoe {
-        a: [3.0 * m * l * l, 2.0 * m * l * l, m * l * l, 2.0 * m * l * l, m * l * l, m * l * l],
+        a: [
+            3.0 * m * l * l,
+            2.0 * m * l * l,
+            m * l * l,
+            2.0 * m * l * l,
+            m * l * l,
+            m * l * l,
+        ],
         b: [3.0 * m * l * g, 2.0 * m * l * g, m * l * g],
     })
+}
+
+/// A free rotor coupled to an active wheel: constant `M = [[1, c], [c, 1]]`, no potential.
+/// `q2` moves at constant speed when `q1dot` is constant, so event times are known exactly.
+#[derive(Clone, Copy, Debug)]
+pub struct Rotor {
+    pub c: f64,
+}
+
+static ROTOR_INFO: SystemInfo = SystemInfo {
+    name: "rotor-fixture",
+    type_name: "Rotor",
+    doc: "free coupled rotor (test fixture)",
+    source: "test",
+    active: &["w"],
+    passive: "r",
+    params: &[] as &[ParamInfo],
+};
+
+impl Model<1> for Rotor {
+    fn mass(&self, _q: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(2, 2, &[1.0, self.c, self.c, 1.0])
+    }
+    fn dmass(&self, _q: &[f64], _k: usize) -> DMatrix<f64> {
+        DMatrix::zeros(2, 2)
+    }
+    fn pot(&self, _q: &[f64]) -> f64 {
+        0.0
+    }
+    fn grad(&self, _q: &[f64]) -> Vec<f64> {
+        vec![0.0, 0.0]
+    }
+    fn defaults(&self) -> Defaults<1> {
+        Defaults {
+            energy_target: 1.0,
+            upright_q1: Vector::<1>::zeros(),
+            upright_q2: PI / 2.0,
+            q1: Vector::<1>::zeros(),
+            q2: 0.0,
+            q1dot: Vector::<1>::zeros(),
+            q2dot: 1.0,
+            kp: Vector::<1>::new(1.0),
+            kd: Vector::<1>::new(1.0),
+            kc: Vector::<1>::new(1.0),
+            ke: 1.0,
+        }
+    }
+    fn info(&self) -> &'static SystemInfo {
+        &ROTOR_INFO
+    }
+}
+
+/// A rotor whose model is undefined (NaN mass matrix) for `q2 >= 0.5`.
+#[derive(Clone, Copy, Debug)]
+pub struct Singular;
+
+impl Model<1> for Singular {
+    fn mass(&self, q: &[f64]) -> DMatrix<f64> {
+        let m22 = if q[1] < 0.5 { 1.0 } else { f64::NAN };
+        DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, m22])
+    }
+    fn dmass(&self, _q: &[f64], _k: usize) -> DMatrix<f64> {
+        DMatrix::zeros(2, 2)
+    }
+    fn pot(&self, _q: &[f64]) -> f64 {
+        0.0
+    }
+    fn grad(&self, _q: &[f64]) -> Vec<f64> {
+        vec![0.0, 0.0]
+    }
+    fn defaults(&self) -> Defaults<1> {
+        Rotor { c: 0.0 }.defaults()
+    }
+    fn info(&self) -> &'static SystemInfo {
+        &ROTOR_INFO
+    }
+}
+
+pub fn level_set<const N: usize, S: System<N>>(s: &S) -> controller::LevelSet<N> {
+    let d = s.defaults().unwrap();
+    controller::LevelSet::new(
+        controller::Gains::from_defaults(&d).unwrap(),
+        d.energy_target,
+    )
+    .unwrap()
+}
+
+pub fn x0<const N: usize, S: System<N>>(s: &S) -> controller::State<N> {
+    let d = s.defaults().unwrap();
+    controller::State::new(d.q1, d.q2, d.q1dot, d.q2dot)
 }

@@ -1,0 +1,162 @@
+//! Event handling of the hybrid simulator: step boundaries, resets, the re-trigger guard,
+//! the Zeno guard.
+
+mod common;
+use common::{Fixture, Rotor};
+use controller::*;
+use dynamics_api::Vector;
+use std::f64::consts::PI;
+
+fn rotor_run(x0: State<1>, cfg_edit: impl Fn(&mut Config<1>)) -> Result<Run<1>, Error> {
+    let s = Fixture(Rotor { c: 0.0 });
+    let ls = common::level_set(&s);
+    // Fantoni-Lozano with q1 at rest: u = 0 exactly, so q2 moves at constant speed.
+    let fl = FantoniLozano::new(ls, &[1.0]).unwrap();
+    let mut cfg = Config::new(SwingLaw::FantoniLozano(fl), 1.5);
+    cfg_edit(&mut cfg);
+    simulate(&s, &x0, &cfg, None)
+}
+
+#[test]
+fn reset_exactly_at_a_step_boundary_fires_once() {
+    // q2 = 0.5 + w t with w = pi/2 - 0.5 reaches pi/2 at t = 1, a sample instant at 10 Hz,
+    // so the crossing falls on the end of a step.
+    let w = PI / 2.0 - 0.5;
+    let x0 = State::new(Vector::zeros(), 0.5, Vector::zeros(), w);
+    let run = rotor_run(x0, |c| c.rate = Some(10.0)).unwrap();
+    let resets: Vec<_> = run
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::ResetDown)
+        .collect();
+    assert_eq!(resets.len(), 1, "{:?}", run.events);
+    assert!((resets[0].t - 1.0).abs() < 1e-12, "t = {}", resets[0].t);
+    assert!((resets[0].after.q2 - (resets[0].before.q2 - 2.0 * PI)).abs() < 1e-15);
+    assert!(
+        run.samples.iter().any(|s| s.t == 1.0),
+        "t = 1 is a step boundary"
+    );
+    // After the reset the state stays in [-3pi/2, pi/2].
+    let last = run.samples.last().unwrap();
+    assert!((last.x.q2 - (0.5 + w * 1.5 - 2.0 * PI)).abs() < 1e-9);
+}
+
+#[test]
+fn resets_in_both_directions_keep_q2_in_the_interval() {
+    for (q2dot, kind) in [(3.0, EventKind::ResetDown), (-3.0, EventKind::ResetUp)] {
+        let x0 = State::new(Vector::zeros(), -1.0, Vector::zeros(), q2dot);
+        let run = rotor_run(x0, |c| c.t_end = 10.0).unwrap();
+        let n = run.events.iter().filter(|e| e.kind == kind).count();
+        // 30 rad of travel is 4 or 5 full turns.
+        assert!((4..=5).contains(&n), "{n} resets");
+        assert!(run
+            .samples
+            .iter()
+            .all(|s| s.x.q2 >= -1.5 * PI - 1e-9 && s.x.q2 <= 0.5 * PI + 1e-9));
+    }
+}
+
+#[test]
+fn two_crossings_within_one_step_are_both_found() {
+    // With a single huge step allowed, the rotor crosses pi/2 then -3pi/2 + 2pi... here:
+    // q2 goes up through pi/2 (reset to -3pi/2) and keeps going; a second reset needs a
+    // further 2 pi. With w = 7 rad/s over 1.5 s (10.5 rad) there are two resets, and with
+    // h_max = 10 s the integrator could step over both: the events must still be found.
+    let x0 = State::new(Vector::zeros(), 0.0, Vector::zeros(), 7.0);
+    let run = rotor_run(x0, |c| {
+        c.solver.h_max = 10.0;
+        c.samples_per_step = 8;
+    })
+    .unwrap();
+    let t: Vec<f64> = run
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::ResetDown)
+        .map(|e| e.t)
+        .collect();
+    assert_eq!(t.len(), 2, "{t:?}");
+    assert!((t[0] - (PI / 2.0) / 7.0).abs() < 1e-12);
+    assert!((t[1] - (PI / 2.0 + 2.0 * PI) / 7.0).abs() < 1e-12);
+}
+
+#[test]
+fn braking_does_not_retrigger_right_after_itself() {
+    // Rotary fixture: after every ideal braking q1dot = 0 makes the braking function exactly
+    // zero; a second braking at the same instant would be a re-trigger.
+    let s = common::rotary();
+    let ls = common::level_set(&s);
+    let cfg = Config::new(SwingLaw::LevelSet(ls), 20.0);
+    let run = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+    let b: Vec<f64> = run
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Braking)
+        .map(|e| e.t)
+        .collect();
+    assert!(b.len() > 3);
+    for w in b.windows(2) {
+        assert!(w[1] - w[0] > 1e-6, "brakings at {} and {}", w[0], w[1]);
+    }
+}
+
+#[test]
+fn zeno_guard_stops_with_time_and_state() {
+    // The rotary swing-up brakes about every half swing; a cap of 3 jumps per 10 s is
+    // exceeded, and the error names the time and the state.
+    let s = common::rotary();
+    let ls = common::level_set(&s);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 20.0);
+    cfg.zeno_max_jumps = 3;
+    cfg.zeno_window = 10.0;
+    match simulate(&s, &common::x0(&s), &cfg, None) {
+        Err(e @ Error::Zeno { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("t = ") && msg.contains("state ["), "{msg}");
+        }
+        other => panic!("expected a Zeno error, got {other:?}"),
+    }
+}
+
+#[test]
+fn sampled_data_and_saturation_are_respected() {
+    let s = common::rotary();
+    let ls = common::level_set(&s);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 10.0);
+    cfg.rate = Some(1000.0);
+    cfg.torque_limit = Some(0.2);
+    let run = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+    assert!(run.samples.iter().all(|s| s.u.amax() <= 0.2 + 1e-15));
+    // Zero-order hold: the input recorded at t_k (the left limit) is the law evaluated at
+    // the state of t_(k-1), saturated.
+    let inst: Vec<&Sample<1>> = run
+        .samples
+        .iter()
+        .filter(|s| s.t > 5.0 && s.t < 6.0 && s.mode == Mode::Swing)
+        .collect();
+    let mut checked = 0;
+    for p in inst.windows(2) {
+        let gap = (p[1].t - p[0].t) * 1000.0;
+        let at_instant = ((p[0].t * 1000.0) - (p[0].t * 1000.0).round()).abs() < 1e-6;
+        if at_instant
+            && (gap - 1.0).abs() < 1e-6
+            && run.events.iter().all(|e| (e.t - p[0].t).abs() > 1e-9)
+        {
+            let t = p[0].x.terms(&s);
+            let u = ls.law(&t, &p[0].x).unwrap().map(|v| v.clamp(-0.2, 0.2));
+            assert!(
+                (u - p[1].u).amax() < 1e-12,
+                "t = {}: {} vs {}",
+                p[1].t,
+                u,
+                p[1].u
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked}");
+    // Brakings happen at sample instants only.
+    for e in run.events.iter().filter(|e| e.kind == EventKind::Braking) {
+        let k = e.t * 1000.0;
+        assert!((k - k.round()).abs() < 1e-6, "braking at {}", e.t);
+    }
+}
