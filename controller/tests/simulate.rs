@@ -32,10 +32,17 @@ fn check_run<const N: usize, S: System<N>>(s: &S, run: &Run<N>, ls: &LevelSet<N>
         // 1e-9 relative, plus the float resolution of E itself (dE is a difference of two Es).
         let tol = 1e-9 * want.abs() + 4.0 * f64::EPSILON * e.e_before.abs().max(1.0);
         assert!((de - want).abs() <= tol, "dE {de} vs Lemma 1 {want}");
-        assert!(e.v_after < e.v_before, "braking must lower V (Lemma 2)");
         let dv = ls.lemma2_dv(&t, &e.before);
-        let tol = 1e-9 * dv.abs() + 4.0 * f64::EPSILON * e.v_before.abs().max(1.0);
-        assert!(((e.v_after - e.v_before) - dv).abs() <= tol);
+        // Float resolution of V, inherited from that of E.
+        let res = 8.0
+            * f64::EPSILON
+            * (e.v_before
+                + ls.gains.ke * (e.e_before - ls.e_des).abs() * e.e_before.abs().max(1.0));
+        assert!(
+            dv < 0.0 && e.v_after <= e.v_before + res,
+            "braking must lower V (Lemma 2)"
+        );
+        assert!(((e.v_after - e.v_before) - dv).abs() <= 1e-9 * dv.abs() + res);
     }
 }
 

@@ -1,0 +1,137 @@
+//! The rotary pendulum of Sect. 6 on the generated system: initial state (47), gains (48),
+//! the paper's linear law tau_s, ideal and non-ideal braking, and the Fantoni-Lozano baseline.
+
+use controller::conditions;
+use controller::*;
+use dynamics_api::System;
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+use systems::RotaryPendulum;
+
+fn setup(brake: Brake) -> (RotaryPendulum, LevelSet<1>, State<1>, Config<1>, SwitchRule) {
+    let s = RotaryPendulum::default();
+    let d = s.defaults().unwrap();
+    let ls = LevelSet::new(Gains::from_defaults(&d).unwrap(), d.energy_target).unwrap();
+    let x0 = State::new(d.q1, d.q2, d.q1dot, d.q2dot);
+    let rule = SwitchRule::paper(d.upright_q2);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 600.0);
+    cfg.catch = Some(Catch {
+        law: tau_s(&s),
+        rule,
+    });
+    cfg.brake = brake;
+    (s, ls, x0, cfg, rule)
+}
+
+/// tau_s = 1.4 phi - 20.23 (theta + 3pi/2) + 1.14 phidot - 1.98 thetadot, as u = -K e.
+fn tau_s(s: &RotaryPendulum) -> LinearLaw<1> {
+    let d = s.defaults().unwrap();
+    let k = DMatrix::from_row_slice(1, 4, &[-1.4, 20.23, -1.14, 1.98]);
+    LinearLaw::from_gain(s, d.upright_q1, d.upright_q2, k).unwrap()
+}
+
+#[test]
+fn paper_tau_s_poles() {
+    let s = RotaryPendulum::default();
+    let p = tau_s(&s).closed_loop_poles(&s);
+    // Printed: -37.0 +- 20.0i and -1.0 +- 1.2i.
+    let near = |re: f64, im: f64| {
+        p.iter()
+            .any(|z| (z.0 - re).abs() < 0.5 && (z.1 - im).abs() < 0.5)
+    };
+    assert!(
+        near(-37.0, 20.0) && near(-37.0, -20.0) && near(-1.0, 1.2) && near(-1.0, -1.2),
+        "{p:?}"
+    );
+    // The law written about -3pi/2 acts the same about pi/2 (angle error wrapped).
+    let law = tau_s(&s);
+    let a = law.input(&State::new(
+        nalgebra::Vector1::new(0.1),
+        -1.5 * PI + 0.02,
+        nalgebra::Vector1::new(0.0),
+        0.0,
+    ));
+    let b = law.input(&State::new(
+        nalgebra::Vector1::new(0.1),
+        0.5 * PI + 0.02,
+        nalgebra::Vector1::new(0.0),
+        0.0,
+    ));
+    assert!((a - b).amax() < 1e-12);
+    assert!((a[0] - (1.4 * 0.1 - 20.23 * 0.02)).abs() < 1e-12);
+}
+
+#[test]
+fn paper_rotary_ideal_braking_reaches_the_homoclinic_level_and_tau_s_catches() {
+    let (s, ls, x0, cfg, rule) = setup(Brake::Ideal);
+    assert!((ls.e_des - 0.1190).abs() < 1e-12);
+    let run = simulate(&s, &x0, &cfg, None).unwrap();
+    let sum = run.summary(Some(&rule));
+    assert!(sum.max_v_increase <= 1e-9, "{}", sum.max_v_increase);
+    assert!(sum.brakings > 0 && sum.t_level_set.is_some());
+    assert!(sum.t_switch.is_some() && sum.caught, "{sum:?}");
+    let last = run.samples.last().unwrap();
+    assert!(wrap_angle(last.x.q2 - PI / 2.0).abs() < 0.01);
+}
+
+#[test]
+fn paper_rotary_non_ideal_brakes_zero_motor_torque_and_release_at_mu() {
+    for brake in [Brake::high_gain(), Brake::friction()] {
+        let (s, _, x0, mut cfg, _) = setup(brake);
+        cfg.t_end = 60.0;
+        let run = simulate(&s, &x0, &cfg, None).unwrap();
+        let engaged = run
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::BrakeEngage)
+            .count();
+        assert!(engaged > 0, "{brake:?}");
+        for smp in run.samples.iter().filter(|s| s.mode == Mode::Braking) {
+            assert_eq!(smp.u[0], 0.0, "motor torque is zero while braking");
+        }
+        for e in run
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::BrakeRelease)
+        {
+            assert!(e.before.q1dot.norm() <= 0.1 + 1e-9);
+        }
+        for e in run
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::BrakeEngage)
+        {
+            assert!(e.before.q1dot.norm() > 0.1 - 1e-9);
+        }
+        if let Brake::Friction { limit, .. } = brake {
+            assert!(run.samples.iter().all(|s| s.brake.amax() <= limit));
+        }
+        let _ = s;
+    }
+}
+
+#[test]
+fn paper_rotary_fantoni_lozano_never_raises_v() {
+    let (s, ls, x0, mut cfg, rule) = setup(Brake::Ideal);
+    cfg.swing = SwingLaw::FantoniLozano(FantoniLozano::new(ls, ls.gains.kc.as_slice()).unwrap());
+    cfg.t_end = 100.0;
+    let run = simulate(&s, &x0, &cfg, None).unwrap();
+    let sum = run.summary(Some(&rule));
+    assert_eq!(sum.brakings, 0);
+    assert!(sum.max_v_increase <= 1e-9);
+    assert!(sum.t_level_set.is_some());
+}
+
+#[test]
+fn paper_rotary_theorem_2_conditions() {
+    let (s, ls, x0, _, _) = setup(Brake::Ideal);
+    let r = conditions::check(&s, &ls, &x0, 61, None);
+    // (i) holds pointwise, but the sufficient bound of Sect. 4.2 does not:
+    // Kd/Ke = 0.003 < 2 gamma4 max lambda(B^-1) = 0.238 x 0.0162.
+    assert!(r.i.pointwise_holds() && !r.i.bound_holds(), "{r}");
+    assert!((r.i.lambda_max_binv - 0.0162).abs() < 1e-9);
+    assert!(r.ii.holds());
+    // (iii): V(0) < 2 Ke gamma4^2 = 2.8322, narrowly.
+    assert!((r.v_spurious_min - 2.0 * 100.0 * 0.119f64.powi(2)).abs() < 1e-9);
+    assert!(r.iii_holds());
+}
