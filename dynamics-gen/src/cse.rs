@@ -18,14 +18,19 @@ pub fn node_ops(g: &Graph, id: Id) -> u64 {
         Node::Num(_) | Node::Pi | Node::Sym(_) => 0,
         Node::Add(ts, c) => {
             let adds = ts.len() as u64 - 1 + u64::from(!c.is_zero());
-            let muls = ts.iter().filter(|(_, k)| !(k.is_one() || k.neg().is_one())).count() as u64;
+            let muls = ts
+                .iter()
+                .filter(|(_, k)| !(k.is_one() || k.neg().is_one()))
+                .count() as u64;
             adds + muls
         }
         Node::Mul(fs) => {
             let mut ops = fs.len() as u64 - 1;
             for (_, e) in fs.iter() {
                 ops += match e.as_int() {
-                    Some(n) => (n.unsigned_abs()).saturating_sub(1) + u64::from(n < 0 && fs.len() == 1),
+                    Some(n) => {
+                        (n.unsigned_abs()).saturating_sub(1) + u64::from(n < 0 && fs.len() == 1)
+                    }
                     None => 1,
                 };
             }
@@ -53,6 +58,8 @@ pub struct Schedule {
     pub bound: Vec<Id>,
     /// How many times each node is referenced inside the block (roots count once more).
     pub uses: HashMap<Id, usize>,
+    /// Every computed (non-leaf) node, in evaluation order.
+    pub order: Vec<Id>,
     /// Operations in the block, each node once.
     pub ops: u64,
 }
@@ -96,5 +103,10 @@ pub fn schedule(g: &Graph, roots: &[Id], is_leaf: &dyn Fn(Id) -> bool) -> Schedu
             bound.push(id);
         }
     }
-    Schedule { bound, uses, ops }
+    Schedule {
+        bound,
+        uses,
+        order,
+        ops,
+    }
 }

@@ -5,6 +5,7 @@
 use crate::cse::{self, Schedule};
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node, Sym};
+use crate::hoist::Abstraction;
 use crate::model::Model;
 use crate::num::Num;
 use crate::trig::TrigLowering;
@@ -27,7 +28,7 @@ pub struct FnStats {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Stats {
     pub functions: Vec<FnStats>,
-    /// Parameter-only subexpressions computed once per parameter set.
+    /// Parameter-only constants computed once per parameter set.
     pub precomputed: usize,
     /// Nodes in the expression graph after derivation.
     pub nodes: usize,
@@ -72,8 +73,10 @@ struct Emitter<'m> {
     qdd: Vec<Sym>,
     param_syms: HashSet<Sym>,
     lumped_syms: HashSet<Sym>,
-    /// Parameter-only nodes stored in `self.k`.
+    /// Constant symbols (nodes) stored in `self.k`, with their index.
     hoisted: HashMap<Id, usize>,
+    /// Definitions of the constants, in index order.
+    consts: Vec<Id>,
     reserved: HashSet<String>,
 }
 
@@ -115,13 +118,17 @@ struct Block {
 impl<'m> Emitter<'m> {
     fn new(model: &'m Model) -> Emitter<'m> {
         let mut g = model.graph.clone();
-        let qdd = (0..model.m.len()).map(|i| g.symbol(&format!("qdd_{i}")).0).collect();
+        let qdd = (0..model.m.len())
+            .map(|i| g.symbol(&format!("qdd_{i}")).0)
+            .collect();
         let mut state_names = HashMap::new();
-        let mut reserved: HashSet<String> =
-            ["q1", "q2", "q1dot", "q2dot", "u", "m", "s", "r", "chol", "qdd", "jx", "ju", "k", "params"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
+        let mut reserved: HashSet<String> = [
+            "q1", "q2", "q1dot", "q2dot", "u", "m", "s", "r", "chol", "qdd", "jx", "ju", "k",
+            "params",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         for s in model.coords().into_iter().chain(model.velocities()) {
             let name = sanitize(model.graph.name(s));
             reserved.insert(name.clone());
@@ -142,48 +149,9 @@ impl<'m> Emitter<'m> {
             param_syms: model.params.iter().map(|p| p.sym).collect(),
             lumped_syms: model.lumped.iter().map(|l| l.sym).collect(),
             hoisted: HashMap::new(),
+            consts: Vec::new(),
             reserved,
         }
-    }
-
-    fn is_state(&self, s: Sym) -> bool {
-        self.state_names.contains_key(&s) || self.qdd.contains(&s)
-    }
-
-    /// Chooses the parameter-only subexpressions to compute once, given every root the
-    /// methods will need (already lowered).
-    fn hoist(&mut self, roots: &[Id]) {
-        let order = self.g.topo(roots);
-        let mut dep: HashMap<Id, bool> = HashMap::new();
-        for &id in &order {
-            let d = match self.g.node(id) {
-                Node::Sym(s) => self.is_state(*s),
-                Node::Num(_) | Node::Pi => false,
-                _ => self.g.children(id).iter().any(|c| dep[c]),
-            };
-            dep.insert(id, d);
-        }
-        let compound = |g: &Graph, id: Id| !matches!(g.node(id), Node::Sym(_) | Node::Num(_) | Node::Pi);
-        let mut chosen: Vec<Id> = Vec::new();
-        let mut mark = HashSet::new();
-        for &id in &order {
-            if !dep[&id] {
-                continue;
-            }
-            for c in self.g.children(id) {
-                if !dep[&c] && compound(&self.g, c) && mark.insert(c) {
-                    chosen.push(c);
-                }
-            }
-        }
-        for &r in roots {
-            if !dep[&r] && compound(&self.g, r) && mark.insert(r) {
-                chosen.push(r);
-            }
-        }
-        let pos: HashMap<Id, usize> = order.iter().enumerate().map(|(i, &id)| (id, i)).collect();
-        chosen.sort_by_key(|id| pos[id]);
-        self.hoisted = chosen.into_iter().enumerate().map(|(i, id)| (id, i)).collect();
     }
 
     fn sym_tokens(&self, s: Sym, scope: Scope) -> TokenStream {
@@ -197,7 +165,11 @@ impl<'m> Emitter<'m> {
             return quote!(#i);
         }
         let i = ident(&sanitize(name));
-        match (scope, self.param_syms.contains(&s), self.lumped_syms.contains(&s)) {
+        match (
+            scope,
+            self.param_syms.contains(&s),
+            self.lumped_syms.contains(&s),
+        ) {
             (Scope::Method, true, _) => quote!(self.params.#i),
             (Scope::Method, _, true) => quote!(self.#i),
             _ => quote!(#i),
@@ -205,7 +177,12 @@ impl<'m> Emitter<'m> {
     }
 
     /// Writes `id`, referring to `named` nodes by name.
-    fn render(&self, id: Id, named: &HashMap<Id, TokenStream>, scope: Scope) -> (TokenStream, Prec) {
+    fn render(
+        &self,
+        id: Id,
+        named: &HashMap<Id, TokenStream>,
+        scope: Scope,
+    ) -> (TokenStream, Prec) {
         if let Some(t) = named.get(&id) {
             return (t.clone(), Prec::Atom);
         }
@@ -240,7 +217,11 @@ impl<'m> Emitter<'m> {
                 }
                 if !c.is_zero() {
                     let m = float(c.to_f64().abs());
-                    out = if c.is_negative() { quote!(#out - #m) } else { quote!(#out + #m) };
+                    out = if c.is_negative() {
+                        quote!(#out - #m)
+                    } else {
+                        quote!(#out + #m)
+                    };
                 }
                 let single = ts.len() == 1 && c.is_zero();
                 let prec = match (single, ts[0].1.is_negative()) {
@@ -254,7 +235,10 @@ impl<'m> Emitter<'m> {
                 let mut num = Vec::new();
                 let mut den = Vec::new();
                 for &(b, e) in fs.iter() {
-                    if e.is_negative() {
+                    let inv = self.g.node_id(&Node::Mul(Box::new([(b, Num::MINUS_ONE)])));
+                    if let Some(inv) = inv.filter(|r| e.is_negative() && named.contains_key(r)) {
+                        num.push(self.power(inv, e.neg(), named, scope, false));
+                    } else if e.is_negative() {
                         den.push(self.power(b, e.neg(), named, scope, true));
                     } else {
                         num.push(self.power(b, e, named, scope, false));
@@ -262,7 +246,9 @@ impl<'m> Emitter<'m> {
                 }
                 let mut out = match num.split_first() {
                     None => quote!(1.0),
-                    Some((first, rest)) => rest.iter().fold(first.clone(), |acc, f| quote!(#acc * #f)),
+                    Some((first, rest)) => {
+                        rest.iter().fold(first.clone(), |acc, f| quote!(#acc * #f))
+                    }
                 };
                 for d in den {
                     out = quote!(#out / #d);
@@ -278,7 +264,14 @@ impl<'m> Emitter<'m> {
     }
 
     /// `b^e` for `e > 0`; as a divisor it must be atomic.
-    fn power(&self, b: Id, e: Num, named: &HashMap<Id, TokenStream>, scope: Scope, divisor: bool) -> TokenStream {
+    fn power(
+        &self,
+        b: Id,
+        e: Num,
+        named: &HashMap<Id, TokenStream>,
+        scope: Scope,
+        divisor: bool,
+    ) -> TokenStream {
         let base = self.render(b, named, scope);
         let atomic_name = named.contains_key(&b) || matches!(self.g.node(b), Node::Sym(_));
         let t = match e.as_int() {
@@ -337,8 +330,29 @@ impl<'m> Emitter<'m> {
                 || (scope == Scope::Method && hoisted.contains_key(&id))
                 || matches!(g.node(id), Node::Sym(_) | Node::Num(_) | Node::Pi)
         };
-        let Schedule { bound, .. } = cse::schedule(g, roots, &is_leaf);
-        let ops = cse::schedule(g, roots, &is_leaf).ops;
+        let Schedule {
+            bound,
+            order,
+            mut ops,
+            ..
+        } = cse::schedule(g, roots, &is_leaf);
+        // Divisors shared by several products are inverted once and multiplied.
+        let mut divisions: HashMap<Id, usize> = HashMap::new();
+        for &id in &order {
+            if let Node::Mul(fs) = g.node(id) {
+                for &(b, e) in fs.iter() {
+                    if e.is_negative() && e.as_int().is_some() && !matches!(g.node(b), Node::Num(_))
+                    {
+                        *divisions.entry(b).or_insert(0) += 1;
+                    }
+                }
+            }
+        }
+        let shared_divisor = |b: Id| {
+            divisions.get(&b).copied().unwrap_or(0) >= 2
+                && g.node_id(&Node::Mul(Box::new([(b, Num::MINUS_ONE)])))
+                    .is_some()
+        };
         let mut stmts = Vec::new();
         let mut counter = 0usize;
         let mut paired: HashSet<Id> = HashSet::new();
@@ -349,9 +363,15 @@ impl<'m> Emitter<'m> {
             }
             if let Node::Call(f @ (Func::Sin | Func::Cos), a) = *g.node(id) {
                 let other = if f == Func::Sin { Func::Cos } else { Func::Sin };
-                let twin = g.node_id(&Node::Call(other, a)).filter(|t| bound_set.contains(t));
+                let twin = g
+                    .node_id(&Node::Call(other, a))
+                    .filter(|t| bound_set.contains(t));
                 let base = self.angle_label(a);
-                let (sin_id, cos_id) = if f == Func::Sin { (Some(id), twin) } else { (twin, Some(id)) };
+                let (sin_id, cos_id) = if f == Func::Sin {
+                    (Some(id), twin)
+                } else {
+                    (twin, Some(id))
+                };
                 let recv = wrap(self.render(a, named, scope), Prec::Atom);
                 match (sin_id, cos_id) {
                     (Some(s), Some(c)) => {
@@ -384,8 +404,19 @@ impl<'m> Emitter<'m> {
             let (e, _) = self.render(id, named, scope);
             stmts.push(quote!(let #n = #e;));
             named.insert(id, quote!(#n));
+            if shared_divisor(id) {
+                let inv = ident(&self.fresh(taken, &format!("inv_{n}")));
+                stmts.push(quote!(let #inv = 1.0 / #n;));
+                ops += 1;
+                if let Some(r) = g.node_id(&Node::Mul(Box::new([(id, Num::MINUS_ONE)]))) {
+                    named.insert(r, quote!(#inv));
+                }
+            }
         }
-        let exprs = roots.iter().map(|&r| self.render(r, named, scope).0).collect();
+        let exprs = roots
+            .iter()
+            .map(|&r| self.render(r, named, scope).0)
+            .collect();
         Block { stmts, exprs, ops }
     }
 
@@ -438,11 +469,12 @@ impl<'m> Emitter<'m> {
 
 fn sanitize(name: &str) -> String {
     const KEYWORDS: &[&str] = &[
-        "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl",
-        "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static",
-        "struct", "super", "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn",
-        "abstract", "become", "box", "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual",
-        "yield", "try", "gen",
+        "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn",
+        "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref",
+        "return", "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe",
+        "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box", "do",
+        "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
+        "gen",
     ];
     if KEYWORDS.contains(&name) {
         format!("{name}_")
@@ -450,7 +482,6 @@ fn sanitize(name: &str) -> String {
         name.to_string()
     }
 }
-
 
 /// The outputs every method needs, in normal form (before trig lowering).
 struct Roots {
@@ -500,7 +531,10 @@ pub fn emit(model: &Model) -> Emitted {
         None => (vec![], vec![]),
     };
     let raw = Roots {
-        m11: (0..na).flat_map(|i| (0..na).map(move |j| (i, j))).map(|(i, j)| model.m[i][j]).collect(),
+        m11: (0..na)
+            .flat_map(|i| (0..na).map(move |j| (i, j)))
+            .map(|(i, j)| model.m[i][j])
+            .collect(),
         m12: (0..na).map(|i| model.m[i][na]).collect(),
         m22: model.m[na][na],
         h1: model.h[..na].to_vec(),
@@ -515,8 +549,15 @@ pub fn emit(model: &Model) -> Emitted {
         jac,
     };
     let before = |g: &Graph, roots: &[Id]| cse::tree_ops(g, roots);
-    let lower_all = |em: &mut Emitter, v: &[Id]| -> Vec<Id> {
-        v.iter().map(|&id| em.lowering.lower(&mut em.g, id)).collect()
+    let state: Vec<Sym> = coords.iter().chain(&vels).chain(&em.qdd).copied().collect();
+    let mut abstraction = Abstraction::new(state);
+    let mut lower_all = |em: &mut Emitter, v: &[Id]| -> Vec<Id> {
+        v.iter()
+            .map(|&id| {
+                let l = em.lowering.lower(&mut em.g, id);
+                abstraction.rewrite(&mut em.g, l)
+            })
+            .collect()
     };
     let l = Roots {
         m11: lower_all(&mut em, &raw.m11),
@@ -533,16 +574,38 @@ pub fn emit(model: &Model) -> Emitted {
         m_full: lower_all(&mut em, &raw.m_full),
         jac: lower_all(&mut em, &raw.jac),
     };
-    let all: Vec<Id> = [&l.m11, &l.m12, &l.h1, &l.b, &l.a, &l.s, &l.r, &l.m_full, &l.jac]
-        .iter()
-        .flat_map(|v| v.iter().copied())
-        .chain([l.m22, l.h2, l.f, l.e])
-        .collect();
-    em.hoist(&all);
+    // Reciprocals exist as nodes, so that a divisor shared by several products can be
+    // inverted once (see `Emitter::block`).
+    let every: Vec<Id> = [
+        &l.m11, &l.m12, &l.h1, &l.b, &l.a, &l.s, &l.r, &l.m_full, &l.jac,
+    ]
+    .iter()
+    .flat_map(|v| v.iter().copied())
+    .chain([l.m22, l.h2, l.f, l.e])
+    .collect();
+    for id in em.g.topo(&every) {
+        if let Node::Mul(fs) = em.g.node(id).clone() {
+            for &(b, e) in fs.iter() {
+                if e.is_negative() && e.as_int().is_some() {
+                    em.g.pow(b, Num::MINUS_ONE);
+                }
+            }
+        }
+    }
+    for (i, &(k, def)) in abstraction.consts.iter().enumerate() {
+        let id = em.g.sym(k);
+        em.hoisted.insert(id, i);
+        em.consts.push(def);
+    }
 
     let closed = model.closed_form.is_some();
-    let mut stats = Stats { precomputed: em.hoisted.len(), nodes: em.g.len(), ..Stats::default() };
-    let cat = |parts: &[&[Id]]| -> Vec<Id> { parts.iter().flat_map(|p| p.iter().copied()).collect() };
+    let mut stats = Stats {
+        precomputed: em.hoisted.len(),
+        nodes: em.g.len(),
+        ..Stats::default()
+    };
+    let cat =
+        |parts: &[&[Id]]| -> Vec<Id> { parts.iter().flat_map(|p| p.iter().copied()).collect() };
 
     let mut methods = Vec::new();
     let ty = format_ident!("{}", model.type_name);
@@ -560,13 +623,62 @@ pub fn emit(model: &Model) -> Emitted {
         ret: &'static str,
     }
     let mut specs = vec![
-        Spec { name: "m11", doc: "Active block of the mass matrix, `M11(q)`.", roots: l.m11.clone(), raw: raw.m11.clone(), velocities: false, ret: "matrix" },
-        Spec { name: "m12", doc: "Coupling block of the mass matrix, `M12(q)`.", roots: l.m12.clone(), raw: raw.m12.clone(), velocities: false, ret: "vector" },
-        Spec { name: "m22", doc: "Passive block of the mass matrix, `M22(q)`.", roots: vec![l.m22], raw: vec![raw.m22], velocities: false, ret: "scalar" },
-        Spec { name: "h1", doc: "Coriolis, centrifugal and gravity terms of the active equations, eq. (8a).", roots: l.h1.clone(), raw: raw.h1.clone(), velocities: true, ret: "vector" },
-        Spec { name: "h2", doc: "Coriolis, centrifugal and gravity term of the passive equation, eq. (8b).", roots: vec![l.h2], raw: vec![raw.h2], velocities: true, ret: "scalar" },
-        Spec { name: "potential", doc: "Potential energy `F(q)`.", roots: vec![l.f], raw: vec![raw.f], velocities: false, ret: "scalar" },
-        Spec { name: "energy", doc: "Total mechanical energy `E = 1/2 qd' M qd + F`, eq. (2).", roots: vec![l.e], raw: vec![raw.e], velocities: true, ret: "scalar" },
+        Spec {
+            name: "m11",
+            doc: "Active block of the mass matrix, `M11(q)`.",
+            roots: l.m11.clone(),
+            raw: raw.m11.clone(),
+            velocities: false,
+            ret: "matrix",
+        },
+        Spec {
+            name: "m12",
+            doc: "Coupling block of the mass matrix, `M12(q)`.",
+            roots: l.m12.clone(),
+            raw: raw.m12.clone(),
+            velocities: false,
+            ret: "vector",
+        },
+        Spec {
+            name: "m22",
+            doc: "Passive block of the mass matrix, `M22(q)`.",
+            roots: vec![l.m22],
+            raw: vec![raw.m22],
+            velocities: false,
+            ret: "scalar",
+        },
+        Spec {
+            name: "h1",
+            doc: "Coriolis, centrifugal and gravity terms of the active equations, eq. (8a).",
+            roots: l.h1.clone(),
+            raw: raw.h1.clone(),
+            velocities: true,
+            ret: "vector",
+        },
+        Spec {
+            name: "h2",
+            doc: "Coriolis, centrifugal and gravity term of the passive equation, eq. (8b).",
+            roots: vec![l.h2],
+            raw: vec![raw.h2],
+            velocities: true,
+            ret: "scalar",
+        },
+        Spec {
+            name: "potential",
+            doc: "Potential energy `F(q)`.",
+            roots: vec![l.f],
+            raw: vec![raw.f],
+            velocities: false,
+            ret: "scalar",
+        },
+        Spec {
+            name: "energy",
+            doc: "Total mechanical energy `E = 1/2 qd' M qd + F`, eq. (2).",
+            roots: vec![l.e],
+            raw: vec![raw.e],
+            velocities: true,
+            ret: "scalar",
+        },
     ];
     if closed {
         specs.push(Spec { name: "b", doc: "Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10), in closed form.", roots: l.b.clone(), raw: raw.b.clone(), velocities: false, ret: "matrix" });
@@ -577,11 +689,21 @@ pub fn emit(model: &Model) -> Emitted {
         let mut taken = HashSet::new();
         let (inputs, used) = em.bind_inputs(&spec.roots);
         let blk = em.block(&spec.roots, &mut named, &mut taken, Scope::Method);
-        stats.functions.push(FnStats { name: spec.name.into(), ops_before: before(&em.g, &spec.raw), ops_after: blk.ops });
+        stats.functions.push(FnStats {
+            name: spec.name.into(),
+            ops_before: before(&em.g, &spec.raw),
+            ops_after: blk.ops,
+        });
         let exprs = &blk.exprs;
         let (ret_ty, ret) = match spec.ret {
-            "matrix" => (quote!(Matrix<#nlit>), quote!(Matrix::<#nlit>::from_row_slice(&[#(#exprs),*]))),
-            "vector" => (quote!(Vector<#nlit>), quote!(Vector::<#nlit>::from_row_slice(&[#(#exprs),*]))),
+            "matrix" => (
+                quote!(Matrix<#nlit>),
+                quote!(Matrix::<#nlit>::from_row_slice(&[#(#exprs),*])),
+            ),
+            "vector" => (
+                quote!(Vector<#nlit>),
+                quote!(Vector::<#nlit>::from_row_slice(&[#(#exprs),*])),
+            ),
             _ => (quote!(f64), quote!(#(#exprs)*)),
         };
         let args = signature(used, spec.velocities, &nlit);
@@ -648,7 +770,15 @@ pub fn emit(model: &Model) -> Emitted {
     // `terms`: everything at once.
     {
         let mut roots = cat(&[&l.m11, &l.m12, &[l.m22], &l.h1, &[l.h2], &[l.f], &[l.e]]);
-        let mut raw_roots = cat(&[&raw.m11, &raw.m12, &[raw.m22], &raw.h1, &[raw.h2], &[raw.f], &[raw.e]]);
+        let mut raw_roots = cat(&[
+            &raw.m11,
+            &raw.m12,
+            &[raw.m22],
+            &raw.h1,
+            &[raw.h2],
+            &[raw.f],
+            &[raw.e],
+        ]);
         if closed {
             roots.extend(cat(&[&l.b, &l.a]));
             raw_roots.extend(cat(&[&raw.b, &raw.a]));
@@ -660,7 +790,11 @@ pub fn emit(model: &Model) -> Emitted {
         let mut taken = HashSet::new();
         let (inputs, used) = em.bind_inputs(&roots);
         let blk = em.block(&roots, &mut named, &mut taken, Scope::Method);
-        stats.functions.push(FnStats { name: "terms".into(), ops_before: before(&em.g, &raw_roots), ops_after: blk.ops });
+        stats.functions.push(FnStats {
+            name: "terms".into(),
+            ops_before: before(&em.g, &raw_roots),
+            ops_after: blk.ops,
+        });
         let x = &blk.exprs;
         let mut at = 0;
         let mut take = |k: usize| {
@@ -733,7 +867,11 @@ pub fn emit(model: &Model) -> Emitted {
         }
         let blk2 = em.block(&l.jac, &mut named, &mut taken, Scope::Method);
         let raw_roots = cat(&[&raw.m_full, &raw.h1, &[raw.h2], &raw.jac]);
-        stats.functions.push(FnStats { name: "linearize".into(), ops_before: before(&em.g, &raw_roots), ops_after: blk1.ops + blk2.ops });
+        stats.functions.push(FnStats {
+            name: "linearize".into(),
+            ops_before: before(&em.g, &raw_roots),
+            ops_after: blk1.ops + blk2.ops,
+        });
         let m_exprs = &blk1.exprs[..n * n];
         let h_exprs = &blk1.exprs[n * n..];
         let rhs: Vec<TokenStream> = (0..n)
@@ -803,7 +941,13 @@ pub fn emit(model: &Model) -> Emitted {
 
 /// The argument list of a method; unused inputs get a leading underscore.
 fn signature(used: [bool; 4], velocities: bool, n: &proc_macro2::Literal) -> TokenStream {
-    let name = |i: usize, s: &str| if used[i] { ident(s) } else { format_ident!("_{}", s) };
+    let name = |i: usize, s: &str| {
+        if used[i] {
+            ident(s)
+        } else {
+            format_ident!("_{}", s)
+        }
+    };
     let (q1, q2) = (name(0, "q1"), name(1, "q2"));
     if velocities {
         let (q1d, q2d) = (name(2, "q1dot"), name(3, "q2dot"));
@@ -813,37 +957,64 @@ fn signature(used: [bool; 4], velocities: bool, n: &proc_macro2::Literal) -> Tok
     }
 }
 
-fn assemble(em: &Emitter, ty: &proc_macro2::Ident, n: &proc_macro2::Literal, methods: Vec<TokenStream>) -> String {
+fn assemble(
+    em: &Emitter,
+    ty: &proc_macro2::Ident,
+    n: &proc_macro2::Literal,
+    methods: Vec<TokenStream>,
+) -> String {
     let model = em.model;
     let params_ty = format_ident!("{}Params", model.type_name);
-    let pnames: Vec<_> = model.params.iter().map(|p| ident(&sanitize(&p.name))).collect();
+    let pnames: Vec<_> = model
+        .params
+        .iter()
+        .map(|p| ident(&sanitize(&p.name)))
+        .collect();
     let pvals: Vec<_> = model.params.iter().map(|p| float(p.value)).collect();
-    let pdocs: Vec<String> = model.params.iter().map(|p| format!("`{}` [{}]", p.name, p.unit)).collect();
-    let lnames: Vec<_> = model.lumped.iter().map(|l| ident(&sanitize(&l.name))).collect();
+    let pdocs: Vec<String> = model
+        .params
+        .iter()
+        .map(|p| format!("`{}` [{}]", p.name, p.unit))
+        .collect();
+    let lnames: Vec<_> = model
+        .lumped
+        .iter()
+        .map(|l| ident(&sanitize(&l.name)))
+        .collect();
     let ldocs: Vec<String> = model
         .lumped
         .iter()
-        .map(|l| format!("Lumped parameter `{} = {}`.", l.name, model.graph.display(l.def)))
+        .map(|l| {
+            format!(
+                "Lumped parameter `{} = {}`.",
+                l.name,
+                model.graph.display(l.def)
+            )
+        })
         .collect();
     let mut taken = HashSet::new();
     let mut named = HashMap::new();
-    let ldefs: Vec<TokenStream> = model.lumped.iter().map(|l| em.render(l.def, &named, Scope::Constructor).0).collect();
-    let hoisted: Vec<Id> = {
-        let mut v: Vec<(usize, Id)> = em.hoisted.iter().map(|(&id, &k)| (k, id)).collect();
-        v.sort();
-        v.into_iter().map(|(_, id)| id).collect()
-    };
-    let kblk = em.block(&hoisted, &mut named, &mut taken, Scope::Constructor);
-    let ctor_roots: Vec<Id> = model.lumped.iter().map(|l| l.def).chain(hoisted.iter().copied()).collect();
-    let ctor_syms: HashSet<Sym> = em
-        .g
-        .topo(&ctor_roots)
-        .into_iter()
-        .filter_map(|id| match em.g.node(id) {
-            Node::Sym(s) => Some(*s),
-            _ => None,
-        })
+    let ldefs: Vec<TokenStream> = model
+        .lumped
+        .iter()
+        .map(|l| em.render(l.def, &named, Scope::Constructor).0)
         .collect();
+    let hoisted: Vec<Id> = em.consts.clone();
+    let kblk = em.block(&hoisted, &mut named, &mut taken, Scope::Constructor);
+    let ctor_roots: Vec<Id> = model
+        .lumped
+        .iter()
+        .map(|l| l.def)
+        .chain(hoisted.iter().copied())
+        .collect();
+    let ctor_syms: HashSet<Sym> =
+        em.g.topo(&ctor_roots)
+            .into_iter()
+            .filter_map(|id| match em.g.node(id) {
+                Node::Sym(s) => Some(*s),
+                _ => None,
+            })
+            .collect();
     let pbinds: Vec<TokenStream> = model
         .params
         .iter()
@@ -864,7 +1035,11 @@ fn assemble(em: &Emitter, ty: &proc_macro2::Ident, n: &proc_macro2::Literal, met
     );
     let cli = &model.cli_name;
     let tyname = &model.type_name;
-    let active: Vec<String> = model.q1.iter().map(|s| model.graph.name(*s).to_string()).collect();
+    let active: Vec<String> = model
+        .q1
+        .iter()
+        .map(|s| model.graph.name(*s).to_string())
+        .collect();
     let passive = model.graph.name(model.q2);
     let units: Vec<&str> = model.params.iter().map(|p| p.unit.as_str()).collect();
     let pstr: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
@@ -876,7 +1051,12 @@ fn assemble(em: &Emitter, ty: &proc_macro2::Ident, n: &proc_macro2::Literal, met
             let up1 = fl(&c.upright[..na]);
             let up2 = float(c.upright[na]);
             let x = &c.initial_state;
-            let (q1, q2, q1d, q2d) = (fl(&x[..na]), float(x[na]), fl(&x[na + 1..2 * na + 1]), float(x[2 * na + 1]));
+            let (q1, q2, q1d, q2d) = (
+                fl(&x[..na]),
+                float(x[na]),
+                fl(&x[na + 1..2 * na + 1]),
+                float(x[2 * na + 1]),
+            );
             let (kp, kd, kc, ke) = (fl(&c.kp), fl(&c.kd), fl(&c.kc), float(c.ke));
             quote! {
                 Some(Defaults {
@@ -896,7 +1076,8 @@ fn assemble(em: &Emitter, ty: &proc_macro2::Ident, n: &proc_macro2::Literal, met
         }
         None => quote!(None),
     };
-    let params_doc = format!("Physical parameters of [`{tyname}`], with the description's values as `Default`.");
+    let params_doc =
+        format!("Physical parameters of [`{tyname}`], with the description's values as `Default`.");
     let info_name = format_ident!("{}_INFO", to_upper_snake(tyname));
     let file = quote! {
         use dynamics_api::{Defaults, Linearization, Matrix, ParamInfo, System, SystemInfo, Terms, Vector};

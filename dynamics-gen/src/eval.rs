@@ -14,9 +14,9 @@ impl Graph {
                 Node::Num(n) => n.to_f64(),
                 Node::Pi => std::f64::consts::PI,
                 Node::Sym(s) => values.get(s.0 as usize).copied().unwrap_or(f64::NAN),
-                Node::Add(ts, c) => ts
-                    .iter()
-                    .fold(c.to_f64(), |acc, &(t, k)| acc + k.to_f64() * v[t.0 as usize]),
+                Node::Add(ts, c) => ts.iter().fold(c.to_f64(), |acc, &(t, k)| {
+                    acc + k.to_f64() * v[t.0 as usize]
+                }),
                 Node::Mul(fs) => fs.iter().fold(1.0, |acc, &(b, e)| {
                     let x = v[b.0 as usize];
                     acc * match e.as_int() {

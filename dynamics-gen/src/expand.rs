@@ -24,7 +24,8 @@ impl Graph {
         let e = match self.node(id).clone() {
             Node::Num(_) | Node::Pi | Node::Sym(_) => id,
             Node::Add(ts, c) => {
-                let mut items: Vec<(Id, Num)> = ts.iter().map(|&(t, k)| (self.expand(t), k)).collect();
+                let mut items: Vec<(Id, Num)> =
+                    ts.iter().map(|&(t, k)| (self.expand(t), k)).collect();
                 let cid = self.num(c);
                 items.push((cid, Num::ONE));
                 self.linear(&items)
@@ -113,7 +114,11 @@ impl Graph {
             return m;
         }
         let first = trig[0];
-        let second = if fs[first].1.as_int() >= Some(2) { first } else { trig[1] };
+        let second = if fs[first].1.as_int() >= Some(2) {
+            first
+        } else {
+            trig[1]
+        };
         let mut rest: Vec<(Id, Num)> = fs.to_vec();
         rest[first].1 = rest[first].1.add(Num::MINUS_ONE);
         rest[second].1 = rest[second].1.add(Num::MINUS_ONE);
@@ -125,7 +130,8 @@ impl Graph {
 
     /// `t1 * t2` for two sines/cosines, as a sum of sines/cosines of the sum and difference.
     fn product_to_sum(&mut self, t1: Id, t2: Id) -> Id {
-        let (Node::Call(f1, a), Node::Call(f2, b)) = (self.node(t1).clone(), self.node(t2).clone()) else {
+        let (Node::Call(f1, a), Node::Call(f2, b)) = (self.node(t1).clone(), self.node(t2).clone())
+        else {
             unreachable!("product_to_sum takes two trigonometric calls");
         };
         let sum = self.add(a, b);

@@ -182,7 +182,13 @@ impl Graph {
         self.linear(&[(a, k)])
     }
 
-    fn accumulate_factors(&self, id: Id, exp: Num, coeff: &mut Num, factors: &mut BTreeMap<Id, Num>) -> bool {
+    fn accumulate_factors(
+        &self,
+        id: Id,
+        exp: Num,
+        coeff: &mut Num,
+        factors: &mut BTreeMap<Id, Num>,
+    ) -> bool {
         let int_exp = exp.as_int();
         match self.node(id) {
             Node::Num(n) => match int_exp {
@@ -340,7 +346,8 @@ impl Graph {
                 Node::Sym(s) => map.get(&s).copied().unwrap_or(n),
                 Node::Num(_) | Node::Pi => n,
                 Node::Add(ts, c) => {
-                    let mut items: Vec<(Id, Num)> = ts.iter().map(|&(t, k)| (memo[&t], k)).collect();
+                    let mut items: Vec<(Id, Num)> =
+                        ts.iter().map(|&(t, k)| (memo[&t], k)).collect();
                     let cid = self.num(c);
                     items.push((cid, Num::ONE));
                     self.linear(&items)
@@ -392,7 +399,10 @@ impl Graph {
                 }
                 if !c.is_zero() {
                     let mag = if c.is_negative() { c.neg() } else { *c };
-                    s.push_str(&format!(" {} {mag}", if c.is_negative() { "-" } else { "+" }));
+                    s.push_str(&format!(
+                        " {} {mag}",
+                        if c.is_negative() { "-" } else { "+" }
+                    ));
                 }
                 format!("({s})")
             }

@@ -111,16 +111,26 @@ struct Lowerer<'a> {
 }
 
 impl Lowerer<'_> {
-    fn err(&self, kind: ErrorKind, span: Span, msg: impl Into<String>, hint: impl Into<String>) -> DescError {
+    fn err(
+        &self,
+        kind: ErrorKind,
+        span: Span,
+        msg: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> DescError {
         DescError::new(kind, self.path, self.text, span, msg, hint)
     }
-
 
     fn lower(&mut self, ast: &Ast) -> Result<Id, DescError> {
         Ok(match ast {
             Ast::Num { text, span } => {
                 let n = Num::parse(text).ok_or_else(|| {
-                    self.err(ErrorKind::Syntax, *span, format!("`{text}` is not a number"), "write a decimal such as 0.5 or 1e-3")
+                    self.err(
+                        ErrorKind::Syntax,
+                        *span,
+                        format!("`{text}` is not a number"),
+                        "write a decimal such as 0.5 or 1e-3",
+                    )
                 })?;
                 self.graph.num(n)
             }
@@ -151,7 +161,12 @@ impl Lowerer<'_> {
                     BinOp::Mul => self.graph.mul(a, b),
                     BinOp::Div => {
                         if self.graph.as_num(b) == Some(Num::ZERO) {
-                            return Err(self.err(ErrorKind::InvalidValue, rhs.span(), "division by zero", "divide by a nonzero expression"));
+                            return Err(self.err(
+                                ErrorKind::InvalidValue,
+                                rhs.span(),
+                                "division by zero",
+                                "divide by a nonzero expression",
+                            ));
                         }
                         self.graph.div(a, b)
                     }
@@ -186,28 +201,50 @@ impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        let mut lw = Lowerer { path: &desc.path, text: &desc.text, graph: Graph::new(), names: HashMap::new() };
+        let mut lw = Lowerer {
+            path: &desc.path,
+            text: &desc.text,
+            graph: Graph::new(),
+            names: HashMap::new(),
+        };
         let mut params = Vec::new();
         for p in &desc.params {
             let (sym, id) = lw.graph.symbol(&p.name.value);
             lw.names.insert(p.name.value.clone(), id);
-            params.push(ParamDef { sym, name: p.name.value.clone(), value: p.value.value, unit: p.unit.value.clone() });
+            params.push(ParamDef {
+                sym,
+                name: p.name.value.clone(),
+                value: p.value.value,
+                unit: p.unit.value.clone(),
+            });
         }
         let mut lumped = Vec::new();
         for l in &desc.lumped {
             let def = lw.lower(&l.expr)?;
             let (sym, id) = lw.graph.symbol(&l.name.value);
             lw.names.insert(l.name.value.clone(), id);
-            lumped.push(LumpedDef { sym, name: l.name.value.clone(), def });
+            lumped.push(LumpedDef {
+                sym,
+                name: l.name.value.clone(),
+                def,
+            });
         }
         let coord = |lw: &mut Lowerer, name: &str| {
             let (s, id) = lw.graph.symbol(name);
             lw.names.insert(name.to_string(), id);
             s
         };
-        let q1: Vec<Sym> = desc.active.iter().map(|a| coord(&mut lw, &a.value)).collect();
+        let q1: Vec<Sym> = desc
+            .active
+            .iter()
+            .map(|a| coord(&mut lw, &a.value))
+            .collect();
         let q2 = coord(&mut lw, &desc.passive.value);
-        let q1dot: Vec<Sym> = desc.active.iter().map(|a| lw.graph.symbol(&format!("{}_dot", a.value)).0).collect();
+        let q1dot: Vec<Sym> = desc
+            .active
+            .iter()
+            .map(|a| lw.graph.symbol(&format!("{}_dot", a.value)).0)
+            .collect();
         let q2dot = lw.graph.symbol(&format!("{}_dot", desc.passive.value)).0;
         let n = q1.len() + 1;
         let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
@@ -233,7 +270,18 @@ impl Model {
         let qd_ids: Vec<Id> = qd.iter().map(|&s| g.sym(s)).collect();
         let dm: Vec<Vec<Vec<Id>>> = q
             .iter()
-            .map(|&qk| m.iter().map(|row| row.iter().map(|&e| { let d = g.diff(e, qk); g.expand(d) }).collect()).collect())
+            .map(|&qk| {
+                m.iter()
+                    .map(|row| {
+                        row.iter()
+                            .map(|&e| {
+                                let d = g.diff(e, qk);
+                                g.expand(d)
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
             .collect();
         let mut h = Vec::with_capacity(n);
         for i in 0..n {
@@ -251,7 +299,8 @@ impl Model {
                     if g.as_num(c) == Some(Num::ZERO) {
                         continue;
                     }
-                    let t = g.product(&[(c, Num::ONE), (qd_ids[j], Num::ONE), (qd_ids[k], Num::ONE)]);
+                    let t =
+                        g.product(&[(c, Num::ONE), (qd_ids[j], Num::ONE), (qd_ids[k], Num::ONE)]);
                     items.push((t, Num::ONE));
                 }
             }
@@ -264,7 +313,11 @@ impl Model {
         for i in 0..n {
             for j in i..n {
                 let k = if i == j { Num::rat(1, 2) } else { Num::ONE };
-                let t = g.product(&[(m[i][j], Num::ONE), (qd_ids[i], Num::ONE), (qd_ids[j], Num::ONE)]);
+                let t = g.product(&[
+                    (m[i][j], Num::ONE),
+                    (qd_ids[i], Num::ONE),
+                    (qd_ids[j], Num::ONE),
+                ]);
                 ke_items.push((t, k));
             }
         }
@@ -278,7 +331,11 @@ impl Model {
             .map(|i| {
                 (0..na)
                     .map(|j| {
-                        let p = g.product(&[(m[i][na], Num::ONE), (m[j][na], Num::ONE), (inv_m22, Num::ONE)]);
+                        let p = g.product(&[
+                            (m[i][na], Num::ONE),
+                            (m[j][na], Num::ONE),
+                            (inv_m22, Num::ONE),
+                        ]);
                         g.sub(m[i][j], p)
                     })
                     .collect()
@@ -338,7 +395,12 @@ impl Model {
             })
             .collect();
         let graph = std::mem::take(&mut self.graph);
-        let mut lw = Lowerer { path: "<expression>", text, graph, names };
+        let mut lw = Lowerer {
+            path: "<expression>",
+            text,
+            graph,
+            names,
+        };
         let r = lw.lower(&ast);
         self.graph = lw.graph;
         r
@@ -401,13 +463,19 @@ impl Model {
 
     fn random_state(&self, rng: &mut Rng, values: &mut [f64]) -> Vec<f64> {
         let n = self.m.len();
-        let q: Vec<f64> = (0..n).map(|_| rng.uniform(-std::f64::consts::PI, std::f64::consts::PI)).collect();
+        let q: Vec<f64> = (0..n)
+            .map(|_| rng.uniform(-std::f64::consts::PI, std::f64::consts::PI))
+            .collect();
         let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         self.set_state(values, &q, &qd);
         q
     }
 
-    fn check_positive_definite(&self, desc: &Description, spans: &[Vec<Span>]) -> Result<(), DescError> {
+    fn check_positive_definite(
+        &self,
+        desc: &Description,
+        spans: &[Vec<Span>],
+    ) -> Result<(), DescError> {
         let mut rng = Rng::new(0x5EED);
         let mut v = self.default_values();
         for _ in 0..SAMPLES {
@@ -438,7 +506,12 @@ impl Model {
         Ok(())
     }
 
-    fn check_periodic(&self, desc: &Description, spans: &[Vec<Span>], f_raw: Id) -> Result<(), DescError> {
+    fn check_periodic(
+        &self,
+        desc: &Description,
+        spans: &[Vec<Span>],
+        f_raw: Id,
+    ) -> Result<(), DescError> {
         let mut rng = Rng::new(0xF00D);
         let mut v = self.default_values();
         let q2 = self.q2.0 as usize;
@@ -489,11 +562,21 @@ pub fn cli_name(path: &str) -> String {
 }
 
 /// Builds the full, symmetric `M` in normal form, and the span of each entry's source.
-fn lower_mass_matrix(lw: &mut Lowerer, desc: &Description, q: &[Sym]) -> Result<(Vec<Vec<Id>>, Vec<Vec<Span>>), DescError> {
+fn lower_mass_matrix(
+    lw: &mut Lowerer,
+    desc: &Description,
+    q: &[Sym],
+) -> Result<(Vec<Vec<Id>>, Vec<Vec<Span>>), DescError> {
     let n = q.len();
     let na = n - 1;
     match &desc.inertia {
-        Inertia::Blocks { m11, m11_full, m12, m22, span } => {
+        Inertia::Blocks {
+            m11,
+            m11_full,
+            m12,
+            m22,
+            span,
+        } => {
             let mut m = vec![vec![Id(0); n]; n];
             let mut spans = vec![vec![*span; n]; n];
             for (i, row) in m11.iter().enumerate() {
@@ -539,7 +622,11 @@ fn lower_mass_matrix(lw: &mut Lowerer, desc: &Description, q: &[Sym]) -> Result<
                 for a in 0..n {
                     for b in a..n {
                         for row in &jac {
-                            let t = lw.graph.product(&[(mass, Num::ONE), (row[a], Num::ONE), (row[b], Num::ONE)]);
+                            let t = lw.graph.product(&[
+                                (mass, Num::ONE),
+                                (row[a], Num::ONE),
+                                (row[b], Num::ONE),
+                            ]);
                             items[a][b].push((t, Num::ONE));
                         }
                     }
@@ -560,7 +647,14 @@ fn lower_mass_matrix(lw: &mut Lowerer, desc: &Description, q: &[Sym]) -> Result<
     }
 }
 
-fn check_symmetric(lw: &Lowerer, upper: Id, lower: Id, span: Span, i: usize, j: usize) -> Result<(), DescError> {
+fn check_symmetric(
+    lw: &Lowerer,
+    upper: Id,
+    lower: Id,
+    span: Span,
+    i: usize,
+    j: usize,
+) -> Result<(), DescError> {
     if upper == lower {
         return Ok(());
     }
@@ -645,19 +739,31 @@ impl Model {
             Some((b, a)) => {
                 let flat: Vec<Id> = b.iter().flatten().copied().collect();
                 let bv = g.eval_many(&flat, &v);
-                (bv.chunks(na).map(|r| r.to_vec()).collect(), g.eval_many(a, &v))
+                (
+                    bv.chunks(na).map(|r| r.to_vec()).collect(),
+                    g.eval_many(a, &v),
+                )
             }
             None => {
                 let flat: Vec<Id> = self.s.iter().flatten().copied().collect();
                 let s = DMatrix::from_row_slice(na, na, &g.eval_many(&flat, &v));
                 let r = nalgebra::DVector::from_vec(g.eval_many(&self.r, &v));
-                let b = s.try_inverse().unwrap_or_else(|| DMatrix::from_element(na, na, f64::NAN));
+                let b = s
+                    .try_inverse()
+                    .unwrap_or_else(|| DMatrix::from_element(na, na, f64::NAN));
                 let a = &b * r;
-                ((0..na).map(|i| b.row(i).iter().copied().collect()).collect(), a.iter().copied().collect())
+                (
+                    (0..na)
+                        .map(|i| b.row(i).iter().copied().collect())
+                        .collect(),
+                    a.iter().copied().collect(),
+                )
             }
         };
         Some(Evaluated {
-            m11: (0..na).map(|i| (0..na).map(|j| m[(i, j)]).collect()).collect(),
+            m11: (0..na)
+                .map(|i| (0..na).map(|j| m[(i, j)]).collect())
+                .collect(),
             m12: (0..na).map(|i| m[(i, na)]).collect(),
             m22: m[(na, na)],
             h1: h[..na].to_vec(),

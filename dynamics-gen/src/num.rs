@@ -77,7 +77,10 @@ impl Num {
         let scale = exp - frac_part.len() as i32;
         let exact = digits.parse::<i128>().ok().and_then(|n| {
             if scale >= 0 {
-                10i128.checked_pow(scale as u32).and_then(|p| n.checked_mul(p)).map(|n| (n, 1))
+                10i128
+                    .checked_pow(scale as u32)
+                    .and_then(|p| n.checked_mul(p))
+                    .map(|n| (n, 1))
             } else {
                 10i128.checked_pow((-scale) as u32).map(|p| (n, p))
             }
@@ -119,16 +122,19 @@ impl Num {
 
     pub fn add(self, o: Num) -> Num {
         match (self, o) {
-            (Num::Rat(a, b), Num::Rat(c, d)) => {
-                Num::rat(a as i128 * d as i128 + c as i128 * b as i128, b as i128 * d as i128)
-            }
+            (Num::Rat(a, b), Num::Rat(c, d)) => Num::rat(
+                a as i128 * d as i128 + c as i128 * b as i128,
+                b as i128 * d as i128,
+            ),
             _ => Num::float(self.to_f64() + o.to_f64()),
         }
     }
 
     pub fn mul(self, o: Num) -> Num {
         match (self, o) {
-            (Num::Rat(a, b), Num::Rat(c, d)) => Num::rat(a as i128 * c as i128, b as i128 * d as i128),
+            (Num::Rat(a, b), Num::Rat(c, d)) => {
+                Num::rat(a as i128 * c as i128, b as i128 * d as i128)
+            }
             _ => Num::float(self.to_f64() * o.to_f64()),
         }
     }

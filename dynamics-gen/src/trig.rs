@@ -18,7 +18,11 @@ pub struct TrigLowering {
 impl TrigLowering {
     /// Lowering for angles that are integer combinations of `coords`.
     pub fn new(coords: &[Sym]) -> TrigLowering {
-        TrigLowering { coords: coords.iter().copied().collect(), memo: HashMap::new(), names: HashMap::new() }
+        TrigLowering {
+            coords: coords.iter().copied().collect(),
+            memo: HashMap::new(),
+            names: HashMap::new(),
+        }
     }
 
     /// `arg` as `[(coordinate, integer coefficient)]`, if it is such a combination.
@@ -60,13 +64,15 @@ impl TrigLowering {
             let new = match g.node(n).clone() {
                 Node::Num(_) | Node::Pi | Node::Sym(_) => n,
                 Node::Add(ts, c) => {
-                    let mut items: Vec<(Id, Num)> = ts.iter().map(|&(t, k)| (self.memo[&t], k)).collect();
+                    let mut items: Vec<(Id, Num)> =
+                        ts.iter().map(|&(t, k)| (self.memo[&t], k)).collect();
                     let cid = g.num(c);
                     items.push((cid, Num::ONE));
                     g.linear(&items)
                 }
                 Node::Mul(fs) => {
-                    let items: Vec<(Id, Num)> = fs.iter().map(|&(b, e)| (self.memo[&b], e)).collect();
+                    let items: Vec<(Id, Num)> =
+                        fs.iter().map(|&(b, e)| (self.memo[&b], e)).collect();
                     g.product(&items)
                 }
                 Node::Call(f @ (Func::Sin | Func::Cos), a) => match self.combination(g, a) {
@@ -109,7 +115,10 @@ impl TrigLowering {
         let (sr, cr) = if rest.is_empty() {
             (g.int(0), g.int(1))
         } else {
-            (self.trig_signed(g, Func::Sin, &rest), self.trig_signed(g, Func::Cos, &rest))
+            (
+                self.trig_signed(g, Func::Sin, &rest),
+                self.trig_signed(g, Func::Cos, &rest),
+            )
         };
         let sq = g.scale(sq, Num::int(unit));
         let (p1, p2) = match f {
@@ -121,7 +130,9 @@ impl TrigLowering {
             _ => g.sub(p1, p2),
         };
         let prefix = if f == Func::Sin { "s" } else { "c" };
-        self.names.entry(r).or_insert_with(|| format!("{prefix}_{}", Self::angle_name(g, comb)));
+        self.names
+            .entry(r)
+            .or_insert_with(|| format!("{prefix}_{}", Self::angle_name(g, comb)));
         self.memo.insert(key, r);
         r
     }
