@@ -1,0 +1,2 @@
+//! Simulated seconds per wall-clock second (written below).
+fn main() {}
