@@ -1,0 +1,166 @@
+//! The command line: summaries as JSON, the default run's files, and clear errors.
+
+use serde_json::Value;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_underactuated"))
+}
+
+fn run_ok(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn run_err(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    assert!(!out.status.success(), "{args:?} should fail");
+    String::from_utf8(out.stderr).unwrap()
+}
+
+#[test]
+fn cli_simulate_rotary_json_has_the_summary_keys() {
+    let js: Value = serde_json::from_str(&run_ok(&[
+        "simulate",
+        "rotary-pendulum",
+        "--json",
+        "--t-end",
+        "100",
+    ]))
+    .unwrap();
+    for k in [
+        "brakings",
+        "t_level_set",
+        "t_switch",
+        "caught",
+        "peak_torque",
+        "final_state",
+    ] {
+        assert!(js.get(k).is_some(), "missing {k}");
+    }
+    assert!(js["brakings"].as_u64().unwrap() > 0);
+    assert_eq!(js["caught"], Value::Bool(true));
+    assert_eq!(js["peak_torque"].as_array().unwrap().len(), 1);
+    assert_eq!(js["final_state"].as_array().unwrap().len(), 4);
+    assert!(js["t_level_set"].as_f64().unwrap() < js["t_switch"].as_f64().unwrap());
+}
+
+#[test]
+fn cli_simulate_without_catch_reports_null_switch() {
+    let js: Value = serde_json::from_str(&run_ok(&[
+        "simulate",
+        "rotary-pendulum",
+        "--json",
+        "--t-end",
+        "2",
+        "--catch",
+        "none",
+    ]))
+    .unwrap();
+    assert!(js["t_switch"].is_null() && js["t_level_set"].is_null());
+    assert_eq!(js["caught"], Value::Bool(false));
+}
+
+#[test]
+fn cli_compare_runs_both_controllers_under_one_limit() {
+    let js: Value = serde_json::from_str(&run_ok(&[
+        "compare",
+        "rotary-pendulum",
+        "--json",
+        "--t-end",
+        "60",
+        "--torque-limit",
+        "0.3",
+    ]))
+    .unwrap();
+    let runs = js["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    assert_eq!(runs[0]["controller"], "level-set");
+    assert_eq!(runs[1]["controller"], "fantoni-lozano");
+    assert_eq!(runs[1]["brakings"], 0);
+    for r in runs {
+        assert!(r["peak_torque"][0].as_f64().unwrap() <= 0.3 + 1e-12);
+    }
+}
+
+#[test]
+fn cli_check_gains_reports_the_conditions() {
+    let out = run_ok(&["check-gains", "rotary-pendulum", "--t-end", "30"]);
+    assert!(
+        out.contains("(i) Sect. 4.2 bound") && out.contains("FAILS"),
+        "{out}"
+    );
+    assert!(out.contains("(iii) V(0) = 2.800193"), "{out}");
+    assert!(out.contains("closed-loop poles"), "{out}");
+}
+
+#[test]
+fn cli_systems_lists_every_system() {
+    let out = run_ok(&["systems"]);
+    for n in ["rotary-pendulum", "tiptoebot", "chain-2", "chain-8"] {
+        assert!(out.contains(n), "{n}");
+    }
+    assert!(out.contains("Kp = [70.0, 70.0]"));
+}
+
+#[test]
+fn cli_bad_input_is_a_clear_error() {
+    let e = run_err(&["simulate", "tiptoebot", "--gains", "kp=70"]);
+    assert!(e.contains("Kp") && e.contains("expected 2"), "{e}");
+    let e = run_err(&["simulate", "tiptoebot", "--gains", "kd=2.8,-1"]);
+    assert!(e.contains("Kd[1] = -1"), "{e}");
+    let e = run_err(&["simulate", "rotary-pendulum", "--x0", "0,NaN,0,0"]);
+    assert!(e.contains("non-finite"), "{e}");
+    let e = run_err(&["simulate", "rotary-pendulum", "--x0", "0,2.0,0,0"]);
+    assert!(e.contains("outside the domain"), "{e}");
+    let e = run_err(&["simulate", "rotary-pendulum", "--x0", "0,1"]);
+    assert!(e.contains("expected 4 values"), "{e}");
+    let e = run_err(&["simulate", "chain-2"]);
+    assert!(e.contains("pass --gains and --x0"), "{e}");
+    let e = run_err(&["simulate", "no-such-system"]);
+    assert!(e.contains("unknown system"), "{e}");
+}
+
+#[test]
+fn cli_default_run_writes_the_tiptoebot_figures() {
+    let dir = std::env::temp_dir().join(format!("underactuated-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = bin().current_dir(&dir).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("caught and held at the end: true"), "{text}");
+    assert!(text.contains("Theorem 2 conditions"));
+    let o = dir.join("out/tiptoebot");
+    for f in [
+        "timeseries.csv",
+        "events.csv",
+        "summary.json",
+        "fig2.png",
+        "fig2.svg",
+        "fig3.png",
+        "fig3.svg",
+        "fig2_full.png",
+        "fig3_full.svg",
+        "torque.png",
+    ] {
+        let m = std::fs::metadata(o.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(m.len() > 1000, "{f} is too small");
+    }
+    let svg = std::fs::read_to_string(o.join("fig3.svg")).unwrap();
+    assert!(
+        svg.contains("stroke-dasharray") || svg.contains("level set"),
+        "level set dashed in Fig. 3a"
+    );
+    let ev = std::fs::read_to_string(o.join("events.csv")).unwrap();
+    assert!(ev.lines().nth(1).unwrap().contains(",braking,"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
