@@ -235,14 +235,14 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
     let rule = SwitchRule::paper(up_q2);
     let lqr = || -> Result<LinearLaw<N>> {
         let n = 2 * N + 2;
-        Ok(LinearLaw::lqr(
+        LinearLaw::lqr(
             s,
             up_q1,
             up_q2,
             &DMatrix::identity(n, n),
             &(DMatrix::identity(N, N) * 2.0),
         )
-        .context("LQR about the upright")?)
+        .context("LQR about the upright")
     };
     let (law, catch_name) = match (a.catch, paper_linear_gain(name)) {
         (CatchArg::None, _) => (None, "none".to_string()),
