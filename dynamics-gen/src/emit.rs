@@ -235,9 +235,11 @@ impl<'m> Emitter<'m> {
                 let mut num = Vec::new();
                 let mut den = Vec::new();
                 for &(b, e) in fs.iter() {
-                    let inv = self.g.node_id(&Node::Mul(Box::new([(b, Num::MINUS_ONE)])));
-                    if let Some(inv) = inv.filter(|r| e.is_negative() && named.contains_key(r)) {
-                        num.push(self.power(inv, e.neg(), named, scope, false));
+                    let inv = self.g.node_id(&Node::Mul(Box::new([(b, e)])));
+                    if let Some(inv) =
+                        inv.filter(|r| e.is_negative() && fs.len() > 1 && named.contains_key(r))
+                    {
+                        num.push(self.power(inv, Num::ONE, named, scope, false));
                     } else if e.is_negative() {
                         den.push(self.power(b, e.neg(), named, scope, true));
                     } else {
@@ -336,23 +338,34 @@ impl<'m> Emitter<'m> {
             mut ops,
             ..
         } = cse::schedule(g, roots, &is_leaf);
-        // Divisors shared by several products are inverted once and multiplied.
+        // Divisors shared by several products are inverted once and multiplied: the node
+        // `b^e` (e < 0) is bound right after `b`.
         let mut divisions: HashMap<Id, usize> = HashMap::new();
         for &id in &order {
             if let Node::Mul(fs) = g.node(id) {
+                if fs.len() < 2 {
+                    continue;
+                }
                 for &(b, e) in fs.iter() {
-                    if e.is_negative() && e.as_int().is_some() && !matches!(g.node(b), Node::Num(_))
-                    {
-                        *divisions.entry(b).or_insert(0) += 1;
+                    if e.is_negative() && !matches!(g.node(b), Node::Num(_)) {
+                        if let Some(r) = g.node_id(&Node::Mul(Box::new([(b, e)]))) {
+                            *divisions.entry(r).or_insert(0) += 1;
+                        }
                     }
                 }
             }
         }
-        let shared_divisor = |b: Id| {
-            divisions.get(&b).copied().unwrap_or(0) >= 2
-                && g.node_id(&Node::Mul(Box::new([(b, Num::MINUS_ONE)])))
-                    .is_some()
-        };
+        let mut recips: HashMap<Id, Vec<Id>> = HashMap::new();
+        for (&r, &count) in &divisions {
+            if count >= 2 {
+                if let Node::Mul(fs) = g.node(r) {
+                    recips.entry(fs[0].0).or_default().push(r);
+                }
+            }
+        }
+        for v in recips.values_mut() {
+            v.sort();
+        }
         let mut stmts = Vec::new();
         let mut counter = 0usize;
         let mut paired: HashSet<Id> = HashSet::new();
@@ -404,13 +417,15 @@ impl<'m> Emitter<'m> {
             let (e, _) = self.render(id, named, scope);
             stmts.push(quote!(let #n = #e;));
             named.insert(id, quote!(#n));
-            if shared_divisor(id) {
-                let inv = ident(&self.fresh(taken, &format!("inv_{n}")));
-                stmts.push(quote!(let #inv = 1.0 / #n;));
-                ops += 1;
-                if let Some(r) = g.node_id(&Node::Mul(Box::new([(id, Num::MINUS_ONE)]))) {
-                    named.insert(r, quote!(#inv));
+            for &r in recips.get(&id).map_or(&[][..], |v| v.as_slice()) {
+                if named.contains_key(&r) {
+                    continue;
                 }
+                let inv = ident(&self.fresh(taken, &format!("inv_{n}")));
+                let (e, _) = self.render(r, named, scope);
+                stmts.push(quote!(let #inv = #e;));
+                ops += cse::node_ops(g, r);
+                named.insert(r, quote!(#inv));
             }
         }
         let exprs = roots
@@ -586,8 +601,8 @@ pub fn emit(model: &Model) -> Emitted {
     for id in em.g.topo(&every) {
         if let Node::Mul(fs) = em.g.node(id).clone() {
             for &(b, e) in fs.iter() {
-                if e.is_negative() && e.as_int().is_some() {
-                    em.g.pow(b, Num::MINUS_ONE);
+                if e.is_negative() {
+                    em.g.pow(b, e);
                 }
             }
         }

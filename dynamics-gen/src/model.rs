@@ -682,9 +682,14 @@ fn check_symmetric(
     Ok(())
 }
 
-/// `S^-1` as expressions, for `S` of size 1 or 2.
+/// `S^-1` as expressions: the adjugate formula for sizes 1 and 2, and beyond that a
+/// fixed-size Cholesky factorization `S = L L'` written out entry by entry, with
+/// `S^-1 = W' W`, `W = L^-1`. A pivot that is not positive gives NaN (the square root of a
+/// negative number), never a wrong finite value.
 fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
-    match s.len() {
+    let n = s.len();
+    match n {
+        0 => None,
         1 => Some(vec![vec![g.pow(s[0][0], Num::MINUS_ONE)]]),
         2 => {
             let ad = g.mul(s[0][0], s[1][1]);
@@ -700,7 +705,49 @@ fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
                 vec![e(g, s[1][0], Num::MINUS_ONE), e(g, s[0][0], Num::ONE)],
             ])
         }
-        _ => None,
+        _ => {
+            // L (lower triangular) and the reciprocals of its diagonal.
+            let zero = g.int(0);
+            let mut l = vec![vec![zero; n]; n];
+            let mut inv_diag = vec![zero; n];
+            for j in 0..n {
+                let mut items = vec![(s[j][j], Num::ONE)];
+                for k in 0..j {
+                    items.push((g.pow(l[j][k], Num::int(2)), Num::MINUS_ONE));
+                }
+                let pivot = g.linear(&items);
+                l[j][j] = g.pow(pivot, Num::rat(1, 2));
+                inv_diag[j] = g.pow(pivot, Num::rat(-1, 2));
+                for i in j + 1..n {
+                    let mut items = vec![(s[i][j], Num::ONE)];
+                    for k in 0..j {
+                        items.push((g.mul(l[i][k], l[j][k]), Num::MINUS_ONE));
+                    }
+                    let num = g.linear(&items);
+                    l[i][j] = g.mul(num, inv_diag[j]);
+                }
+            }
+            // W = L^-1, lower triangular: w_ii = 1/l_ii, w_ij = -(sum_{k=j}^{i-1} l_ik w_kj) / l_ii.
+            let mut w = vec![vec![zero; n]; n];
+            for i in 0..n {
+                w[i][i] = inv_diag[i];
+                for j in 0..i {
+                    let items: Vec<Id> = (j..i).map(|k| g.mul(l[i][k], w[k][j])).collect();
+                    let sum = g.sum(&items);
+                    let p = g.mul(sum, inv_diag[i]);
+                    w[i][j] = g.neg(p);
+                }
+            }
+            let mut b = vec![vec![zero; n]; n];
+            for i in 0..n {
+                for j in i..n {
+                    let items: Vec<Id> = (j..n).map(|k| g.mul(w[k][i], w[k][j])).collect();
+                    b[i][j] = g.sum(&items);
+                    b[j][i] = b[i][j];
+                }
+            }
+            Some(b)
+        }
     }
 }
 

@@ -20,6 +20,7 @@ fn gcd(mut a: i128, mut b: i128) -> i128 {
     a
 }
 
+#[allow(clippy::should_implement_trait)] // exact arithmetic by value, named like the operators
 impl Num {
     pub const ZERO: Num = Num::Rat(0, 1);
     pub const ONE: Num = Num::Rat(1, 1);
