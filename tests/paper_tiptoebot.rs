@@ -41,7 +41,8 @@ fn paper_defaults_are_eqs_36_to_40() {
 
 #[test]
 fn paper_tiptoebot_swings_up_brakes_by_lemma_1_and_lqr_catches() {
-    let (s, ls, x0, cfg, rule) = setup();
+    let (s, ls, x0, mut cfg, rule) = setup();
+    cfg.hold = 20.0;
     let run = simulate(&s, &x0, &cfg, None).unwrap();
     let mut prev = f64::INFINITY;
     for smp in run.samples.iter().take_while(|s| s.mode != Mode::Caught) {
@@ -94,7 +95,7 @@ fn paper_tiptoebot_swings_up_brakes_by_lemma_1_and_lqr_catches() {
     assert!(t_ls < t_sw);
     assert!(sum.caught);
     let last = run.samples.last().unwrap();
-    assert!(last.t >= t_sw + 4.999);
+    assert!(last.t >= t_sw + 19.999);
     assert!(
         wrap_angle(last.x.q2 - PI / 2.0).abs() < 0.01
             && last.x.q1.amax() < 0.01
