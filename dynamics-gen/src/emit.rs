@@ -507,8 +507,6 @@ struct Roots {
     h2: Id,
     b: Vec<Id>,
     a: Vec<Id>,
-    s: Vec<Id>,
-    r: Vec<Id>,
     f: Id,
     e: Id,
     m_full: Vec<Id>,
@@ -541,10 +539,7 @@ pub fn emit(model: &Model) -> Emitted {
             jac.push(g.diff(model.h[i], vk));
         }
     }
-    let (b, a) = match &model.closed_form {
-        Some((b, a)) => (b.iter().flatten().copied().collect(), a.clone()),
-        None => (vec![], vec![]),
-    };
+    let (b, a): (Vec<Id>, Vec<Id>) = (model.b.iter().flatten().copied().collect(), model.a.clone());
     let raw = Roots {
         m11: (0..na)
             .flat_map(|i| (0..na).map(move |j| (i, j)))
@@ -556,8 +551,6 @@ pub fn emit(model: &Model) -> Emitted {
         h2: model.h[na],
         b,
         a,
-        s: model.s.iter().flatten().copied().collect(),
-        r: model.r.clone(),
         f: model.f,
         e: model.e,
         m_full: model.m.iter().flatten().copied().collect(),
@@ -582,8 +575,6 @@ pub fn emit(model: &Model) -> Emitted {
         h2: lower_all(&mut em, &[raw.h2])[0],
         b: lower_all(&mut em, &raw.b),
         a: lower_all(&mut em, &raw.a),
-        s: lower_all(&mut em, &raw.s),
-        r: lower_all(&mut em, &raw.r),
         f: lower_all(&mut em, &[raw.f])[0],
         e: lower_all(&mut em, &[raw.e])[0],
         m_full: lower_all(&mut em, &raw.m_full),
@@ -591,13 +582,11 @@ pub fn emit(model: &Model) -> Emitted {
     };
     // Reciprocals exist as nodes, so that a divisor shared by several products can be
     // inverted once (see `Emitter::block`).
-    let every: Vec<Id> = [
-        &l.m11, &l.m12, &l.h1, &l.b, &l.a, &l.s, &l.r, &l.m_full, &l.jac,
-    ]
-    .iter()
-    .flat_map(|v| v.iter().copied())
-    .chain([l.m22, l.h2, l.f, l.e])
-    .collect();
+    let every: Vec<Id> = [&l.m11, &l.m12, &l.h1, &l.b, &l.a, &l.m_full, &l.jac]
+        .iter()
+        .flat_map(|v| v.iter().copied())
+        .chain([l.m22, l.h2, l.f, l.e])
+        .collect();
     for id in em.g.topo(&every) {
         if let Node::Mul(fs) = em.g.node(id).clone() {
             for &(b, e) in fs.iter() {
@@ -613,7 +602,6 @@ pub fn emit(model: &Model) -> Emitted {
         em.consts.push(def);
     }
 
-    let closed = model.closed_form.is_some();
     let mut stats = Stats {
         precomputed: em.hoisted.len(),
         nodes: em.g.len(),
@@ -695,10 +683,15 @@ pub fn emit(model: &Model) -> Emitted {
             ret: "scalar",
         },
     ];
-    if closed {
-        specs.push(Spec { name: "b", doc: "Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10), in closed form.", roots: l.b.clone(), raw: raw.b.clone(), velocities: false, ret: "matrix" });
-        specs.push(Spec { name: "a", doc: "Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11), in closed form.", roots: l.a.clone(), raw: raw.a.clone(), velocities: true, ret: "vector" });
-    }
+    specs.push(Spec { name: "b", doc: "Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10); a Cholesky factorization written out for three or more active coordinates (NaN if `S` is not positive definite).", roots: l.b.clone(), raw: raw.b.clone(), velocities: false, ret: "matrix" });
+    specs.push(Spec {
+        name: "a",
+        doc: "Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11).",
+        roots: l.a.clone(),
+        raw: raw.a.clone(),
+        velocities: true,
+        ret: "vector",
+    });
     for spec in &specs {
         let mut named = HashMap::new();
         let mut taken = HashSet::new();
@@ -734,58 +727,20 @@ pub fn emit(model: &Model) -> Emitted {
             }
         });
     }
-    if !closed {
-        // B and A by a fixed-size Cholesky solve with the Schur complement.
-        for (name, doc, with_a) in [
-            ("b", " Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10), by a Cholesky factorization; NaN if `S` is not positive definite.", false),
-            ("a", " Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11), by a Cholesky solve; NaN if `S` is not positive definite.", true),
-        ] {
-            let roots = if with_a { cat(&[&l.s, &l.r]) } else { l.s.clone() };
-            let raw_roots = if with_a { cat(&[&raw.s, &raw.r]) } else { raw.s.clone() };
-            let mut named = HashMap::new();
-            let mut taken = HashSet::new();
-            let (inputs, used) = em.bind_inputs(&roots);
-            let blk = em.block(&roots, &mut named, &mut taken, Scope::Method);
-            stats.functions.push(FnStats { name: name.into(), ops_before: before(&em.g, &raw_roots), ops_after: blk.ops });
-            let s_exprs = &blk.exprs[..na * na];
-            let stmts = blk.stmts;
-            let body = if with_a {
-                let r_exprs = &blk.exprs[na * na..];
-                quote! {
-                    let s = Matrix::<#nlit>::from_row_slice(&[#(#s_exprs),*]);
-                    let r = Vector::<#nlit>::from_row_slice(&[#(#r_exprs),*]);
-                    match s.cholesky() {
-                        Some(chol) => chol.solve(&r),
-                        None => Vector::<#nlit>::from_element(f64::NAN),
-                    }
-                }
-            } else {
-                quote! {
-                    let s = Matrix::<#nlit>::from_row_slice(&[#(#s_exprs),*]);
-                    match s.cholesky() {
-                        Some(chol) => chol.inverse(),
-                        None => Matrix::<#nlit>::from_element(f64::NAN),
-                    }
-                }
-            };
-            let args = signature(used, with_a, &nlit);
-            let name = ident(name);
-            let ret_ty = if with_a { quote!(Vector<#nlit>) } else { quote!(Matrix<#nlit>) };
-            methods.push(quote! {
-                #[doc = #doc]
-                pub fn #name(&self, #args) -> #ret_ty {
-                    #(#inputs)*
-                    #(#stmts)*
-                    #body
-                }
-            });
-        }
-    }
-
     // `terms`: everything at once.
     {
-        let mut roots = cat(&[&l.m11, &l.m12, &[l.m22], &l.h1, &[l.h2], &[l.f], &[l.e]]);
-        let mut raw_roots = cat(&[
+        let roots = cat(&[
+            &l.m11,
+            &l.m12,
+            &[l.m22],
+            &l.h1,
+            &[l.h2],
+            &[l.f],
+            &[l.e],
+            &l.b,
+            &l.a,
+        ]);
+        let raw_roots = cat(&[
             &raw.m11,
             &raw.m12,
             &[raw.m22],
@@ -793,14 +748,9 @@ pub fn emit(model: &Model) -> Emitted {
             &[raw.h2],
             &[raw.f],
             &[raw.e],
+            &raw.b,
+            &raw.a,
         ]);
-        if closed {
-            roots.extend(cat(&[&l.b, &l.a]));
-            raw_roots.extend(cat(&[&raw.b, &raw.a]));
-        } else {
-            roots.extend(cat(&[&l.s, &l.r]));
-            raw_roots.extend(cat(&[&raw.s, &raw.r]));
-        }
         let mut named = HashMap::new();
         let mut taken = HashSet::new();
         let (inputs, used) = em.bind_inputs(&roots);
@@ -825,25 +775,7 @@ pub fn emit(model: &Model) -> Emitted {
         let f = take(1);
         let e = take(1);
         let stmts = blk.stmts;
-        let tail = if closed {
-            let b = take(na * na);
-            let a = take(na);
-            quote! {
-                let b = Matrix::<#nlit>::from_row_slice(&[#(#b),*]);
-                let a = Vector::<#nlit>::from_row_slice(&[#(#a),*]);
-            }
-        } else {
-            let s = take(na * na);
-            let r = take(na);
-            quote! {
-                let s = Matrix::<#nlit>::from_row_slice(&[#(#s),*]);
-                let r = Vector::<#nlit>::from_row_slice(&[#(#r),*]);
-                let (b, a) = match s.cholesky() {
-                    Some(chol) => (chol.inverse(), chol.solve(&r)),
-                    None => (Matrix::<#nlit>::from_element(f64::NAN), Vector::<#nlit>::from_element(f64::NAN)),
-                };
-            }
-        };
+        let (b, a) = (take(na * na), take(na));
         let args = signature(used, true, &nlit);
         let (m22, h2, f, e) = (&m22[0], &h2[0], &f[0], &e[0]);
         methods.push(quote! {
@@ -851,15 +783,14 @@ pub fn emit(model: &Model) -> Emitted {
             pub fn terms(&self, #args) -> Terms<#nlit> {
                 #(#inputs)*
                 #(#stmts)*
-                #tail
                 Terms {
                     m11: Matrix::<#nlit>::from_row_slice(&[#(#m11),*]),
+                    b: Matrix::<#nlit>::from_row_slice(&[#(#b),*]),
+                    a: Vector::<#nlit>::from_row_slice(&[#(#a),*]),
                     m12: Vector::<#nlit>::from_row_slice(&[#(#m12),*]),
                     m22: #m22,
                     h1: Vector::<#nlit>::from_row_slice(&[#(#h1),*]),
                     h2: #h2,
-                    b,
-                    a,
                     potential: #f,
                     energy: #e,
                 }
@@ -914,6 +845,7 @@ pub fn emit(model: &Model) -> Emitted {
         let (s1, s2) = (blk1.stmts, blk2.stmts);
         let args = signature(used, true, &nlit);
         let na_lit = nlit.clone();
+        let last_col = proc_macro2::Literal::usize_unsuffixed(2 * na + 1);
         methods.push(quote! {
             /// Jacobians of the open-loop accelerations (9a)-(9b) with respect to the state and
             /// the input. Computed by implicit differentiation of `M(q) qdd + h(q, qd) = [u; 0]`:
@@ -938,12 +870,12 @@ pub fn emit(model: &Model) -> Emitted {
                     dq1dd_dq1: jx.fixed_view::<#na_lit, #na_lit>(0, 0).into_owned(),
                     dq1dd_dq2: jx.fixed_view::<#na_lit, 1>(0, #na_lit).into_owned(),
                     dq1dd_dq1dot: jx.fixed_view::<#na_lit, #na_lit>(0, #nfull).into_owned(),
-                    dq1dd_dq2dot: jx.fixed_view::<#na_lit, 1>(0, 2 * #na_lit + 1).into_owned(),
+                    dq1dd_dq2dot: jx.fixed_view::<#na_lit, 1>(0, #last_col).into_owned(),
                     dq1dd_du: ju.fixed_view::<#na_lit, #na_lit>(0, 0).into_owned(),
                     dq2dd_dq1: jx.fixed_view::<1, #na_lit>(#na_lit, 0).transpose(),
                     dq2dd_dq2: jx[(#na_lit, #na_lit)],
                     dq2dd_dq1dot: jx.fixed_view::<1, #na_lit>(#na_lit, #nfull).transpose(),
-                    dq2dd_dq2dot: jx[(#na_lit, 2 * #na_lit + 1)],
+                    dq2dd_dq2dot: jx[(#na_lit, #last_col)],
                     dq2dd_du: ju.fixed_view::<1, #na_lit>(#na_lit, 0).transpose(),
                 }
             }

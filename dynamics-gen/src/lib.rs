@@ -4,6 +4,9 @@
 //! into the hash-consed expression DAG of [`expr`] and derives the dynamics terms, and
 //! [`emit`] writes Rust for them.
 
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 #[cfg(feature = "casadi")]
 pub mod casadi;
 pub mod cse;

@@ -2,8 +2,9 @@
 //!
 //! `h = C(q, qd) qd + dF/dq` from the Christoffel symbols of `M` (eq. (8)),
 //! `S = M11 - M12 M12^T / M22`, `B = S^-1` and `A = B (M12 h2 / M22 - h1)` (eqs. (10)-(11)),
-//! `E = 1/2 qd^T M qd + F`. `M` is never inverted symbolically: `B` and `A` have closed forms
-//! for one and two active coordinates, and are left to a numeric Cholesky solve beyond.
+//! `E = 1/2 qd^T M qd + F`. `M` is never inverted symbolically; `B` is the adjugate formula
+//! for one and two active coordinates and a Cholesky factorization of `S`, written out
+//! entry by entry, beyond.
 
 use crate::desc::{self, Ast, BinOp, DescError, Description, ErrorKind, Inertia, Span};
 use crate::expr::{Graph, Id, Sym};
@@ -72,8 +73,11 @@ pub struct Model {
     pub s: Vec<Vec<Id>>,
     /// `r = M12 h2 / M22 - h1`, so that `A = B r`.
     pub r: Vec<Id>,
-    /// `B` and `A` in closed form, for at most two active coordinates.
-    pub closed_form: Option<(Vec<Vec<Id>>, Vec<Id>)>,
+    /// `B = S^-1`: the adjugate formula for one or two active coordinates, a Cholesky
+    /// factorization written out for more.
+    pub b: Vec<Vec<Id>>,
+    /// `A = B r`.
+    pub a: Vec<Id>,
     pub control: Option<ControlDef>,
 }
 
@@ -347,15 +351,13 @@ impl Model {
                 g.sub(p, h[i])
             })
             .collect();
-        let closed_form = closed_form_inverse(g, &s).map(|b| {
-            let a = (0..na)
-                .map(|i| {
-                    let items: Vec<Id> = (0..na).map(|j| g.mul(b[i][j], r[j])).collect();
-                    g.sum(&items)
-                })
-                .collect();
-            (b, a)
-        });
+        let b = inverse(g, &s);
+        let a = (0..na)
+            .map(|i| {
+                let items: Vec<Id> = (0..na).map(|j| g.mul(b[i][j], r[j])).collect();
+                g.sum(&items)
+            })
+            .collect();
 
         let model = Model {
             graph: lw.graph,
@@ -376,7 +378,8 @@ impl Model {
             e,
             s,
             r,
-            closed_form,
+            b,
+            a,
             control,
         };
         model.check_periodic(desc, &m_spans, f_raw)?;
@@ -561,12 +564,15 @@ pub fn cli_name(path: &str) -> String {
         .to_string()
 }
 
+/// The entries of `M` and the span of each entry's source.
+type MassMatrix = (Vec<Vec<Id>>, Vec<Vec<Span>>);
+
 /// Builds the full, symmetric `M` in normal form, and the span of each entry's source.
 fn lower_mass_matrix(
     lw: &mut Lowerer,
     desc: &Description,
     q: &[Sym],
-) -> Result<(Vec<Vec<Id>>, Vec<Vec<Span>>), DescError> {
+) -> Result<MassMatrix, DescError> {
     let n = q.len();
     let na = n - 1;
     match &desc.inertia {
@@ -686,11 +692,10 @@ fn check_symmetric(
 /// fixed-size Cholesky factorization `S = L L'` written out entry by entry, with
 /// `S^-1 = W' W`, `W = L^-1`. A pivot that is not positive gives NaN (the square root of a
 /// negative number), never a wrong finite value.
-fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
+fn inverse(g: &mut Graph, s: &[Vec<Id>]) -> Vec<Vec<Id>> {
     let n = s.len();
     match n {
-        0 => None,
-        1 => Some(vec![vec![g.pow(s[0][0], Num::MINUS_ONE)]]),
+        1 => vec![vec![g.pow(s[0][0], Num::MINUS_ONE)]],
         2 => {
             let ad = g.mul(s[0][0], s[1][1]);
             let bc = g.mul(s[0][1], s[1][0]);
@@ -700,10 +705,10 @@ fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
                 let p = g.mul(x, inv);
                 g.scale(p, k)
             };
-            Some(vec![
+            vec![
                 vec![e(g, s[1][1], Num::ONE), e(g, s[0][1], Num::MINUS_ONE)],
                 vec![e(g, s[1][0], Num::MINUS_ONE), e(g, s[0][0], Num::ONE)],
-            ])
+            ]
         }
         _ => {
             // L (lower triangular) and the reciprocals of its diagonal.
@@ -746,7 +751,7 @@ fn closed_form_inverse(g: &mut Graph, s: &[Vec<Id>]) -> Option<Vec<Vec<Id>>> {
                     b[j][i] = b[i][j];
                 }
             }
-            Some(b)
+            b
         }
     }
 }
@@ -768,8 +773,7 @@ pub struct Evaluated {
 
 impl Model {
     /// Evaluates every term at `(q1, q2, q1dot, q2dot)` with the default parameters.
-    /// `B` and `A` come from their closed forms when there are any, otherwise from a
-    /// numeric inverse of the Schur complement. Returns `None` if the lengths are wrong.
+    /// Returns `None` if the lengths are wrong.
     pub fn evaluate(&self, q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Option<Evaluated> {
         let na = self.n_active();
         if q1.len() != na || q1dot.len() != na {
@@ -782,31 +786,13 @@ impl Model {
         let g = &self.graph;
         let m = self.eval_m(&v);
         let h = g.eval_many(&self.h, &v);
-        let (b, a) = match &self.closed_form {
-            Some((b, a)) => {
-                let flat: Vec<Id> = b.iter().flatten().copied().collect();
-                let bv = g.eval_many(&flat, &v);
-                (
-                    bv.chunks(na).map(|r| r.to_vec()).collect(),
-                    g.eval_many(a, &v),
-                )
-            }
-            None => {
-                let flat: Vec<Id> = self.s.iter().flatten().copied().collect();
-                let s = DMatrix::from_row_slice(na, na, &g.eval_many(&flat, &v));
-                let r = nalgebra::DVector::from_vec(g.eval_many(&self.r, &v));
-                let b = s
-                    .try_inverse()
-                    .unwrap_or_else(|| DMatrix::from_element(na, na, f64::NAN));
-                let a = &b * r;
-                (
-                    (0..na)
-                        .map(|i| b.row(i).iter().copied().collect())
-                        .collect(),
-                    a.iter().copied().collect(),
-                )
-            }
-        };
+        let flat: Vec<Id> = self.b.iter().flatten().copied().collect();
+        let b = g
+            .eval_many(&flat, &v)
+            .chunks(na)
+            .map(|r| r.to_vec())
+            .collect();
+        let a = g.eval_many(&self.a, &v);
         Some(Evaluated {
             m11: (0..na)
                 .map(|i| (0..na).map(|j| m[(i, j)]).collect())
