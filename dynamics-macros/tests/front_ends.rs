@@ -7,6 +7,8 @@ mod rotary {
     dynamics_macros::include_system!("../systems/descriptions/rotary-pendulum.toml");
 }
 
+// Tokens from a proc macro carry no line breaks, which confuses this lint.
+#[allow(clippy::possible_missing_comma)]
 mod inline {
     dynamics_macros::system!(
         r#"
