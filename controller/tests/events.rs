@@ -56,27 +56,46 @@ fn resets_in_both_directions_keep_q2_in_the_interval() {
     }
 }
 
+fn thrown_run(samples: usize) -> Run<1> {
+    // q2 thrown upwards against a constant pull: q2 = v t - t^2/2 peaks 0.02 rad above pi/2,
+    // so q2 - pi/2 is positive only on a 0.4 s window around t = 1.78 s.
+    let s = Fixture(common::Thrown);
+    let fl = FantoniLozano::new(common::level_set(&s), &[1.0]).unwrap();
+    let mut cfg = Config::new(SwingLaw::FantoniLozano(fl), 3.0);
+    cfg.solver.h_max = 10.0;
+    cfg.samples_per_step = samples;
+    let v = (2.0 * (PI / 2.0 + 0.02)).sqrt();
+    let x0 = State::new(Vector::zeros(), 0.0, Vector::zeros(), v);
+    simulate(&s, &x0, &cfg, None).unwrap()
+}
+
 #[test]
-fn two_crossings_within_one_step_are_both_found() {
-    // With a single huge step allowed, the rotor crosses pi/2 then -3pi/2 + 2pi... here:
-    // q2 goes up through pi/2 (reset to -3pi/2) and keeps going; a second reset needs a
-    // further 2 pi. With w = 7 rad/s over 1.5 s (10.5 rad) there are two resets, and with
-    // h_max = 10 s the integrator could step over both: the events must still be found.
-    let x0 = State::new(Vector::zeros(), 0.0, Vector::zeros(), 7.0);
-    let run = rotor_run(x0, |c| {
-        c.solver.h_max = 10.0;
-        c.samples_per_step = 8;
-    })
-    .unwrap();
-    let t: Vec<f64> = run
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::ResetDown)
-        .map(|e| e.t)
-        .collect();
-    assert_eq!(t.len(), 2, "{t:?}");
-    assert!((t[0] - (PI / 2.0) / 7.0).abs() < 1e-12);
-    assert!((t[1] - (PI / 2.0 + 2.0 * PI) / 7.0).abs() < 1e-12);
+fn two_crossings_within_one_step_are_not_missed() {
+    // The motion is quadratic, so DOPRI5 is exact and its steps grow to span the window:
+    // both ends of the step are below pi/2. Checking the ends only misses the excursion...
+    let ends_only = thrown_run(1);
+    assert!(ends_only.events.is_empty(), "{:?}", ends_only.events);
+    let long_step = ends_only
+        .samples
+        .windows(2)
+        .any(|w| w[0].t < 1.58 && w[1].t > 1.98);
+    assert!(long_step, "a single step spans both crossings");
+    // ...sampling the interpolant inside the step finds the crossing up at t = v - 0.2 (reset
+    // to -3pi/2) and then the one down at t = v + 0.2 (reset back to pi/2).
+    let run = thrown_run(8);
+    let kinds: Vec<EventKind> = run.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::ResetDown, EventKind::ResetUp]);
+    let v = (2.0 * (PI / 2.0 + 0.02)).sqrt();
+    assert!(
+        (run.events[0].t - (v - 0.2)).abs() < 1e-9,
+        "t = {}",
+        run.events[0].t
+    );
+    assert!(
+        (run.events[1].t - (v + 0.2)).abs() < 1e-9,
+        "t = {}",
+        run.events[1].t
+    );
 }
 
 #[test]

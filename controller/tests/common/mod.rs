@@ -404,3 +404,29 @@ pub fn x0<const N: usize, S: System<N>>(s: &S) -> controller::State<N> {
     let d = s.defaults().unwrap();
     controller::State::new(d.q1, d.q2, d.q1dot, d.q2dot)
 }
+
+/// A passive coordinate thrown against a constant pull: `M = I`, `F = q2` (not periodic;
+/// used only to time events).
+#[derive(Clone, Copy, Debug)]
+pub struct Thrown;
+
+impl Model<1> for Thrown {
+    fn mass(&self, _q: &[f64]) -> DMatrix<f64> {
+        DMatrix::identity(2, 2)
+    }
+    fn dmass(&self, _q: &[f64], _k: usize) -> DMatrix<f64> {
+        DMatrix::zeros(2, 2)
+    }
+    fn pot(&self, q: &[f64]) -> f64 {
+        q[1]
+    }
+    fn grad(&self, _q: &[f64]) -> Vec<f64> {
+        vec![0.0, 1.0]
+    }
+    fn defaults(&self) -> Defaults<1> {
+        Rotor { c: 0.0 }.defaults()
+    }
+    fn info(&self) -> &'static SystemInfo {
+        &ROTOR_INFO
+    }
+}
