@@ -135,3 +135,36 @@ fn paper_rotary_theorem_2_conditions() {
     assert!((r.v_spurious_min - 2.0 * 100.0 * 0.119f64.powi(2)).abs() < 1e-9);
     assert!(r.iii_holds());
 }
+
+#[test]
+fn paper_rotary_friction_brake_stalls_in_its_dead_band() {
+    // With the brake released at |phidot| <= mu and not engaged again inside that band
+    // (footnote 8), Vdot takes both signs there and V stops falling short of the switching
+    // window (which needs |E - Edes| <~ gamma4 (1 - cos 0.05) = 1.5e-4 J).
+    let (s, ls, x0, mut cfg, rule) = setup(Brake::friction());
+    cfg.t_end = 300.0;
+    let run = simulate(&s, &x0, &cfg, None).unwrap();
+    let sum = run.summary(Some(&rule));
+    assert!(sum.t_level_set.is_some() && sum.t_switch.is_none());
+    let v_at = |t: f64| run.samples.iter().find(|s| s.t >= t).unwrap().v;
+    let (v100, v300) = (v_at(100.0), sum.v_final);
+    assert!(
+        v300 > 1e-3 && (v100 - v300).abs() < 0.2 * v100,
+        "V(100) = {v100}, V(300) = {v300}"
+    );
+    let last = run.samples.last().unwrap();
+    assert!((last.energy - ls.e_des).abs() > 1.5e-4);
+    // Late in the run the brake no longer engages although V does not decrease.
+    assert!(run
+        .events
+        .iter()
+        .all(|e| e.t < 100.0 || e.kind != EventKind::BrakeEngage));
+    // The ideal brake from the same state does reach the window.
+    let (s, _, x0, cfg, rule) = setup(Brake::Ideal);
+    assert!(
+        simulate(&s, &x0, &cfg, None)
+            .unwrap()
+            .summary(Some(&rule))
+            .caught
+    );
+}
