@@ -736,15 +736,14 @@ impl Visitor for CheckV {
         s: &S,
     ) -> Result<()> {
         let st = setup(s, &self.0)?;
-        let run = run_with_progress(s, &st, "trajectory")?;
-        let sum = run.summary(Some(&st.rule));
-        let rep = conditions::check(
-            s,
-            &st.ls,
-            &st.x0,
-            self.1,
-            Some((sum.min_cond_i, sum.t_min_cond_i)),
-        );
+        let (traj, failure) = match run_with_progress(s, &st, "trajectory") {
+            Ok(run) => {
+                let sum = run.summary(Some(&st.rule));
+                (Some((sum.min_cond_i, sum.t_min_cond_i)), None)
+            }
+            Err(e) => (None, Some(e)),
+        };
+        let rep = conditions::check(s, &st.ls, &st.x0, self.1, traj);
         println!(
             "{} with Kp = {:?}, Kd = {:?}, Kc = {:?}, Ke = {}, Edes = {}",
             s.info().name,
@@ -755,6 +754,9 @@ impl Visitor for CheckV {
             st.ls.e_des
         );
         println!("{rep}");
+        if let Some(e) = failure {
+            println!("  (i) along the trajectory: not checked, the simulation failed: {e:#}");
+        }
         if let Some(c) = &st.cfg.catch {
             let p = c.law.closed_loop_poles(s);
             let ps: Vec<String> = p.iter().map(|(r, i)| format!("{r:.3}{i:+.3}i")).collect();

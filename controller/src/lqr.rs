@@ -100,7 +100,7 @@ pub fn care(
     })?;
     let mut x = (&x + x.transpose()) * 0.5;
     // Newton-Kleinman refinement: (A - GX)'X+ + X+(A - GX) + XGX + Q = 0.
-    for _ in 0..3 {
+    for _ in 0..20 {
         let ak = a - &g * &x;
         let c = &x * &g * &x + q;
         let xn = lyapunov(&ak, &c)?;
@@ -110,9 +110,13 @@ pub fn care(
             break;
         }
     }
-    let res = care_residual(a, &g, q, &x).norm() / (q.norm() + x.norm()).max(1.0);
+    // Residual relative to the size of the terms of the equation.
+    let scale = 2.0 * a.norm() * x.norm() + g.norm() * x.norm().powi(2) + q.norm();
+    let res = care_residual(a, &g, q, &x).norm() / scale.max(f64::MIN_POSITIVE);
     if res.is_nan() || res >= 1e-8 {
-        return Err(Error::Linear(format!("CARE residual too large ({res:e})")));
+        return Err(Error::Linear(format!(
+            "CARE residual too large ({res:e} relative)"
+        )));
     }
     Ok(x)
 }
