@@ -820,7 +820,8 @@ pub fn simulate<const N: usize, S: System<N>>(
                 if let Some(ts) = sim.run.t_switch {
                     t_end = t_end.min(ts + cfg.hold);
                 }
-                sim.hold_input(t, &x)?;
+                // Under sampled-data control only resets are state events, and the held
+                // input stays as it is until the next sample instant.
                 break;
             }
             t = step.t1;

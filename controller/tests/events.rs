@@ -179,3 +179,24 @@ fn sampled_data_and_saturation_are_respected() {
         assert!((k - k.round()).abs() < 1e-6, "braking at {}", e.t);
     }
 }
+
+#[test]
+fn sampled_input_is_held_across_a_reset() {
+    // Reset at t = (pi/2 - 1)/3 = 0.19 s, between the 10 Hz sample instants 0.1 and 0.2.
+    let x0 = State::new(Vector::<1>::new(0.5), 1.0, Vector::zeros(), 3.0);
+    let run = rotor_run(x0, |c| c.rate = Some(10.0)).unwrap();
+    let r = run
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::ResetDown)
+        .unwrap();
+    assert!((r.t - (PI / 2.0 - 1.0) / 3.0).abs() < 1e-12);
+    let held: Vec<f64> = run
+        .samples
+        .iter()
+        .filter(|s| s.t > 0.1 + 1e-12 && s.t <= 0.2)
+        .map(|s| s.u[0])
+        .collect();
+    assert!(held.len() >= 3 && held[0] != 0.0);
+    assert!(held.iter().all(|u| *u == held[0]), "{held:?}");
+}
