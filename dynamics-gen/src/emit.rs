@@ -208,12 +208,12 @@ impl<'m> Emitter<'m> {
                         let b = wrap(self.render(t, named, scope), Prec::Product);
                         quote!(#m * #b)
                     };
-                    out = match (i, neg) {
-                        (0, false) => body,
-                        (0, true) => quote!(-#body),
-                        (_, false) => quote!(#out + #body),
-                        (_, true) => quote!(#out - #body),
-                    };
+                    match (i, neg) {
+                        (0, false) => out.extend(body),
+                        (0, true) => out.extend(quote!(-#body)),
+                        (_, false) => out.extend(quote!(+ #body)),
+                        (_, true) => out.extend(quote!(- #body)),
+                    }
                 }
                 if !c.is_zero() {
                     let m = float(c.to_f64().abs());
@@ -253,7 +253,7 @@ impl<'m> Emitter<'m> {
                     }
                 };
                 for d in den {
-                    out = quote!(#out / #d);
+                    out.extend(quote!(/ #d));
                 }
                 (out, Prec::Product)
             }
