@@ -3,6 +3,7 @@
 use anyhow::{bail, Context};
 use dynamics_api::{System, Vector, Visitor};
 use serde_json::{json, Value};
+use std::io::Write;
 use std::path::Path;
 
 /// Arguments of `eval`.
@@ -27,21 +28,29 @@ pub struct EvalArgs {
 /// Prints the generated Rust for a description, preceded by the operation counts.
 pub fn generate(file: &Path) -> anyhow::Result<()> {
     let g = dynamics_gen::generate_file(file)?;
-    println!("// {} ({}): operation counts per call", g.model.type_name, g.model.cli_name);
-    println!("// {:<10} {:>14} {:>12}", "function", "before CSE", "after CSE");
+    let mut text = format!(
+        "// {} ({}): operation counts per call\n// {:<10} {:>14} {:>12}\n",
+        g.model.type_name, g.model.cli_name, "function", "before CSE", "after CSE"
+    );
     for f in &g.stats.functions {
-        println!("// {:<10} {:>14.0} {:>12}", f.name, f.ops_before, f.ops_after);
+        text += &format!(
+            "// {:<10} {:>14.0} {:>12}\n",
+            f.name, f.ops_before, f.ops_after
+        );
     }
-    println!(
-        "// {} parameter-only subexpressions computed once per parameter set; {} graph nodes",
+    text += &format!(
+        "// {} parameter-only constants computed once per parameter set; {} graph nodes\n",
         g.stats.precomputed, g.stats.nodes
     );
-    println!(
-        "// generation: parse {:?}, derive {:?}, emit {:?}",
+    text += &format!(
+        "// generation: parse {:?}, derive {:?}, emit {:?}\n",
         g.timings.parse, g.timings.derive, g.timings.emit
     );
-    print!("{}", g.code);
-    Ok(())
+    text += &g.code;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
 }
 
 fn matrix_rows<'a>(rows: impl Iterator<Item = Vec<f64>> + 'a) -> Value {
@@ -53,7 +62,10 @@ struct EvalVisitor<'a>(&'a EvalArgs);
 impl Visitor for EvalVisitor<'_> {
     type Output = anyhow::Result<Value>;
 
-    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(self, system: &S) -> Self::Output {
+    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(
+        self,
+        system: &S,
+    ) -> Self::Output {
         let a = self.0;
         if a.q1.len() != N || a.q1dot.len() != N {
             bail!(
@@ -62,8 +74,15 @@ impl Visitor for EvalVisitor<'_> {
                 system.info().active.join(", ")
             );
         }
-        let t = system.terms(&Vector::<N>::from_column_slice(&a.q1), a.q2, &Vector::<N>::from_column_slice(&a.q1dot), a.q2dot);
-        let rows = |m: &dynamics_api::Matrix<N>| matrix_rows((0..N).map(|i| m.row(i).iter().copied().collect()));
+        let t = system.terms(
+            &Vector::<N>::from_column_slice(&a.q1),
+            a.q2,
+            &Vector::<N>::from_column_slice(&a.q1dot),
+            a.q2dot,
+        );
+        let rows = |m: &dynamics_api::Matrix<N>| {
+            matrix_rows((0..N).map(|i| m.row(i).iter().copied().collect()))
+        };
         Ok(json!({
             "M11": rows(&t.m11),
             "M12": t.m12.iter().collect::<Vec<_>>(),
@@ -89,9 +108,13 @@ pub fn eval(args: &EvalArgs) -> anyhow::Result<()> {
     if !args.q2.is_finite() || !args.q2dot.is_finite() {
         bail!("--q2 and --q2dot must be finite");
     }
-    let value = if Path::new(&args.target).extension().is_some_and(|e| e == "toml") {
+    let value = if Path::new(&args.target)
+        .extension()
+        .is_some_and(|e| e == "toml")
+    {
         let path = Path::new(&args.target);
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let model = dynamics_gen::model::load(&args.target, &text)?;
         let n = model.n_active();
         let e = model.evaluate(&args.q1, args.q2, &args.q1dot, args.q2dot).with_context(|| {
@@ -104,7 +127,11 @@ pub fn eval(args: &EvalArgs) -> anyhow::Result<()> {
     } else {
         match systems::visit(&args.target, EvalVisitor(args)) {
             Some(v) => v?,
-            None => bail!("unknown system `{}`; known: {}", args.target, systems::NAMES.join(", ")),
+            None => bail!(
+                "unknown system `{}`; known: {}",
+                args.target,
+                systems::NAMES.join(", ")
+            ),
         }
     };
     println!("{value}");

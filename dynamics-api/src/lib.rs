@@ -207,10 +207,19 @@ impl<const N: usize> Linearization<N> {
 
     /// True when every entry is finite.
     pub fn is_finite(&self) -> bool {
-        let vs = [self.q1dd, self.dq1dd_dq2, self.dq1dd_dq2dot, self.dq2dd_dq1, self.dq2dd_dq1dot, self.dq2dd_du];
+        let vs = [
+            self.q1dd,
+            self.dq1dd_dq2,
+            self.dq1dd_dq2dot,
+            self.dq2dd_dq1,
+            self.dq2dd_dq1dot,
+            self.dq2dd_du,
+        ];
         let ms = [self.dq1dd_dq1, self.dq1dd_dq1dot, self.dq1dd_du];
         vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
             && ms.iter().all(|m| m.iter().all(|x| x.is_finite()))
-            && [self.q2dd, self.dq2dd_dq2, self.dq2dd_dq2dot].iter().all(|x| x.is_finite())
+            && [self.q2dd, self.dq2dd_dq2, self.dq2dd_dq2dot]
+                .iter()
+                .all(|x| x.is_finite())
     }
 }

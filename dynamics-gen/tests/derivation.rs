@@ -4,7 +4,10 @@ use dynamics_gen::model::{load, Model};
 use dynamics_gen::ErrorKind;
 
 fn description(name: &str) -> Model {
-    let path = format!("{}/../systems/descriptions/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../systems/descriptions/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap();
     load(&path, &text).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -24,15 +27,27 @@ fn tiptoebot_point_mass_matrix_equals_corrected_lumped_form() {
         ((0, 0), "a2 + a3 + 2*a5*cos(th3)"),
         ((0, 1), "a3 + a5*cos(th3)"),
         ((1, 1), "a3"),
-        ((0, 2), "a2 + a3 + a4*cos(th2) + 2*a5*cos(th3) + a6*cos(th2 + th3)"),
+        (
+            (0, 2),
+            "a2 + a3 + a4*cos(th2) + 2*a5*cos(th3) + a6*cos(th2 + th3)",
+        ),
         ((1, 2), "a3 + a5*cos(th3) + a6*cos(th2 + th3)"),
-        ((2, 2), "a1 + a2 + a3 + 2*a4*cos(th2) + 2*a5*cos(th3) + 2*a6*cos(th2 + th3)"),
+        (
+            (2, 2),
+            "a1 + a2 + a3 + 2*a4*cos(th2) + 2*a5*cos(th3) + 2*a6*cos(th2 + th3)",
+        ),
     ];
     for ((i, j), text) in expected {
         let want = normal(&mut m, text);
         let got = m.m[i][j];
         let got = m.inline_lumped(got);
-        assert_eq!(got, want, "M[{i}][{j}]: derived {} but (33) says {}", m.graph.display(got), m.graph.display(want));
+        assert_eq!(
+            got,
+            want,
+            "M[{i}][{j}]: derived {} but (33) says {}",
+            m.graph.display(got),
+            m.graph.display(want)
+        );
         assert_eq!(m.m[j][i], m.m[i][j]);
     }
     // The printed M22 of (33) triples the cross terms: it is not what the point masses give.
@@ -47,7 +62,10 @@ fn tiptoebot_point_mass_matrix_equals_corrected_lumped_form() {
 #[test]
 fn tiptoebot_potential_matches_eq_35() {
     let mut m = description("tiptoebot");
-    let want = normal(&mut m, "beta1*sin(th1) + beta2*sin(th1 + th2) + beta3*sin(th1 + th2 + th3)");
+    let want = normal(
+        &mut m,
+        "beta1*sin(th1) + beta2*sin(th1 + th2) + beta3*sin(th1 + th2 + th3)",
+    );
     let f = m.f;
     assert_eq!(m.inline_lumped(f), want);
 }
@@ -55,8 +73,14 @@ fn tiptoebot_potential_matches_eq_35() {
 #[test]
 fn rotary_pendulum_h_equals_printed_eq_42() {
     let mut m = description("rotary-pendulum");
-    let h1 = normal(&mut m, "gamma3*cos(theta)*theta_dot^2 - phi_dot*theta_dot*gamma2*sin(2*theta)");
-    let h2 = normal(&mut m, "gamma2*phi_dot^2*sin(theta)*cos(theta) + gamma4*cos(theta)");
+    let h1 = normal(
+        &mut m,
+        "gamma3*cos(theta)*theta_dot^2 - phi_dot*theta_dot*gamma2*sin(2*theta)",
+    );
+    let h2 = normal(
+        &mut m,
+        "gamma2*phi_dot^2*sin(theta)*cos(theta) + gamma4*cos(theta)",
+    );
     let (g1, g2) = (m.h[0], m.h[1]);
     let (g1, g2) = (m.graph.expand(g1), m.graph.expand(g2));
     assert_eq!(g1, h1, "h1 = {}", m.graph.display(g1));
@@ -82,7 +106,12 @@ fn blocks(m11: &str, m12: &str, m22: &str, f: &str) -> String {
 
 #[test]
 fn full_m11_that_is_not_symmetric_is_located() {
-    let text = blocks(r#"[["m", "m*cos(th)"], ["m*sin(th)", "2*m"]]"#, r#"["0", "0"]"#, "m", "sin(th)");
+    let text = blocks(
+        r#"[["m", "m*cos(th)"], ["m*sin(th)", "2*m"]]"#,
+        r#"["0", "0"]"#,
+        "m",
+        "sin(th)",
+    );
     let e = load("bad.toml", &text).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NotSymmetric);
     assert_eq!(e.snippet, "m*sin(th)");
@@ -92,13 +121,23 @@ fn full_m11_that_is_not_symmetric_is_located() {
 
 #[test]
 fn symmetric_full_m11_is_accepted() {
-    let text = blocks(r#"[["m", "m*cos(th)/2"], ["0.5*cos(th)*m", "2*m"]]"#, r#"["0", "0"]"#, "m", "sin(th)");
+    let text = blocks(
+        r#"[["m", "m*cos(th)/2"], ["0.5*cos(th)*m", "2*m"]]"#,
+        r#"["0", "0"]"#,
+        "m",
+        "sin(th)",
+    );
     load("ok.toml", &text).unwrap();
 }
 
 #[test]
 fn indefinite_mass_matrix_names_the_state() {
-    let text = blocks(r#"[["m", "0"], ["m"]]"#, r#"["2*m*cos(th)", "0"]"#, "m", "sin(th)");
+    let text = blocks(
+        r#"[["m", "0"], ["m"]]"#,
+        r#"["2*m*cos(th)", "0"]"#,
+        "m",
+        "sin(th)",
+    );
     let e = load("bad.toml", &text).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NotPositiveDefinite);
     assert!(e.message.contains("th = "), "{}", e.message);
@@ -107,7 +146,12 @@ fn indefinite_mass_matrix_names_the_state() {
 
 #[test]
 fn potential_not_periodic_in_the_passive_coordinate() {
-    let text = blocks(r#"[["m", "0"], ["m"]]"#, r#"["0", "0"]"#, "m", "m*th^2 + sin(x)");
+    let text = blocks(
+        r#"[["m", "0"], ["m"]]"#,
+        r#"["0", "0"]"#,
+        "m",
+        "m*th^2 + sin(x)",
+    );
     let e = load("bad.toml", &text).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NotPeriodic);
     assert_eq!(e.snippet, "m*th^2 + sin(x)");
@@ -116,7 +160,12 @@ fn potential_not_periodic_in_the_passive_coordinate() {
 
 #[test]
 fn mass_matrix_not_periodic_in_the_passive_coordinate() {
-    let text = blocks(r#"[["m + th^2", "0"], ["m"]]"#, r#"["0", "0"]"#, "m", "sin(th)");
+    let text = blocks(
+        r#"[["m + th^2", "0"], ["m"]]"#,
+        r#"["0", "0"]"#,
+        "m",
+        "sin(th)",
+    );
     let e = load("bad.toml", &text).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NotPeriodic);
     assert_eq!(e.snippet, "m + th^2");
@@ -132,7 +181,10 @@ fn variable_exponent_is_rejected() {
 
 #[test]
 fn generation_is_deterministic() {
-    let path = format!("{}/../systems/descriptions/tiptoebot.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../systems/descriptions/tiptoebot.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap();
     let a = dynamics_gen::generate("tiptoebot.toml", &text).unwrap();
     let b = dynamics_gen::generate("tiptoebot.toml", &text).unwrap();
