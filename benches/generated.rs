@@ -6,7 +6,10 @@ use dynamics_api::{System, Vector, Visitor};
 use std::time::Duration;
 
 fn description(name: &str) -> (String, String) {
-    let path = format!("{}/systems/descriptions/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/systems/descriptions/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap();
     (path, text)
 }
@@ -26,12 +29,26 @@ impl Visitor for Bench<'_> {
         let q1dot = Vector::<N>::from_fn(|i, _| -0.2 + 0.05 * i as f64);
         let mut group = self.0.benchmark_group(format!("terms/{name}"));
         group.bench_function("generated", |b| {
-            b.iter(|| s.terms(black_box(&q1), black_box(0.7), black_box(&q1dot), black_box(-0.4)))
+            b.iter(|| {
+                s.terms(
+                    black_box(&q1),
+                    black_box(0.7),
+                    black_box(&q1dot),
+                    black_box(-0.4),
+                )
+            })
         });
         let q1v: Vec<f64> = q1.iter().copied().collect();
         let q1dv: Vec<f64> = q1dot.iter().copied().collect();
         group.bench_function("interpreted", |b| {
-            b.iter(|| g.model.evaluate(black_box(&q1v), black_box(0.7), black_box(&q1dv), black_box(-0.4)))
+            b.iter(|| {
+                g.model.evaluate(
+                    black_box(&q1v),
+                    black_box(0.7),
+                    black_box(&q1dv),
+                    black_box(-0.4),
+                )
+            })
         });
         group.finish();
     }
@@ -45,7 +62,9 @@ fn terms(c: &mut Criterion) {
 
 fn generation(c: &mut Criterion) {
     let mut group = c.benchmark_group("generate");
-    group.sample_size(10).measurement_time(Duration::from_secs(3));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(3));
     for name in systems::NAMES {
         let (path, text) = description(name);
         group.bench_with_input(BenchmarkId::from_parameter(name), &text, |b, text| {

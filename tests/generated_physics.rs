@@ -15,7 +15,10 @@ fn rel_close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 fn assert_close(what: &str, sys: &str, a: f64, b: f64, tol: f64) {
-    assert!(rel_close(a, b, tol), "{sys}: {what}: {a} vs {b} (tol {tol})");
+    assert!(
+        rel_close(a, b, tol),
+        "{sys}: {what}: {a} vs {b} (tol {tol})"
+    );
 }
 
 struct State<const N: usize> {
@@ -76,7 +79,10 @@ impl Visitor for Check {
 
     fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(self, s: &S) {
         let name = s.info().name;
-        let path = format!("{}/systems/descriptions/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let path = format!(
+            "{}/systems/descriptions/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
         let text = std::fs::read_to_string(&path).unwrap();
         let model = dynamics_gen::model::load(&path, &text).unwrap();
         let mut rng = SmallRng::seed_from_u64(7);
@@ -90,7 +96,10 @@ impl Visitor for Check {
             let m = full_m(&t);
 
             // M symmetric positive definite.
-            assert!(m.clone().cholesky().is_some(), "{name}: M not positive definite");
+            assert!(
+                m.clone().cholesky().is_some(),
+                "{name}: M not positive definite"
+            );
 
             // h from M and F alone, by central differences of the generated M and F.
             let dms: Vec<DMatrix<f64>> = (0..n).map(|k| dm::<N, S>(s, &q, k)).collect();
@@ -112,19 +121,33 @@ impl Visitor for Check {
             }
             let h: Vec<f64> = t.h1.iter().copied().chain([t.h2]).collect();
             for i in 0..n {
-                assert_close(&format!("h[{i}] vs finite differences"), name, h[i], h_fd[i], 1e-6);
+                assert_close(
+                    &format!("h[{i}] vs finite differences"),
+                    name,
+                    h[i],
+                    h_fd[i],
+                    1e-6,
+                );
             }
 
             // Mdot - 2C skew-symmetric.
-            let mdot: DMatrix<f64> = (0..n).fold(DMatrix::zeros(n, n), |acc, k| acc + &dms[k] * qd[k]);
+            let mdot: DMatrix<f64> =
+                (0..n).fold(DMatrix::zeros(n, n), |acc, k| acc + &dms[k] * qd[k]);
             let skew = &mdot - 2.0 * &c;
             let sym = &skew + skew.transpose();
-            assert!(sym.amax() <= 1e-6 * (1.0 + mdot.amax()), "{name}: Mdot - 2C not skew: {}", sym.amax());
+            assert!(
+                sym.amax() <= 1e-6 * (1.0 + mdot.amax()),
+                "{name}: Mdot - 2C not skew: {}",
+                sym.amax()
+            );
 
             // B S = I, A and E by definition.
             let schur: Matrix<N> = t.m11 - t.m12 * t.m12.transpose() / t.m22;
             let bs = t.b * schur;
-            assert!((bs - Matrix::<N>::identity()).amax() < 1e-9, "{name}: B S != I");
+            assert!(
+                (bs - Matrix::<N>::identity()).amax() < 1e-9,
+                "{name}: B S != I"
+            );
             let a = t.b * (t.m12 * t.h2 - t.h1 * t.m22) / t.m22;
             for i in 0..N {
                 assert_close("A", name, t.a[i], a[i], 1e-10);
@@ -155,7 +178,13 @@ impl Visitor for Check {
             let after = s.terms(&st.q1, st.q2, &Vector::<N>::zeros(), q2dot_plus);
             let binv = t.b.try_inverse().unwrap();
             let de = -0.5 * (st.q1dot.transpose() * binv * st.q1dot)[0];
-            assert_close("Lemma 1 energy jump", name, after.energy - t.energy, de, 1e-10);
+            assert_close(
+                "Lemma 1 energy jump",
+                name,
+                after.energy - t.energy,
+                de,
+                1e-10,
+            );
 
             // Jacobians of the accelerations against central differences.
             let u = Vector::<N>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
@@ -165,7 +194,10 @@ impl Visitor for Check {
                 s.terms(q1, q2, q1d, q2d).accelerations(u)
             };
             let (a1, a2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot, &u);
-            assert!((a1 - lin.q1dd).amax() < 1e-9 * (1.0 + a1.amax()), "{name}: qdd");
+            assert!(
+                (a1 - lin.q1dd).amax() < 1e-9 * (1.0 + a1.amax()),
+                "{name}: qdd"
+            );
             assert_close("q2dd", name, a2, lin.q2dd, 1e-9);
             let eps = 1e-6;
             for k in 0..N {
@@ -177,34 +209,76 @@ impl Visitor for Check {
                 for i in 0..N {
                     assert_close("dq1dd/dq1", name, lin.dq1dd_dq1[(i, k)], d1[i], 1e-5);
                 }
-                assert_close("dq2dd/dq1", name, lin.dq2dd_dq1[k], (p2 - m2) / (2.0 * eps), 1e-5);
+                assert_close(
+                    "dq2dd/dq1",
+                    name,
+                    lin.dq2dd_dq1[k],
+                    (p2 - m2) / (2.0 * eps),
+                    1e-5,
+                );
                 let (p1, p2) = acc(&st.q1, st.q2, &(st.q1dot + e), st.q2dot, &u);
                 let (m1, m2) = acc(&st.q1, st.q2, &(st.q1dot - e), st.q2dot, &u);
                 let d1 = (p1 - m1) / (2.0 * eps);
                 for i in 0..N {
                     assert_close("dq1dd/dq1dot", name, lin.dq1dd_dq1dot[(i, k)], d1[i], 1e-5);
                 }
-                assert_close("dq2dd/dq1dot", name, lin.dq2dd_dq1dot[k], (p2 - m2) / (2.0 * eps), 1e-5);
+                assert_close(
+                    "dq2dd/dq1dot",
+                    name,
+                    lin.dq2dd_dq1dot[k],
+                    (p2 - m2) / (2.0 * eps),
+                    1e-5,
+                );
                 let (p1, p2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot, &(u + e));
                 let (m1, m2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot, &(u - e));
                 let d1 = (p1 - m1) / (2.0 * eps);
                 for i in 0..N {
                     assert_close("dq1dd/du", name, lin.dq1dd_du[(i, k)], d1[i], 1e-5);
                 }
-                assert_close("dq2dd/du", name, lin.dq2dd_du[k], (p2 - m2) / (2.0 * eps), 1e-5);
+                assert_close(
+                    "dq2dd/du",
+                    name,
+                    lin.dq2dd_du[k],
+                    (p2 - m2) / (2.0 * eps),
+                    1e-5,
+                );
             }
             let (p1, p2) = acc(&st.q1, st.q2 + eps, &st.q1dot, st.q2dot, &u);
             let (m1, m2) = acc(&st.q1, st.q2 - eps, &st.q1dot, st.q2dot, &u);
             for i in 0..N {
-                assert_close("dq1dd/dq2", name, lin.dq1dd_dq2[i], (p1[i] - m1[i]) / (2.0 * eps), 1e-5);
+                assert_close(
+                    "dq1dd/dq2",
+                    name,
+                    lin.dq1dd_dq2[i],
+                    (p1[i] - m1[i]) / (2.0 * eps),
+                    1e-5,
+                );
             }
-            assert_close("dq2dd/dq2", name, lin.dq2dd_dq2, (p2 - m2) / (2.0 * eps), 1e-5);
+            assert_close(
+                "dq2dd/dq2",
+                name,
+                lin.dq2dd_dq2,
+                (p2 - m2) / (2.0 * eps),
+                1e-5,
+            );
             let (p1, p2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot + eps, &u);
             let (m1, m2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot - eps, &u);
             for i in 0..N {
-                assert_close("dq1dd/dq2dot", name, lin.dq1dd_dq2dot[i], (p1[i] - m1[i]) / (2.0 * eps), 1e-5);
+                assert_close(
+                    "dq1dd/dq2dot",
+                    name,
+                    lin.dq1dd_dq2dot[i],
+                    (p1[i] - m1[i]) / (2.0 * eps),
+                    1e-5,
+                );
             }
-            assert_close("dq2dd/dq2dot", name, lin.dq2dd_dq2dot, (p2 - m2) / (2.0 * eps), 1e-5);
+            assert_close(
+                "dq2dd/dq2dot",
+                name,
+                lin.dq2dd_dq2dot,
+                (p2 - m2) / (2.0 * eps),
+                1e-5,
+            );
         }
     }
 }
@@ -233,15 +307,19 @@ impl Visitor for Conservation {
             let (a1, a2) = t.accelerations(&u);
             (x.2, x.3, a1, a2)
         };
-        let add = |x: &(Vector<N>, f64, Vector<N>, f64), k: &(Vector<N>, f64, Vector<N>, f64), h: f64| {
-            (x.0 + k.0 * h, x.1 + k.1 * h, x.2 + k.2 * h, x.3 + k.3 * h)
-        };
+        let add =
+            |x: &(Vector<N>, f64, Vector<N>, f64), k: &(Vector<N>, f64, Vector<N>, f64), h: f64| {
+                (x.0 + k.0 * h, x.1 + k.1 * h, x.2 + k.2 * h, x.3 + k.3 * h)
+            };
         let mut rng = SmallRng::seed_from_u64(11);
         let st = random_state::<N>(&mut rng);
         let mut x = (st.q1, st.q2, st.q1dot * 0.5, st.q2dot * 0.5);
         let energy = |x: &(Vector<N>, f64, Vector<N>, f64)| s.terms(&x.0, x.1, &x.2, x.3).energy;
         let e0 = energy(&x);
-        let scale = e0.abs().max(s.terms(&x.0, x.1, &x.2, x.3).potential.abs()).max(1e-3);
+        let scale = e0
+            .abs()
+            .max(s.terms(&x.0, x.1, &x.2, x.3).potential.abs())
+            .max(1e-3);
         let steps = (self.t_end / self.dt).round() as usize;
         let mut worst: f64 = 0.0;
         for _ in 0..steps {
@@ -264,8 +342,16 @@ impl Visitor for Conservation {
 
 #[test]
 fn energy_is_conserved_without_input() {
-    for (name, dt) in [("rotary-pendulum", 1e-4), ("tiptoebot", 1e-4), ("chain-2", 1e-4), ("chain-4", 5e-5)] {
+    for name in systems::NAMES {
+        let dt = if name.starts_with("chain") {
+            2.5e-5
+        } else {
+            1e-4
+        };
         let err = systems::visit(name, Conservation { dt, t_end: 10.0 }).unwrap();
-        assert!(err < 1e-9, "{name}: relative energy drift {err:e} over 10 s with dt = {dt}");
+        assert!(
+            err < 1e-9,
+            "{name}: relative energy drift {err:e} over 10 s with dt = {dt}"
+        );
     }
 }
