@@ -321,10 +321,15 @@ impl<'m> Emitter<'m> {
     fn block(
         &self,
         roots: &[Id],
+        labels: &[String],
         named: &mut HashMap<Id, TokenStream>,
         taken: &mut HashSet<String>,
         scope: Scope,
     ) -> Block {
+        let mut label_of: HashMap<Id, &str> = HashMap::new();
+        for (r, l) in roots.iter().zip(labels) {
+            label_of.entry(*r).or_insert(l.as_str());
+        }
         let hoisted = &self.hoisted;
         let g = &self.g;
         let is_leaf = |id: Id| {
@@ -406,8 +411,12 @@ impl<'m> Emitter<'m> {
                 }
                 continue;
             }
-            let want = match self.lowering.names.get(&id) {
-                Some(n) => n.clone(),
+            let want = match label_of
+                .get(&id)
+                .map(|l| l.to_string())
+                .or_else(|| self.lowering.names.get(&id).cloned())
+            {
+                Some(n) => n,
                 None => {
                     counter += 1;
                     format!("t{counter}")
@@ -696,7 +705,8 @@ pub fn emit(model: &Model) -> Emitted {
         let mut named = HashMap::new();
         let mut taken = HashSet::new();
         let (inputs, used) = em.bind_inputs(&spec.roots);
-        let blk = em.block(&spec.roots, &mut named, &mut taken, Scope::Method);
+        let labels = labels_for(spec.name, spec.ret, na);
+        let blk = em.block(&spec.roots, &labels, &mut named, &mut taken, Scope::Method);
         stats.functions.push(FnStats {
             name: spec.name.into(),
             ops_before: before(&em.g, &spec.raw),
@@ -754,7 +764,21 @@ pub fn emit(model: &Model) -> Emitted {
         let mut named = HashMap::new();
         let mut taken = HashSet::new();
         let (inputs, used) = em.bind_inputs(&roots);
-        let blk = em.block(&roots, &mut named, &mut taken, Scope::Method);
+        let labels: Vec<String> = [
+            ("m11", "matrix"),
+            ("m12", "vector"),
+            ("m22", "scalar"),
+            ("h1", "vector"),
+            ("h2", "scalar"),
+            ("potential", "scalar"),
+            ("energy", "scalar"),
+            ("b", "matrix"),
+            ("a", "vector"),
+        ]
+        .iter()
+        .flat_map(|(n, k)| labels_for(n, k, na))
+        .collect();
+        let blk = em.block(&roots, &labels, &mut named, &mut taken, Scope::Method);
         stats.functions.push(FnStats {
             name: "terms".into(),
             ops_before: before(&em.g, &raw_roots),
@@ -777,7 +801,12 @@ pub fn emit(model: &Model) -> Emitted {
         let stmts = blk.stmts;
         let (b, a) = (take(na * na), take(na));
         let args = signature(used, true, &nlit);
-        let (m22, h2, f, e) = (&m22[0], &h2[0], &f[0], &e[0]);
+        let (m22, h2, f, e) = (
+            field("m22", &m22[0]),
+            field("h2", &h2[0]),
+            field("potential", &f[0]),
+            field("energy", &e[0]),
+        );
         methods.push(quote! {
             /// Every term at once, sharing subexpressions (see [`Terms`]).
             pub fn terms(&self, #args) -> Terms<#nlit> {
@@ -788,11 +817,11 @@ pub fn emit(model: &Model) -> Emitted {
                     b: Matrix::<#nlit>::from_row_slice(&[#(#b),*]),
                     a: Vector::<#nlit>::from_row_slice(&[#(#a),*]),
                     m12: Vector::<#nlit>::from_row_slice(&[#(#m12),*]),
-                    m22: #m22,
+                    #m22,
                     h1: Vector::<#nlit>::from_row_slice(&[#(#h1),*]),
-                    h2: #h2,
-                    potential: #f,
-                    energy: #e,
+                    #h2,
+                    #f,
+                    #e,
                 }
             }
         });
@@ -805,13 +834,17 @@ pub fn emit(model: &Model) -> Emitted {
         let first = cat(&[&l.m_full, &l.h1, &[l.h2]]);
         let all_roots = cat(&[&first, &l.jac]);
         let (inputs, used) = em.bind_inputs(&all_roots);
-        let blk1 = em.block(&first, &mut named, &mut taken, Scope::Method);
+        let labels: Vec<String> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| format!("m_{i}_{j}")))
+            .chain((0..n).map(|i| format!("h_{i}")))
+            .collect();
+        let blk1 = em.block(&first, &labels, &mut named, &mut taken, Scope::Method);
         for (i, &q) in em.qdd.iter().enumerate() {
             let id = em.g.node_id(&Node::Sym(q)).unwrap_or(Id(0));
             let n = format_ident!("qdd_{}", i);
             named.insert(id, quote!(#n));
         }
-        let blk2 = em.block(&l.jac, &mut named, &mut taken, Scope::Method);
+        let blk2 = em.block(&l.jac, &[], &mut named, &mut taken, Scope::Method);
         let raw_roots = cat(&[&raw.m_full, &raw.h1, &[raw.h2], &raw.jac]);
         stats.functions.push(FnStats {
             name: "linearize".into(),
@@ -886,6 +919,28 @@ pub fn emit(model: &Model) -> Emitted {
     Emitted { code, stats }
 }
 
+/// `name: value` in a struct literal, or the shorthand `name` when the value is that name.
+fn field(name: &str, value: &TokenStream) -> TokenStream {
+    let n = ident(name);
+    if value.to_string() == name {
+        quote!(#n)
+    } else {
+        quote!(#n: #value)
+    }
+}
+
+/// Names for the outputs of a method: `m11_0_1` for matrices, `h1_0` for vectors, the
+/// method's name for a scalar.
+fn labels_for(name: &str, kind: &str, n: usize) -> Vec<String> {
+    match kind {
+        "matrix" => (0..n)
+            .flat_map(|i| (0..n).map(move |j| format!("{name}_{i}_{j}")))
+            .collect(),
+        "vector" => (0..n).map(|i| format!("{name}_{i}")).collect(),
+        _ => vec![name.to_string()],
+    }
+}
+
 /// The argument list of a method; unused inputs get a leading underscore.
 fn signature(used: [bool; 4], velocities: bool, n: &proc_macro2::Literal) -> TokenStream {
     let name = |i: usize, s: &str| {
@@ -947,7 +1002,12 @@ fn assemble(
         .map(|l| em.render(l.def, &named, Scope::Constructor).0)
         .collect();
     let hoisted: Vec<Id> = em.consts.clone();
-    let kblk = em.block(&hoisted, &mut named, &mut taken, Scope::Constructor);
+    let kdocs: Vec<String> = hoisted
+        .iter()
+        .enumerate()
+        .map(|(i, &d)| format!(" `k[{i}] = {}`", em.g.display(d)))
+        .collect();
+    let kblk = em.block(&hoisted, &[], &mut named, &mut taken, Scope::Constructor);
     let ctor_roots: Vec<Id> = model
         .lumped
         .iter()
@@ -1051,7 +1111,8 @@ fn assemble(
         pub struct #ty {
             params: #params_ty,
             #(#[doc = #ldocs] pub #lnames: f64,)*
-            /// Parameter-only subexpressions, computed once in `new`.
+            /// Parameter-only subexpressions, computed once in `new`:
+            #(#[doc = #kdocs])*
             k: [f64; #nk],
         }
 

@@ -408,12 +408,10 @@ impl Graph {
             }
             Node::Mul(fs) => fs
                 .iter()
-                .map(|&(b, e)| {
-                    if e.is_one() {
-                        self.display(b)
-                    } else {
-                        format!("{}^({e})", self.display(b))
-                    }
+                .map(|&(b, e)| match e.as_int() {
+                    Some(1) => self.display(b),
+                    Some(n) if n > 0 => format!("{}^{n}", self.display(b)),
+                    _ => format!("{}^({e})", self.display(b)),
                 })
                 .collect::<Vec<_>>()
                 .join("*"),
