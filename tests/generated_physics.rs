@@ -199,86 +199,64 @@ impl Visitor for Check {
                 "{name}: qdd"
             );
             assert_close("q2dd", name, a2, lin.q2dd, 1e-9);
+            // Perturb one state or input variable: (q1, q2, q1dot, q2dot, u) as one vector.
+            let point = DVector::from_iterator(
+                3 * N + 2,
+                st.q1
+                    .iter()
+                    .copied()
+                    .chain([st.q2])
+                    .chain(st.q1dot.iter().copied())
+                    .chain([st.q2dot])
+                    .chain(u.iter().copied()),
+            );
+            let acc_at = |x: &DVector<f64>| {
+                let q1 = Vector::<N>::from_fn(|i, _| x[i]);
+                let q1d = Vector::<N>::from_fn(|i, _| x[N + 1 + i]);
+                let u = Vector::<N>::from_fn(|i, _| x[2 * N + 2 + i]);
+                acc(&q1, x[N], &q1d, x[2 * N + 1], &u)
+            };
+            // Analytic column for variable `v`: (d q1dd / dv, d q2dd / dv).
+            let column = |v: usize| -> (Vector<N>, f64) {
+                match v {
+                    v if v < N => (lin.dq1dd_dq1.column(v).into_owned(), lin.dq2dd_dq1[v]),
+                    v if v == N => (lin.dq1dd_dq2, lin.dq2dd_dq2),
+                    v if v < 2 * N + 1 => (
+                        lin.dq1dd_dq1dot.column(v - N - 1).into_owned(),
+                        lin.dq2dd_dq1dot[v - N - 1],
+                    ),
+                    v if v == 2 * N + 1 => (lin.dq1dd_dq2dot, lin.dq2dd_dq2dot),
+                    v => (
+                        lin.dq1dd_du.column(v - 2 * N - 2).into_owned(),
+                        lin.dq2dd_du[v - 2 * N - 2],
+                    ),
+                }
+            };
             let eps = 1e-6;
-            for k in 0..N {
-                let mut e = Vector::<N>::zeros();
-                e[k] = eps;
-                let (p1, p2) = acc(&(st.q1 + e), st.q2, &st.q1dot, st.q2dot, &u);
-                let (m1, m2) = acc(&(st.q1 - e), st.q2, &st.q1dot, st.q2dot, &u);
-                let d1 = (p1 - m1) / (2.0 * eps);
+            for v in 0..3 * N + 2 {
+                let mut p = point.clone();
+                p[v] += eps;
+                let mut m = point.clone();
+                m[v] -= eps;
+                let ((p1, p2), (m1, m2)) = (acc_at(&p), acc_at(&m));
+                let (c1, c2) = column(v);
                 for i in 0..N {
-                    assert_close("dq1dd/dq1", name, lin.dq1dd_dq1[(i, k)], d1[i], 1e-5);
+                    assert_close(
+                        &format!("d q1dd[{i}] / d x[{v}]"),
+                        name,
+                        c1[i],
+                        (p1[i] - m1[i]) / (2.0 * eps),
+                        1e-5,
+                    );
                 }
                 assert_close(
-                    "dq2dd/dq1",
+                    &format!("d q2dd / d x[{v}]"),
                     name,
-                    lin.dq2dd_dq1[k],
-                    (p2 - m2) / (2.0 * eps),
-                    1e-5,
-                );
-                let (p1, p2) = acc(&st.q1, st.q2, &(st.q1dot + e), st.q2dot, &u);
-                let (m1, m2) = acc(&st.q1, st.q2, &(st.q1dot - e), st.q2dot, &u);
-                let d1 = (p1 - m1) / (2.0 * eps);
-                for i in 0..N {
-                    assert_close("dq1dd/dq1dot", name, lin.dq1dd_dq1dot[(i, k)], d1[i], 1e-5);
-                }
-                assert_close(
-                    "dq2dd/dq1dot",
-                    name,
-                    lin.dq2dd_dq1dot[k],
-                    (p2 - m2) / (2.0 * eps),
-                    1e-5,
-                );
-                let (p1, p2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot, &(u + e));
-                let (m1, m2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot, &(u - e));
-                let d1 = (p1 - m1) / (2.0 * eps);
-                for i in 0..N {
-                    assert_close("dq1dd/du", name, lin.dq1dd_du[(i, k)], d1[i], 1e-5);
-                }
-                assert_close(
-                    "dq2dd/du",
-                    name,
-                    lin.dq2dd_du[k],
+                    c2,
                     (p2 - m2) / (2.0 * eps),
                     1e-5,
                 );
             }
-            let (p1, p2) = acc(&st.q1, st.q2 + eps, &st.q1dot, st.q2dot, &u);
-            let (m1, m2) = acc(&st.q1, st.q2 - eps, &st.q1dot, st.q2dot, &u);
-            for i in 0..N {
-                assert_close(
-                    "dq1dd/dq2",
-                    name,
-                    lin.dq1dd_dq2[i],
-                    (p1[i] - m1[i]) / (2.0 * eps),
-                    1e-5,
-                );
-            }
-            assert_close(
-                "dq2dd/dq2",
-                name,
-                lin.dq2dd_dq2,
-                (p2 - m2) / (2.0 * eps),
-                1e-5,
-            );
-            let (p1, p2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot + eps, &u);
-            let (m1, m2) = acc(&st.q1, st.q2, &st.q1dot, st.q2dot - eps, &u);
-            for i in 0..N {
-                assert_close(
-                    "dq1dd/dq2dot",
-                    name,
-                    lin.dq1dd_dq2dot[i],
-                    (p1[i] - m1[i]) / (2.0 * eps),
-                    1e-5,
-                );
-            }
-            assert_close(
-                "dq2dd/dq2dot",
-                name,
-                lin.dq2dd_dq2dot,
-                (p2 - m2) / (2.0 * eps),
-                1e-5,
-            );
         }
     }
 }
