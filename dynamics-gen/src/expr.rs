@@ -47,6 +47,7 @@ pub struct Graph {
 }
 
 impl Graph {
+    /// An empty graph.
     pub fn new() -> Graph {
         Graph::default()
     }
@@ -56,6 +57,7 @@ impl Graph {
         self.nodes.len()
     }
 
+    /// True when no node is interned.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }
@@ -103,14 +105,17 @@ impl Graph {
         self.intern(Node::Sym(s))
     }
 
+    /// The constant `n`.
     pub fn num(&mut self, n: Num) -> Id {
         self.intern(Node::Num(n))
     }
 
+    /// The integer constant `n`.
     pub fn int(&mut self, n: i64) -> Id {
         self.num(Num::int(n))
     }
 
+    /// The exact constant pi.
     pub fn pi(&mut self) -> Id {
         self.intern(Node::Pi)
     }
@@ -165,14 +170,17 @@ impl Graph {
         self.linear(&items)
     }
 
+    /// `a + b`.
     pub fn add(&mut self, a: Id, b: Id) -> Id {
         self.linear(&[(a, Num::ONE), (b, Num::ONE)])
     }
 
+    /// `a - b`.
     pub fn sub(&mut self, a: Id, b: Id) -> Id {
         self.linear(&[(a, Num::ONE), (b, Num::MINUS_ONE)])
     }
 
+    /// `-a`.
     pub fn neg(&mut self, a: Id) -> Id {
         self.scale(a, Num::MINUS_ONE)
     }
@@ -238,10 +246,12 @@ impl Graph {
         self.scale(rest, coeff)
     }
 
+    /// `a * b`.
     pub fn mul(&mut self, a: Id, b: Id) -> Id {
         self.product(&[(a, Num::ONE), (b, Num::ONE)])
     }
 
+    /// `a / b`.
     pub fn div(&mut self, a: Id, b: Id) -> Id {
         self.product(&[(a, Num::ONE), (b, Num::MINUS_ONE)])
     }
@@ -296,10 +306,12 @@ impl Graph {
         self.intern(Node::Call(f, a))
     }
 
+    /// `sin a`.
     pub fn sin(&mut self, a: Id) -> Id {
         self.call(Func::Sin, a)
     }
 
+    /// `cos a`.
     pub fn cos(&mut self, a: Id) -> Id {
         self.call(Func::Cos, a)
     }

@@ -116,6 +116,7 @@ pub struct Config {
 }
 
 impl Config {
+    /// A configuration writing into `OUT_DIR` and printing `rerun-if-changed` lines.
     pub fn new() -> Config {
         Config {
             out_dir: None,

@@ -22,8 +22,11 @@ fn gcd(mut a: i128, mut b: i128) -> i128 {
 
 #[allow(clippy::should_implement_trait)] // exact arithmetic by value, named like the operators
 impl Num {
+    /// Exact 0.
     pub const ZERO: Num = Num::Rat(0, 1);
+    /// Exact 1.
     pub const ONE: Num = Num::Rat(1, 1);
+    /// Exact -1.
     pub const MINUS_ONE: Num = Num::Rat(-1, 1);
 
     /// The integer `n`.
@@ -100,10 +103,12 @@ impl Num {
         }
     }
 
+    /// True for exact 0.
     pub fn is_zero(self) -> bool {
         self == Num::ZERO
     }
 
+    /// True for exact 1.
     pub fn is_one(self) -> bool {
         self == Num::ONE
     }
@@ -121,6 +126,7 @@ impl Num {
         self.to_f64() < 0.0
     }
 
+    /// `self + o`, exact while it fits.
     pub fn add(self, o: Num) -> Num {
         match (self, o) {
             (Num::Rat(a, b), Num::Rat(c, d)) => Num::rat(
@@ -131,6 +137,7 @@ impl Num {
         }
     }
 
+    /// `self * o`, exact while it fits.
     pub fn mul(self, o: Num) -> Num {
         match (self, o) {
             (Num::Rat(a, b), Num::Rat(c, d)) => {
@@ -140,10 +147,12 @@ impl Num {
         }
     }
 
+    /// `-self`.
     pub fn neg(self) -> Num {
         self.mul(Num::MINUS_ONE)
     }
 
+    /// `1 / self`.
     pub fn recip(self) -> Num {
         match self {
             Num::Rat(n, d) => Num::rat(d as i128, n as i128),
