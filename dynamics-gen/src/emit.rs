@@ -1035,6 +1035,7 @@ fn assemble(
     let nk = proc_macro2::Literal::usize_unsuffixed(hoisted.len());
     let doc = &model.doc;
     let source = format!("Source: {}.", model.source);
+    let raw_source = &model.source;
     let header = format!(
         "Generated from `{}`: {} active coordinate(s), one passive revolute coordinate.",
         model.cli_name,
@@ -1121,7 +1122,7 @@ fn assemble(
             name: #cli,
             type_name: #tyname,
             doc: #doc,
-            source: #source,
+            source: #raw_source,
             active: &[#(#active),*],
             passive: #passive,
             params: &[#(ParamInfo { name: #pstr, default: #pvals, unit: #units }),*],
