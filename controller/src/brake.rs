@@ -45,17 +45,7 @@ impl Brake {
 
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), Error> {
-        let pos = |name, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::BadParameter {
-                    name,
-                    value,
-                    why: "must be finite and > 0",
-                })
-            }
-        };
+        let pos = crate::positive;
         match *self {
             Brake::Ideal => Ok(()),
             Brake::HighGain { time_constant, mu } => {

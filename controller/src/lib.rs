@@ -90,3 +90,16 @@ pub enum Error {
     #[error("linear algebra: {0}")]
     Linear(String),
 }
+
+/// `Ok` when `value` is finite and positive, else the error naming the parameter.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::BadParameter {
+            name,
+            value,
+            why: "must be finite and > 0",
+        })
+    }
+}

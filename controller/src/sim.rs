@@ -116,17 +116,7 @@ impl<const N: usize> Config<N> {
     }
 
     fn validate(&self) -> Result<(), Error> {
-        let pos = |name, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::BadParameter {
-                    name,
-                    value,
-                    why: "must be finite and > 0",
-                })
-            }
-        };
+        let pos = crate::positive;
         pos("t_end", self.t_end)?;
         pos("zeno_window", self.zeno_window)?;
         if let Some(l) = self.torque_limit {
