@@ -125,7 +125,21 @@ impl Lowerer<'_> {
         DescError::new(kind, self.path, self.text, span, msg, hint)
     }
 
+    /// Lowers `ast`; a constant that comes out infinite or NaN (`0^-1`, `1e400`) is an error.
     fn lower(&mut self, ast: &Ast) -> Result<Id, DescError> {
+        let id = self.lower_unchecked(ast)?;
+        match self.graph.as_num(id) {
+            Some(n) if !n.to_f64().is_finite() => Err(self.err(
+                ErrorKind::InvalidValue,
+                ast.span(),
+                format!("this constant evaluates to {}", n.to_f64()),
+                "write an expression with a finite value",
+            )),
+            _ => Ok(id),
+        }
+    }
+
+    fn lower_unchecked(&mut self, ast: &Ast) -> Result<Id, DescError> {
         Ok(match ast {
             Ast::Num { text, span } => {
                 let n = Num::parse(text).ok_or_else(|| {

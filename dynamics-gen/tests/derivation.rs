@@ -191,3 +191,17 @@ fn generation_is_deterministic() {
     assert_eq!(a.code, b.code);
     assert!(a.code.starts_with("// @generated"));
 }
+
+#[test]
+fn infinite_constant_is_rejected() {
+    let text = blocks(
+        r#"[["m", "0"], ["m"]]"#,
+        r#"["0", "0"]"#,
+        "m",
+        "sin(th) + 0^-1",
+    );
+    let e = load("bad.toml", &text).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::InvalidValue);
+    assert_eq!(e.snippet, "0^-1");
+    assert!(e.message.contains("inf"), "{}", e.message);
+}
