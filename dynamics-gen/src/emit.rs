@@ -285,16 +285,16 @@ impl<'m> Emitter<'m> {
                 let t = base.0;
                 quote!(#t * #t)
             }
-            Some(n) => {
+            Some(n) if i32::try_from(n).is_ok() => {
                 let r = wrap(base, Prec::Atom);
                 let n = proc_macro2::Literal::i32_unsuffixed(n as i32);
                 quote!(#r.powi(#n))
             }
-            None if e == Num::rat(1, 2) => {
+            _ if e == Num::rat(1, 2) => {
                 let r = wrap(base, Prec::Atom);
                 quote!(#r.sqrt())
             }
-            None => {
+            _ => {
                 let r = wrap(base, Prec::Atom);
                 let v = float(e.to_f64());
                 quote!(#r.powf(#v))

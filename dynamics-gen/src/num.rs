@@ -160,14 +160,20 @@ impl Num {
         }
     }
 
-    /// `self^e` for an integer exponent, exact for rationals when it fits.
+    /// `self^e` for an integer exponent (by squaring), exact for rationals while it fits.
     pub fn powi(self, e: i64) -> Num {
         if e < 0 {
-            return self.powi(-e).recip();
+            return self.powi(e.checked_neg().unwrap_or(i64::MAX)).recip();
         }
-        let mut acc = Num::ONE;
-        for _ in 0..e {
-            acc = acc.mul(self);
+        let (mut acc, mut base, mut e) = (Num::ONE, self, e);
+        while e > 0 {
+            if e & 1 == 1 {
+                acc = acc.mul(base);
+            }
+            e >>= 1;
+            if e > 0 {
+                base = base.mul(base);
+            }
         }
         acc
     }
@@ -222,5 +228,7 @@ mod tests {
         assert_eq!(half.add(half), Num::ONE);
         assert_eq!(Num::rat(2, -4), Num::Rat(-1, 2));
         assert_eq!(Num::int(3).powi(-2), Num::Rat(1, 9));
+        assert_eq!(Num::int(2).powi(10), Num::int(1024));
+        assert!(Num::int(2).powi(1_000_000_000).to_f64().is_infinite());
     }
 }
