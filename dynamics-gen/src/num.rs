@@ -128,13 +128,13 @@ impl Num {
 
     /// `self + o`, exact while it fits.
     pub fn add(self, o: Num) -> Num {
-        match (self, o) {
-            (Num::Rat(a, b), Num::Rat(c, d)) => Num::rat(
-                a as i128 * d as i128 + c as i128 * b as i128,
-                b as i128 * d as i128,
-            ),
-            _ => Num::float(self.to_f64() + o.to_f64()),
+        if let (Num::Rat(a, b), Num::Rat(c, d)) = (self, o) {
+            let (a, b, c, d) = (a as i128, b as i128, c as i128, d as i128);
+            if let Some(n) = (a * d).checked_add(c * b) {
+                return Num::rat(n, b * d);
+            }
         }
+        Num::float(self.to_f64() + o.to_f64())
     }
 
     /// `self * o`, exact while it fits.
