@@ -450,9 +450,16 @@ impl Model {
 
     /// Symbol values for the default parameters (lumped ones computed), other symbols NaN.
     pub fn default_values(&self) -> Vec<f64> {
+        let defaults: Vec<f64> = self.params.iter().map(|p| p.value).collect();
+        self.values_for(&defaults)
+    }
+
+    /// Symbol values for the physical parameters `params` (in declaration order), with the
+    /// lumped parameters computed from them; other symbols NaN.
+    pub fn values_for(&self, params: &[f64]) -> Vec<f64> {
         let mut v = vec![f64::NAN; self.graph.n_symbols()];
-        for p in &self.params {
-            v[p.sym.0 as usize] = p.value;
+        for (p, x) in self.params.iter().zip(params) {
+            v[p.sym.0 as usize] = *x;
         }
         for l in &self.lumped {
             v[l.sym.0 as usize] = self.graph.eval(l.def, &v);
@@ -789,11 +796,24 @@ impl Model {
     /// Evaluates every term at `(q1, q2, q1dot, q2dot)` with the default parameters.
     /// Returns `None` if the lengths are wrong.
     pub fn evaluate(&self, q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Option<Evaluated> {
+        let defaults: Vec<f64> = self.params.iter().map(|p| p.value).collect();
+        self.evaluate_with(&defaults, q1, q2, q1dot, q2dot)
+    }
+
+    /// Like [`Model::evaluate`], with the physical parameters `params` in declaration order.
+    pub fn evaluate_with(
+        &self,
+        params: &[f64],
+        q1: &[f64],
+        q2: f64,
+        q1dot: &[f64],
+        q2dot: f64,
+    ) -> Option<Evaluated> {
         let na = self.n_active();
-        if q1.len() != na || q1dot.len() != na {
+        if q1.len() != na || q1dot.len() != na || params.len() != self.params.len() {
             return None;
         }
-        let mut v = self.default_values();
+        let mut v = self.values_for(params);
         let q: Vec<f64> = q1.iter().copied().chain([q2]).collect();
         let qd: Vec<f64> = q1dot.iter().copied().chain([q2dot]).collect();
         self.set_state(&mut v, &q, &qd);
