@@ -9,7 +9,7 @@
 
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node};
-use std::collections::HashMap;
+use crate::hash::FastMap;
 
 /// Arithmetic operations a node costs by itself: additions, multiplications, divisions,
 /// function calls (a `sin_cos` pair counts as two calls).
@@ -42,7 +42,7 @@ pub fn node_ops(g: &Graph, id: Id) -> u64 {
 
 /// Operations to evaluate `roots` as trees, every shared node recomputed at each use.
 pub fn tree_ops(g: &Graph, roots: &[Id]) -> f64 {
-    let mut memo: HashMap<Id, f64> = HashMap::new();
+    let mut memo: FastMap<Id, f64> = FastMap::default();
     for id in g.topo(roots) {
         let own = node_ops(g, id) as f64;
         let kids: f64 = g.children(id).iter().map(|c| memo[c]).sum();
@@ -57,7 +57,7 @@ pub struct Schedule {
     /// Nodes to bind with `let`, in evaluation order.
     pub bound: Vec<Id>,
     /// How many times each node is referenced inside the block (roots count once more).
-    pub uses: HashMap<Id, usize>,
+    pub uses: FastMap<Id, usize>,
     /// Every computed (non-leaf) node, in evaluation order.
     pub order: Vec<Id>,
     /// Operations in the block, each node once.
@@ -66,9 +66,9 @@ pub struct Schedule {
 
 /// Plans a block that computes `roots`; nodes for which `is_leaf` holds are inputs.
 pub fn schedule(g: &Graph, roots: &[Id], is_leaf: &dyn Fn(Id) -> bool) -> Schedule {
-    let mut uses: HashMap<Id, usize> = HashMap::new();
+    let mut uses: FastMap<Id, usize> = FastMap::default();
     let mut order = Vec::new();
-    let mut seen: HashMap<Id, bool> = HashMap::new();
+    let mut seen: FastMap<Id, bool> = FastMap::default();
     let mut stack: Vec<(Id, bool)> = roots.iter().rev().map(|&r| (r, false)).collect();
     for &r in roots {
         *uses.entry(r).or_insert(0) += 1;

@@ -5,13 +5,13 @@
 use crate::cse::{self, Schedule};
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node, Sym};
+use crate::hash::{FastMap, FastSet};
 use crate::hoist::Abstraction;
 use crate::model::Model;
 use crate::num::Num;
 use crate::trig::TrigLowering;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
-use std::collections::{HashMap, HashSet};
 
 /// Operation counts of one generated function.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,16 +68,16 @@ struct Emitter<'m> {
     g: Graph,
     lowering: TrigLowering,
     /// Local name of each coordinate and velocity.
-    state_names: HashMap<Sym, String>,
+    state_names: FastMap<Sym, String>,
     /// Accelerations, as auxiliary symbols of the linearization.
     qdd: Vec<Sym>,
-    param_syms: HashSet<Sym>,
-    lumped_syms: HashSet<Sym>,
+    param_syms: FastSet<Sym>,
+    lumped_syms: FastSet<Sym>,
     /// Constant symbols (nodes) stored in `self.k`, with their index.
-    hoisted: HashMap<Id, usize>,
+    hoisted: FastMap<Id, usize>,
     /// Definitions of the constants, in index order.
     consts: Vec<Id>,
-    reserved: HashSet<String>,
+    reserved: FastSet<String>,
 }
 
 fn ident(name: &str) -> proc_macro2::Ident {
@@ -121,8 +121,8 @@ impl<'m> Emitter<'m> {
         let qdd = (0..model.m.len())
             .map(|i| g.symbol(&format!("qdd_{i}")).0)
             .collect();
-        let mut state_names = HashMap::new();
-        let mut reserved: HashSet<String> = [
+        let mut state_names = FastMap::default();
+        let mut reserved: FastSet<String> = [
             "q1", "q2", "q1dot", "q2dot", "u", "m", "s", "r", "chol", "qdd", "jx", "ju", "k",
             "params",
         ]
@@ -148,7 +148,7 @@ impl<'m> Emitter<'m> {
             qdd,
             param_syms: model.params.iter().map(|p| p.sym).collect(),
             lumped_syms: model.lumped.iter().map(|l| l.sym).collect(),
-            hoisted: HashMap::new(),
+            hoisted: FastMap::default(),
             consts: Vec::new(),
             reserved,
         }
@@ -180,7 +180,7 @@ impl<'m> Emitter<'m> {
     fn render(
         &self,
         id: Id,
-        named: &HashMap<Id, TokenStream>,
+        named: &FastMap<Id, TokenStream>,
         scope: Scope,
     ) -> (TokenStream, Prec) {
         if let Some(t) = named.get(&id) {
@@ -270,7 +270,7 @@ impl<'m> Emitter<'m> {
         &self,
         b: Id,
         e: Num,
-        named: &HashMap<Id, TokenStream>,
+        named: &FastMap<Id, TokenStream>,
         scope: Scope,
         divisor: bool,
     ) -> TokenStream {
@@ -307,7 +307,7 @@ impl<'m> Emitter<'m> {
         }
     }
 
-    fn fresh(&self, taken: &mut HashSet<String>, want: &str) -> String {
+    fn fresh(&self, taken: &mut FastSet<String>, want: &str) -> String {
         let mut name = sanitize(want);
         while self.reserved.contains(&name) || taken.contains(&name) {
             name.push('_');
@@ -322,11 +322,11 @@ impl<'m> Emitter<'m> {
         &self,
         roots: &[Id],
         labels: &[String],
-        named: &mut HashMap<Id, TokenStream>,
-        taken: &mut HashSet<String>,
+        named: &mut FastMap<Id, TokenStream>,
+        taken: &mut FastSet<String>,
         scope: Scope,
     ) -> Block {
-        let mut label_of: HashMap<Id, &str> = HashMap::new();
+        let mut label_of: FastMap<Id, &str> = FastMap::default();
         for (r, l) in roots.iter().zip(labels) {
             label_of.entry(*r).or_insert(l.as_str());
         }
@@ -345,7 +345,7 @@ impl<'m> Emitter<'m> {
         } = cse::schedule(g, roots, &is_leaf);
         // Divisors shared by several products are inverted once and multiplied: the node
         // `b^e` (e < 0) is bound right after `b`.
-        let mut divisions: HashMap<Id, usize> = HashMap::new();
+        let mut divisions: FastMap<Id, usize> = FastMap::default();
         for &id in &order {
             if let Node::Mul(fs) = g.node(id) {
                 if fs.len() < 2 {
@@ -360,7 +360,7 @@ impl<'m> Emitter<'m> {
                 }
             }
         }
-        let mut recips: HashMap<Id, Vec<Id>> = HashMap::new();
+        let mut recips: FastMap<Id, Vec<Id>> = FastMap::default();
         for (&r, &count) in &divisions {
             if count >= 2 {
                 if let Node::Mul(fs) = g.node(r) {
@@ -373,8 +373,8 @@ impl<'m> Emitter<'m> {
         }
         let mut stmts = Vec::new();
         let mut counter = 0usize;
-        let mut paired: HashSet<Id> = HashSet::new();
-        let bound_set: HashSet<Id> = bound.iter().copied().collect();
+        let mut paired: FastSet<Id> = FastSet::default();
+        let bound_set: FastSet<Id> = bound.iter().copied().collect();
         for &id in &bound {
             if paired.contains(&id) {
                 continue;
@@ -454,7 +454,7 @@ impl<'m> Emitter<'m> {
 
     /// Input bindings for the coordinates and velocities the code refers to.
     fn bind_inputs(&self, roots: &[Id]) -> (Vec<TokenStream>, [bool; 4]) {
-        let used: HashSet<Sym> = self
+        let used: FastSet<Sym> = self
             .g
             .topo(roots)
             .into_iter()
@@ -702,8 +702,8 @@ pub fn emit(model: &Model) -> Emitted {
         ret: "vector",
     });
     for spec in &specs {
-        let mut named = HashMap::new();
-        let mut taken = HashSet::new();
+        let mut named = FastMap::default();
+        let mut taken = FastSet::default();
         let (inputs, used) = em.bind_inputs(&spec.roots);
         let labels = labels_for(spec.name, spec.ret, na);
         let blk = em.block(&spec.roots, &labels, &mut named, &mut taken, Scope::Method);
@@ -761,8 +761,8 @@ pub fn emit(model: &Model) -> Emitted {
             &raw.b,
             &raw.a,
         ]);
-        let mut named = HashMap::new();
-        let mut taken = HashSet::new();
+        let mut named = FastMap::default();
+        let mut taken = FastSet::default();
         let (inputs, used) = em.bind_inputs(&roots);
         let labels: Vec<String> = [
             ("m11", "matrix"),
@@ -829,8 +829,8 @@ pub fn emit(model: &Model) -> Emitted {
 
     // `linearize`: implicit differentiation with a numeric Cholesky solve.
     {
-        let mut named = HashMap::new();
-        let mut taken = HashSet::new();
+        let mut named = FastMap::default();
+        let mut taken = FastSet::default();
         let first = cat(&[&l.m_full, &l.h1, &[l.h2]]);
         let all_roots = cat(&[&first, &l.jac]);
         let (inputs, used) = em.bind_inputs(&all_roots);
@@ -994,8 +994,8 @@ fn assemble(
             )
         })
         .collect();
-    let mut taken = HashSet::new();
-    let mut named = HashMap::new();
+    let mut taken = FastSet::default();
+    let mut named = FastMap::default();
     let ldefs: Vec<TokenStream> = model
         .lumped
         .iter()
@@ -1014,7 +1014,7 @@ fn assemble(
         .map(|l| l.def)
         .chain(hoisted.iter().copied())
         .collect();
-    let ctor_syms: HashSet<Sym> =
+    let ctor_syms: FastSet<Sym> =
         em.g.topo(&ctor_roots)
             .into_iter()
             .filter_map(|id| match em.g.node(id) {
@@ -1053,7 +1053,9 @@ fn assemble(
     let pstr: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
     let defaults = match &model.control {
         Some(c) => {
-            let et = em.render(c.energy_target, &HashMap::new(), Scope::Method).0;
+            let et = em
+                .render(c.energy_target, &FastMap::default(), Scope::Method)
+                .0;
             let na = model.n_active();
             let fl = |v: &[f64]| -> Vec<TokenStream> { v.iter().map(|x| float(*x)).collect() };
             let up1 = fl(&c.upright[..na]);

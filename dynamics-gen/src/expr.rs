@@ -7,6 +7,7 @@
 //! distributed over sums, and odd/even symmetry of the trigonometric functions applied.
 
 use crate::desc::Func;
+use crate::hash::FastMap;
 use crate::num::Num;
 use std::collections::{BTreeMap, HashMap};
 
@@ -40,10 +41,10 @@ pub enum Node {
 #[derive(Debug, Default, Clone)]
 pub struct Graph {
     nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    index: FastMap<Node, Id>,
     names: Vec<String>,
-    pub(crate) diff_memo: HashMap<(Id, Sym), Id>,
-    pub(crate) expand_memo: HashMap<Id, Id>,
+    pub(crate) diff_memo: FastMap<(Id, Sym), Id>,
+    pub(crate) expand_memo: FastMap<Id, Id>,
 }
 
 impl Graph {

@@ -3,15 +3,16 @@
 //! part, so `m2 l1 l2 cos th2 + m3 l1 l2 cos th2` is emitted as `k[3] * cos th2`.
 
 use crate::expr::{Graph, Id, Node, Sym};
+use crate::hash::{FastMap, FastSet};
 use crate::num::Num;
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::BTreeMap;
 
 /// The rewrite, with the constants it introduced.
 pub struct Abstraction {
-    state: HashSet<Sym>,
-    dep: HashMap<Id, bool>,
-    memo: HashMap<Id, Id>,
-    by_def: HashMap<Id, Sym>,
+    state: FastSet<Sym>,
+    dep: FastMap<Id, bool>,
+    memo: FastMap<Id, Id>,
+    by_def: FastMap<Id, Sym>,
     /// Constants in order of creation: a symbol and its parameter-only definition.
     pub consts: Vec<(Sym, Id)>,
 }
@@ -21,9 +22,9 @@ impl Abstraction {
     pub fn new(state: impl IntoIterator<Item = Sym>) -> Abstraction {
         Abstraction {
             state: state.into_iter().collect(),
-            dep: HashMap::new(),
-            memo: HashMap::new(),
-            by_def: HashMap::new(),
+            dep: FastMap::default(),
+            memo: FastMap::default(),
+            by_def: FastMap::default(),
             consts: Vec::new(),
         }
     }

@@ -16,6 +16,7 @@ pub mod emit;
 pub mod eval;
 pub mod expand;
 pub mod expr;
+pub mod hash;
 pub mod hoist;
 pub mod model;
 pub mod num;

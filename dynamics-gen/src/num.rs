@@ -11,13 +11,19 @@ pub enum Num {
     Flt(u64),
 }
 
-fn gcd(mut a: i128, mut b: i128) -> i128 {
-    a = a.abs();
-    b = b.abs();
+fn gcd(a: i128, b: i128) -> i128 {
+    let (mut a, mut b) = (a.unsigned_abs(), b.unsigned_abs());
+    // Most constants are small: stay in 64-bit division when both fit.
+    if let (Ok(mut x), Ok(mut y)) = (u64::try_from(a), u64::try_from(b)) {
+        while y != 0 {
+            (x, y) = (y, x % y);
+        }
+        return x as i128;
+    }
     while b != 0 {
         (a, b) = (b, a % b);
     }
-    a
+    a as i128
 }
 
 #[allow(clippy::should_implement_trait)] // exact arithmetic by value, named like the operators
@@ -38,6 +44,11 @@ impl Num {
     pub fn rat(n: i128, d: i128) -> Num {
         if d == 0 {
             return Num::float(n as f64 / 0.0);
+        }
+        if d == 1 {
+            if let Ok(n) = i64::try_from(n) {
+                return Num::Rat(n, 1);
+            }
         }
         let g = gcd(n, d).max(1);
         let (mut n, mut d) = (n / g, d / g);

@@ -4,15 +4,15 @@
 
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node, Sym};
+use crate::hash::{FastMap, FastSet};
 use crate::num::Num;
-use std::collections::{HashMap, HashSet};
 
 /// A memoized rewrite of a graph's nodes; remembers readable names for the angles it builds.
 pub struct TrigLowering {
-    coords: HashSet<Sym>,
-    memo: HashMap<Id, Id>,
+    coords: FastSet<Sym>,
+    memo: FastMap<Id, Id>,
     /// Names for the nodes that stand for `sin`/`cos` of a combination, e.g. `s_th1_th2`.
-    pub names: HashMap<Id, String>,
+    pub names: FastMap<Id, String>,
 }
 
 impl TrigLowering {
@@ -20,8 +20,8 @@ impl TrigLowering {
     pub fn new(coords: &[Sym]) -> TrigLowering {
         TrigLowering {
             coords: coords.iter().copied().collect(),
-            memo: HashMap::new(),
-            names: HashMap::new(),
+            memo: FastMap::default(),
+            names: FastMap::default(),
         }
     }
 
