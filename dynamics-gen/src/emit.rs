@@ -122,15 +122,16 @@ impl<'m> Emitter<'m> {
             .map(|i| g.symbol(&format!("qdd_{i}")).0)
             .collect();
         let mut state_names = FastMap::default();
-        let mut reserved: FastSet<String> = [
-            "q1", "q2", "q1dot", "q2dot", "u", "m", "s", "r", "chol", "qdd", "jx", "ju", "k",
-            "params",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+        // Locals of the generated methods; a coordinate with one of these names is renamed.
+        const INTERNAL: &[&str] = &[
+            "q1", "q2", "q1dot", "q2dot", "u", "m", "chol", "qdd", "jx", "ju", "params",
+        ];
+        let mut reserved: FastSet<String> = INTERNAL.iter().map(|s| s.to_string()).collect();
         for s in model.coords().into_iter().chain(model.velocities()) {
-            let name = sanitize(model.graph.name(s));
+            let mut name = sanitize(model.graph.name(s));
+            while reserved.contains(&name) || name.starts_with("qdd_") {
+                name.push('_');
+            }
             reserved.insert(name.clone());
             state_names.insert(s, name);
         }

@@ -55,3 +55,40 @@ fn inline_description_generates() {
     assert!((t.energy - 0.5 * 2.0 * 0.25).abs() < 1e-15);
     assert_eq!(p.info().name, "inline");
 }
+
+// Coordinates named like the generated methods' own locals must not shadow them.
+#[allow(clippy::possible_missing_comma)]
+mod clashing_names {
+    dynamics_macros::system!(
+        r#"
+[system]
+name = "Clash"
+doc = "Coordinates named like internal locals."
+source = "test"
+[coordinates]
+active = ["u", "q1"]
+passive = "m"
+[parameters]
+chol = { value = 1.5, unit = "kg" }
+[mass_matrix]
+M11 = [["2 * chol + cos(m)", "0.1 * cos(u)"], ["chol"]]
+M12 = ["0.2 * cos(m + q1)", "0.1"]
+M22 = "chol"
+[potential]
+F = "chol * sin(m) + u^2 + q1^2"
+"#
+    );
+}
+
+#[test]
+fn coordinates_named_like_internal_locals_still_work() {
+    let s = clashing_names::Clash::default();
+    let (q1, q1d) = (Vector::<2>::new(0.3, -0.4), Vector::<2>::new(0.5, 0.1));
+    let t = s.terms(&q1, 0.7, &q1d, -0.2);
+    assert!((t.m11[(0, 0)] - (3.0 + 0.7f64.cos())).abs() < 1e-12);
+    assert!((t.m11[(0, 1)] - 0.1 * 0.3f64.cos()).abs() < 1e-12);
+    let lin = s.linearize(&q1, 0.7, &q1d, -0.2, &Vector::<2>::new(1.0, -1.0));
+    assert!(lin.is_finite());
+    let (a1, _) = t.accelerations(&Vector::<2>::new(1.0, -1.0));
+    assert!((lin.q1dd - a1).amax() < 1e-10);
+}
