@@ -205,3 +205,12 @@ fn infinite_constant_is_rejected() {
     assert_eq!(e.snippet, "0^-1");
     assert!(e.message.contains("inf"), "{}", e.message);
 }
+
+#[test]
+fn type_name_that_clashes_with_the_generated_code_is_rejected() {
+    let text = blocks(r#"[["m", "0"], ["m"]]"#, r#"["0", "0"]"#, "m", "sin(th)")
+        .replace("name = \"T\"", "name = \"Terms\"");
+    let e = load("bad.toml", &text).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::InvalidValue);
+    assert_eq!((e.line, e.snippet.as_str()), (2, "Terms"));
+}

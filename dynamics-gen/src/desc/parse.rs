@@ -419,6 +419,32 @@ impl<'a> Cx<'a> {
                 "use ASCII letters and digits starting with a capital, as in `RotaryPendulum`",
             ));
         }
+        // Names the generated module imports or defines besides the system itself.
+        const TAKEN: &[&str] = &[
+            "Defaults",
+            "Linearization",
+            "Matrix",
+            "ParamInfo",
+            "System",
+            "SystemInfo",
+            "Terms",
+            "Vector",
+            "SMatrix",
+            "SVector",
+            "Self",
+            "Option",
+            "Some",
+            "None",
+            "Default",
+        ];
+        if TAKEN.contains(&name.value.as_str()) || name.value.ends_with("Params") {
+            return Err(self.err(
+                ErrorKind::InvalidValue,
+                name.span,
+                format!("`{}` would clash with a name the generated code uses", name.value),
+                "pick another type name (it may not be one of the trait's types or end in `Params`)",
+            ));
+        }
         Ok((name, self.spanned(&doc), self.spanned(&source)))
     }
 
