@@ -892,7 +892,7 @@ mod tests {
             _: f64,
             _: &Vector<1>,
         ) -> Linearization<1> {
-            unimplemented!("not needed here")
+            Linearization::nan()
         }
     }
 
