@@ -139,11 +139,11 @@ pub mod {module} {{
     pub(crate) fn terms_dyn(p: &[f64], q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Result<crate::FlatTerms, crate::RaceError> {{
         let p: &[f64; {k}] = p.try_into().map_err(|_| crate::RaceError::Size {{ what: "p", expected: {k}, got: p.len() }})?;
         let (q1, q1dot) = check(q1, q1dot)?;
-        Ok(crate::FlatTerms::from_terms(&terms_with(p, &q1, q2, &q1dot, q2dot)))
+        Ok(crate::flatten(&terms_with(p, &q1, q2, &q1dot, q2dot)))
     }}
     pub(crate) fn terms_folded_dyn(q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Result<crate::FlatTerms, crate::RaceError> {{
         let (q1, q1dot) = check(q1, q1dot)?;
-        Ok(crate::FlatTerms::from_terms(&terms_folded(&q1, q2, &q1dot, q2dot)))
+        Ok(crate::flatten(&terms_folded(&q1, q2, &q1dot, q2dot)))
     }}
 }}"#,
                 names = names.join(", "),

@@ -21,34 +21,22 @@ pub enum RaceError {
     },
 }
 
-/// Every term at one state, flattened (matrices column-major), for any `N`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FlatTerms {
-    pub m11: Vec<f64>,
-    pub m12: Vec<f64>,
-    pub m22: f64,
-    pub h1: Vec<f64>,
-    pub h2: f64,
-    pub b: Vec<f64>,
-    pub a: Vec<f64>,
-    pub potential: f64,
-    pub energy: f64,
-}
+/// Every term at one state, flattened (matrices column-major), for any `N`: the type that
+/// CasADi's own evaluation returns, so the two compare field by field.
+pub use dynamics_gen::casadi::CasadiTerms as FlatTerms;
 
-impl FlatTerms {
-    /// Flattens `t`.
-    pub fn from_terms<const N: usize>(t: &Terms<N>) -> FlatTerms {
-        FlatTerms {
-            m11: t.m11.as_slice().to_vec(),
-            m12: t.m12.as_slice().to_vec(),
-            m22: t.m22,
-            h1: t.h1.as_slice().to_vec(),
-            h2: t.h2,
-            b: t.b.as_slice().to_vec(),
-            a: t.a.as_slice().to_vec(),
-            potential: t.potential,
-            energy: t.energy,
-        }
+/// Flattens `t`.
+pub fn flatten<const N: usize>(t: &Terms<N>) -> FlatTerms {
+    FlatTerms {
+        m11: t.m11.as_slice().to_vec(),
+        m12: t.m12.as_slice().to_vec(),
+        m22: t.m22,
+        h1: t.h1.as_slice().to_vec(),
+        h2: t.h2,
+        b: t.b.as_slice().to_vec(),
+        a: t.a.as_slice().to_vec(),
+        potential: t.potential,
+        energy: t.energy,
     }
 }
 

@@ -1,7 +1,7 @@
 //! CasADi's generated C (compiled with cc) against CasADi's own evaluation, for every system.
 
 use casadi_race::{FlatTerms, RaceError, SYSTEMS};
-use dynamics_gen::casadi::{CasadiModel, CasadiTerms};
+use dynamics_gen::casadi::CasadiModel;
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 
 /// `|a_i - b_i| <= tol * max(max |a|, max |b|)` for every entry of one output block.
@@ -21,7 +21,7 @@ fn close(what: &str, a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
     Ok(())
 }
 
-fn compare(c: &FlatTerms, v: &CasadiTerms, tol: f64) -> Result<(), String> {
+fn compare(c: &FlatTerms, v: &FlatTerms, tol: f64) -> Result<(), String> {
     close("M11", &c.m11, &v.m11, tol)?;
     close("M12", &c.m12, &v.m12, tol)?;
     close("M22", &[c.m22], &[v.m22], tol)?;

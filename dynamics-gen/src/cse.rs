@@ -56,8 +56,6 @@ pub fn tree_ops(g: &Graph, roots: &[Id]) -> f64 {
 pub struct Schedule {
     /// Nodes to bind with `let`, in evaluation order.
     pub bound: Vec<Id>,
-    /// How many times each node is referenced inside the block (roots count once more).
-    pub uses: FastMap<Id, usize>,
     /// Every computed (non-leaf) node, in evaluation order.
     pub order: Vec<Id>,
     /// Operations in the block, each node once.
@@ -103,10 +101,5 @@ pub fn schedule(g: &Graph, roots: &[Id], is_leaf: &dyn Fn(Id) -> bool) -> Schedu
             bound.push(id);
         }
     }
-    Schedule {
-        bound,
-        uses,
-        order,
-        ops,
-    }
+    Schedule { bound, order, ops }
 }

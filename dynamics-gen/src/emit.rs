@@ -627,107 +627,43 @@ pub fn emit(model: &Model) -> Emitted {
     let ncols = proc_macro2::Literal::usize_unsuffixed(2 * n);
 
     // Simple methods: one block, one return expression built from the block's outputs.
-    struct Spec {
-        name: &'static str,
-        doc: &'static str,
-        roots: Vec<Id>,
-        raw: Vec<Id>,
-        velocities: bool,
-        ret: &'static str,
-    }
-    let mut specs = vec![
-        Spec {
-            name: "m11",
-            doc: "Active block of the mass matrix, `M11(q)`.",
-            roots: l.m11.clone(),
-            raw: raw.m11.clone(),
-            velocities: false,
-            ret: "matrix",
-        },
-        Spec {
-            name: "m12",
-            doc: "Coupling block of the mass matrix, `M12(q)`.",
-            roots: l.m12.clone(),
-            raw: raw.m12.clone(),
-            velocities: false,
-            ret: "vector",
-        },
-        Spec {
-            name: "m22",
-            doc: "Passive block of the mass matrix, `M22(q)`.",
-            roots: vec![l.m22],
-            raw: vec![raw.m22],
-            velocities: false,
-            ret: "scalar",
-        },
-        Spec {
-            name: "h1",
-            doc: "Coriolis, centrifugal and gravity terms of the active equations, eq. (8a).",
-            roots: l.h1.clone(),
-            raw: raw.h1.clone(),
-            velocities: true,
-            ret: "vector",
-        },
-        Spec {
-            name: "h2",
-            doc: "Coriolis, centrifugal and gravity term of the passive equation, eq. (8b).",
-            roots: vec![l.h2],
-            raw: vec![raw.h2],
-            velocities: true,
-            ret: "scalar",
-        },
-        Spec {
-            name: "potential",
-            doc: "Potential energy `F(q)`.",
-            roots: vec![l.f],
-            raw: vec![raw.f],
-            velocities: false,
-            ret: "scalar",
-        },
-        Spec {
-            name: "energy",
-            doc: "Total mechanical energy `E = 1/2 qd' M qd + F`, eq. (2).",
-            roots: vec![l.e],
-            raw: vec![raw.e],
-            velocities: true,
-            ret: "scalar",
-        },
+    let specs: [MethodSpec; 9] = [
+        ("m11", "Active block of the mass matrix, `M11(q)`.", &l.m11, &raw.m11, false, Shape::Matrix),
+        ("m12", "Coupling block of the mass matrix, `M12(q)`.", &l.m12, &raw.m12, false, Shape::Vector),
+        ("m22", "Passive block of the mass matrix, `M22(q)`.", std::slice::from_ref(&l.m22), std::slice::from_ref(&raw.m22), false, Shape::Scalar),
+        ("h1", "Coriolis, centrifugal and gravity terms of the active equations, eq. (8a).", &l.h1, &raw.h1, true, Shape::Vector),
+        ("h2", "Coriolis, centrifugal and gravity term of the passive equation, eq. (8b).", std::slice::from_ref(&l.h2), std::slice::from_ref(&raw.h2), true, Shape::Scalar),
+        ("potential", "Potential energy `F(q)`.", std::slice::from_ref(&l.f), std::slice::from_ref(&raw.f), false, Shape::Scalar),
+        ("energy", "Total mechanical energy `E = 1/2 qd' M qd + F`, eq. (2).", std::slice::from_ref(&l.e), std::slice::from_ref(&raw.e), true, Shape::Scalar),
+        ("b", "Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10); a Cholesky factorization written out for three or more active coordinates (NaN if `S` is not positive definite).", &l.b, &raw.b, false, Shape::Matrix),
+        ("a", "Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11).", &l.a, &raw.a, true, Shape::Vector),
     ];
-    specs.push(Spec { name: "b", doc: "Inverse Schur complement `B = (M11 - M12 M12' / M22)^-1`, eq. (10); a Cholesky factorization written out for three or more active coordinates (NaN if `S` is not positive definite).", roots: l.b.clone(), raw: raw.b.clone(), velocities: false, ret: "matrix" });
-    specs.push(Spec {
-        name: "a",
-        doc: "Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11).",
-        roots: l.a.clone(),
-        raw: raw.a.clone(),
-        velocities: true,
-        ret: "vector",
-    });
-    for spec in &specs {
+    for &(name, doc, roots, raw_roots, velocities, shape) in &specs {
         let mut named = FastMap::default();
         let mut taken = FastSet::default();
-        let (inputs, used) = em.bind_inputs(&spec.roots);
-        let labels = labels_for(spec.name, spec.ret, na);
-        let blk = em.block(&spec.roots, &labels, &mut named, &mut taken, Scope::Method);
+        let (inputs, used) = em.bind_inputs(roots);
+        let labels = labels_for(name, shape, na);
+        let blk = em.block(roots, &labels, &mut named, &mut taken, Scope::Method);
         stats.functions.push(FnStats {
-            name: spec.name.into(),
-            ops_before: before(&em.g, &spec.raw),
+            name: name.into(),
+            ops_before: before(&em.g, raw_roots),
             ops_after: blk.ops,
         });
         let exprs = &blk.exprs;
-        let (ret_ty, ret) = match spec.ret {
-            "matrix" => (
+        let (ret_ty, ret) = match shape {
+            Shape::Matrix => (
                 quote!(Matrix<#nlit>),
                 quote!(Matrix::<#nlit>::from_row_slice(&[#(#exprs),*])),
             ),
-            "vector" => (
+            Shape::Vector => (
                 quote!(Vector<#nlit>),
                 quote!(Vector::<#nlit>::from_row_slice(&[#(#exprs),*])),
             ),
-            _ => (quote!(f64), quote!(#(#exprs)*)),
+            Shape::Scalar => (quote!(f64), quote!(#(#exprs)*)),
         };
-        let args = signature(used, spec.velocities, &nlit);
-        let doc = format!(" {}", spec.doc);
-        let name = ident(spec.name);
+        let args = signature(used, velocities, &nlit);
+        let doc = format!(" {doc}");
+        let name = ident(name);
         let stmts = blk.stmts;
         methods.push(quote! {
             #[doc = #doc]
@@ -766,18 +702,18 @@ pub fn emit(model: &Model) -> Emitted {
         let mut taken = FastSet::default();
         let (inputs, used) = em.bind_inputs(&roots);
         let labels: Vec<String> = [
-            ("m11", "matrix"),
-            ("m12", "vector"),
-            ("m22", "scalar"),
-            ("h1", "vector"),
-            ("h2", "scalar"),
-            ("potential", "scalar"),
-            ("energy", "scalar"),
-            ("b", "matrix"),
-            ("a", "vector"),
+            ("m11", Shape::Matrix),
+            ("m12", Shape::Vector),
+            ("m22", Shape::Scalar),
+            ("h1", Shape::Vector),
+            ("h2", Shape::Scalar),
+            ("potential", Shape::Scalar),
+            ("energy", Shape::Scalar),
+            ("b", Shape::Matrix),
+            ("a", Shape::Vector),
         ]
         .iter()
-        .flat_map(|(n, k)| labels_for(n, k, na))
+        .flat_map(|&(n, k)| labels_for(n, k, na))
         .collect();
         let blk = em.block(&roots, &labels, &mut named, &mut taken, Scope::Method);
         stats.functions.push(FnStats {
@@ -930,15 +866,27 @@ fn field(name: &str, value: &TokenStream) -> TokenStream {
     }
 }
 
+/// A simple method: name, doc, lowered roots, roots before lowering, whether it takes the
+/// velocities, and what it returns.
+type MethodSpec<'a> = (&'a str, &'a str, &'a [Id], &'a [Id], bool, Shape);
+
+/// What a method returns.
+#[derive(Clone, Copy)]
+enum Shape {
+    Matrix,
+    Vector,
+    Scalar,
+}
+
 /// Names for the outputs of a method: `m11_0_1` for matrices, `h1_0` for vectors, the
 /// method's name for a scalar.
-fn labels_for(name: &str, kind: &str, n: usize) -> Vec<String> {
-    match kind {
-        "matrix" => (0..n)
+fn labels_for(name: &str, shape: Shape, n: usize) -> Vec<String> {
+    match shape {
+        Shape::Matrix => (0..n)
             .flat_map(|i| (0..n).map(move |j| format!("{name}_{i}_{j}")))
             .collect(),
-        "vector" => (0..n).map(|i| format!("{name}_{i}")).collect(),
-        _ => vec![name.to_string()],
+        Shape::Vector => (0..n).map(|i| format!("{name}_{i}")).collect(),
+        Shape::Scalar => vec![name.to_string()],
     }
 }
 
