@@ -1,12 +1,17 @@
 //! The `underactuated` command line: generate and inspect system dynamics, simulate the
 //! energy-level-set controller, check gains.
+//!
+//! Layout: `cmd::<command>` holds one command each; `report` holds the text, JSON, CSV and
+//! figure output they share; `options` and `setup` turn the shared simulation options and a
+//! description's `[control]` defaults into a run.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-mod gen_cmd;
-mod plots;
-mod sim_cmd;
+mod cmd;
+mod options;
+mod report;
+mod setup;
 
 #[derive(Parser)]
 #[command(name = "underactuated", version, about)]
@@ -23,19 +28,13 @@ enum Command {
         file: PathBuf,
     },
     /// Evaluate M11 M12 M22 h1 h2 B A F E at one state and print them as JSON.
-    Eval(gen_cmd::EvalArgs),
+    Eval(cmd::eval::Args),
     /// Simulate a system under the level-set controller (or the baseline) and print a summary.
-    Simulate(sim_cmd::SimArgs),
+    Simulate(options::SimArgs),
     /// Report the conditions of Theorem 2 for a system's gains and initial state.
-    CheckGains {
-        #[command(flatten)]
-        args: sim_cmd::SimArgs,
-        /// Grid points per axis for the checks over q.
-        #[arg(long, default_value_t = 41)]
-        grid: usize,
-    },
+    CheckGains(cmd::check_gains::Args),
     /// Compare the level-set law with braking and the Fantoni-Lozano law (Remark 6).
-    Compare(sim_cmd::SimArgs),
+    Compare(options::SimArgs),
     /// List the generated systems with coordinates, parameters and the paper's gains.
     Systems,
 }
@@ -43,13 +42,13 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::Generate { file }) => gen_cmd::generate(&file),
-        Some(Command::Eval(args)) => gen_cmd::eval(&args),
-        Some(Command::Simulate(args)) => sim_cmd::simulate_cmd(args),
-        Some(Command::CheckGains { args, grid }) => sim_cmd::check_cmd(args, grid),
-        Some(Command::Compare(args)) => sim_cmd::compare_cmd(args),
-        Some(Command::Systems) => sim_cmd::systems_cmd(),
-        None => sim_cmd::default_run(),
+        Some(Command::Generate { file }) => cmd::generate::run(&file),
+        Some(Command::Eval(args)) => cmd::eval::run(&args),
+        Some(Command::Simulate(args)) => cmd::simulate::run(args),
+        Some(Command::CheckGains(args)) => cmd::check_gains::run(args),
+        Some(Command::Compare(args)) => cmd::compare::run(args),
+        Some(Command::Systems) => cmd::systems::run(),
+        None => cmd::simulate::default_run(),
     };
     if let Err(e) = result {
         eprintln!("{e:#}");

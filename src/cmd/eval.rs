@@ -1,14 +1,14 @@
-//! `generate` and `eval`: the two commands for people adding systems.
+//! `eval SYSTEM-OR-FILE`: every term at one state, from the generated code or from the
+//! description's symbolic model directly.
 
 use anyhow::{bail, Context};
 use dynamics_api::{System, Vector, Visitor};
 use serde_json::{json, Value};
-use std::io::Write;
 use std::path::Path;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
-pub struct EvalArgs {
+pub struct Args {
     /// A system name (see `underactuated systems`) or a description file.
     pub target: String,
     /// Active coordinates, comma-separated.
@@ -25,39 +25,11 @@ pub struct EvalArgs {
     pub q2dot: f64,
 }
 
-/// Prints the generated Rust for a description, preceded by the operation counts.
-pub fn generate(file: &Path) -> anyhow::Result<()> {
-    let g = dynamics_gen::generate_file(file)?;
-    let mut text = format!(
-        "// {} ({}): operation counts per call\n// {:<10} {:>14} {:>12}\n",
-        g.model.type_name, g.model.cli_name, "function", "before CSE", "after CSE"
-    );
-    for f in &g.stats.functions {
-        text += &format!(
-            "// {:<10} {:>14.0} {:>12}\n",
-            f.name, f.ops_before, f.ops_after
-        );
-    }
-    text += &format!(
-        "// {} parameter-only constants computed once per parameter set; {} graph nodes\n",
-        g.stats.precomputed, g.stats.nodes
-    );
-    text += &format!(
-        "// generation: parse {:?}, derive {:?}, emit {:?}\n",
-        g.timings.parse, g.timings.derive, g.timings.emit
-    );
-    text += &g.code;
-    match std::io::stdout().lock().write_all(text.as_bytes()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r?),
-    }
-}
-
 fn matrix_rows<'a>(rows: impl Iterator<Item = Vec<f64>> + 'a) -> Value {
     Value::Array(rows.map(|r| json!(r)).collect())
 }
 
-struct EvalVisitor<'a>(&'a EvalArgs);
+struct EvalVisitor<'a>(&'a Args);
 
 impl Visitor for EvalVisitor<'_> {
     type Output = anyhow::Result<Value>;
@@ -99,7 +71,7 @@ impl Visitor for EvalVisitor<'_> {
 
 /// Prints one JSON object with every term at the given state. A system name evaluates the
 /// generated code; a file evaluates its symbolic model directly, with no code generation.
-pub fn eval(args: &EvalArgs) -> anyhow::Result<()> {
+pub fn run(args: &Args) -> anyhow::Result<()> {
     for (name, v) in [("--q1", &args.q1), ("--q1dot", &args.q1dot)] {
         if v.iter().any(|x| !x.is_finite()) {
             bail!("{name} must be finite");

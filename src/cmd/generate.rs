@@ -1,0 +1,32 @@
+//! `generate FILE`: the Rust a description generates, with operation counts.
+
+use std::io::Write;
+use std::path::Path;
+
+/// Prints the generated Rust for a description, preceded by the operation counts.
+pub fn run(file: &Path) -> anyhow::Result<()> {
+    let g = dynamics_gen::generate_file(file)?;
+    let mut text = format!(
+        "// {} ({}): operation counts per call\n// {:<10} {:>14} {:>12}\n",
+        g.model.type_name, g.model.cli_name, "function", "before CSE", "after CSE"
+    );
+    for f in &g.stats.functions {
+        text += &format!(
+            "// {:<10} {:>14.0} {:>12}\n",
+            f.name, f.ops_before, f.ops_after
+        );
+    }
+    text += &format!(
+        "// {} parameter-only constants computed once per parameter set; {} graph nodes\n",
+        g.stats.precomputed, g.stats.nodes
+    );
+    text += &format!(
+        "// generation: parse {:?}, derive {:?}, emit {:?}\n",
+        g.timings.parse, g.timings.derive, g.timings.emit
+    );
+    text += &g.code;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}

@@ -1,0 +1,16 @@
+//! One module per command.
+
+pub mod check_gains;
+pub mod compare;
+pub mod eval;
+pub mod generate;
+pub mod simulate;
+pub mod systems;
+
+/// The error for a system name that is not generated.
+pub fn unknown(name: &str) -> anyhow::Error {
+    anyhow::anyhow!(
+        "unknown system `{name}`; known: {}",
+        systems::names().join(", ")
+    )
+}

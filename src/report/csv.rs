@@ -1,0 +1,104 @@
+//! The time series, the event list and the summary of a run, as files.
+
+use anyhow::{Context, Result};
+use controller::levelset::lemma1_de;
+use controller::{EventKind, Run};
+use dynamics_api::System;
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn csv_state_header(names: &[&str], passive: &str, suffix: &str) -> String {
+    let mut h: Vec<String> = names.iter().map(|n| format!("{n}{suffix}")).collect();
+    h.push(format!("{passive}{suffix}"));
+    h.extend(names.iter().map(|n| format!("{n}dot{suffix}")));
+    h.push(format!("{passive}dot{suffix}"));
+    h.join(",")
+}
+
+fn join(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.12e}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Writes `timeseries.csv`, `events.csv`, `summary.json`.
+pub fn write_csv<const N: usize, S: System<N>>(
+    dir: &Path,
+    s: &S,
+    run: &Run<N>,
+    summary: &Value,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let info = s.info();
+    let mut ts = String::new();
+    let us: Vec<String> = info.active.iter().map(|n| format!("u_{n}")).collect();
+    let bs: Vec<String> = info.active.iter().map(|n| format!("brake_{n}")).collect();
+    let _ = writeln!(
+        ts,
+        "t,{},{},{},E,V,Vdot,cond_i_min_eig,mode",
+        csv_state_header(info.active, info.passive, ""),
+        us.join(","),
+        bs.join(",")
+    );
+    // Every sample in the first 10 s and at every event; after that one row per 0.1 s.
+    let event_times: std::collections::HashSet<u64> =
+        run.events.iter().map(|e| e.t.to_bits()).collect();
+    let mut last_t = f64::NEG_INFINITY;
+    for smp in &run.samples {
+        if smp.t > 10.0 && smp.t - last_t < 0.1 && !event_times.contains(&smp.t.to_bits()) {
+            continue;
+        }
+        last_t = smp.t;
+        let _ = writeln!(
+            ts,
+            "{:.12e},{},{},{},{:.12e},{:.12e},{:.12e},{:.6e},{:?}",
+            smp.t,
+            join(&smp.x.to_vec()),
+            join(smp.u.as_slice()),
+            join(smp.brake.as_slice()),
+            smp.energy,
+            smp.v,
+            smp.vdot,
+            smp.cond_i,
+            smp.mode
+        );
+    }
+    std::fs::write(dir.join("timeseries.csv"), ts)?;
+    let mut ev = String::new();
+    let _ = writeln!(
+        ev,
+        "t,kind,{},{},E_before,E_after,dE,dE_lemma1,V_before,V_after,dV",
+        csv_state_header(info.active, info.passive, "_before"),
+        csv_state_header(info.active, info.passive, "_after")
+    );
+    for e in &run.events {
+        let l1 = if e.kind == EventKind::Braking {
+            format!("{:.12e}", lemma1_de(&e.before.terms(s), &e.before))
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            ev,
+            "{:.15e},{},{},{},{:.15e},{:.15e},{:.6e},{},{:.15e},{:.15e},{:.6e}",
+            e.t,
+            e.kind.name(),
+            join(&e.before.to_vec()),
+            join(&e.after.to_vec()),
+            e.e_before,
+            e.e_after,
+            e.e_after - e.e_before,
+            l1,
+            e.v_before,
+            e.v_after,
+            e.v_after - e.v_before
+        );
+    }
+    std::fs::write(dir.join("events.csv"), ev)?;
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(summary)? + "\n",
+    )?;
+    Ok(())
+}
