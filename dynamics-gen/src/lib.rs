@@ -21,6 +21,7 @@ pub mod hoist;
 pub mod model;
 pub mod num;
 pub mod trig;
+pub mod urdf;
 
 pub use desc::{DescError, ErrorKind};
 pub use emit::{Emitted, FnStats, Stats};

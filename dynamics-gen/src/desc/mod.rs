@@ -12,5 +12,6 @@ mod tests;
 
 pub use ast::*;
 pub use error::*;
+pub(crate) use parse::edit_distance;
 pub use parse::parse;
 pub use syntax::{parse_expr, parse_expr_placed, Placement};

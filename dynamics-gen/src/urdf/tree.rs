@@ -1,0 +1,763 @@
+//! The kinematic tree of a URDF file: its values read with `urdf-rs`, the positions of its
+//! elements found with `quick-xml` (for located errors), and the checks.
+
+use super::error::{UrdfError, Where};
+use crate::desc::{ErrorKind, Span};
+use nalgebra::{Matrix3, Vector3};
+use quick_xml::events::{BytesStart, Event};
+use std::collections::HashMap;
+
+/// The kind of a joint that the model takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Revolute (its limits are ignored) or continuous: a rotation about the axis.
+    Revolute,
+    /// A translation along the axis.
+    Prismatic,
+    /// No motion.
+    Fixed,
+}
+
+/// A link's `<inertial>`: mass, centre of mass and inertia about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inertial {
+    pub mass: f64,
+    /// Centre of mass in the link frame (the `<origin xyz>` of `<inertial>`).
+    pub com: [f64; 3],
+    /// The `<origin rpy>` of `<inertial>`.
+    pub rpy: [f64; 3],
+    /// Rotation from the inertial frame to the link frame (from `rpy`).
+    pub rotation: Matrix3<f64>,
+    /// `ixx, ixy, ixz, iyy, iyz, izz` about the centre of mass, in the inertial frame.
+    pub inertia: [f64; 6],
+}
+
+impl Inertial {
+    /// The inertia tensor about the centre of mass, in the inertial frame.
+    pub fn tensor(&self) -> Matrix3<f64> {
+        let [xx, xy, xz, yy, yz, zz] = self.inertia;
+        Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+    }
+}
+
+/// A link of the tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    /// The name made into an identifier (the prefix of its parameters' names).
+    pub ident: String,
+    /// The joint whose child this link is (`None` for the root).
+    pub joint: Option<usize>,
+    pub inertial: Option<Inertial>,
+    /// True when a moving joint lies between the root and this link.
+    pub moving: bool,
+    /// The `<link ...>` start tag in the URDF text.
+    pub span: Span,
+}
+
+/// A joint of the tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    /// The name made into an identifier: the coordinate's name.
+    pub ident: String,
+    pub kind: JointKind,
+    /// Parent and child link indices (the parent comes first in [`Tree::links`]).
+    pub parent: usize,
+    pub child: usize,
+    /// The `<origin>`: the child frame at joint zero, in the parent frame.
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+    /// The rotation of `rpy`, `Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub rotation: Matrix3<f64>,
+    /// `<axis xyz>` as written, and normalized (in the child frame).
+    pub axis_raw: [f64; 3],
+    pub axis: Vector3<f64>,
+    /// Index of the joint's coordinate in `[q1.., q2]`, for a moving joint.
+    pub coord: Option<usize>,
+    /// The `<joint ...>` start tag in the URDF text.
+    pub span: Span,
+}
+
+/// A URDF kinematic tree with its coordinates chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tree {
+    /// The `<robot name>`.
+    pub name: String,
+    /// Links, parents before children; `links[0]` is the root, whose frame is the world.
+    pub links: Vec<Link>,
+    /// Joints, in the order of their child links.
+    pub joints: Vec<Joint>,
+    /// The joint of each coordinate, `[q1.., q2]` (the active joints in the order given,
+    /// then the passive one).
+    pub coords: Vec<usize>,
+}
+
+/// Suffixes of a link's inertia parameters, in the order of [`Inertial::inertia`].
+pub const INERTIA_KEYS: [&str; 6] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
+
+/// The names of one link's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkParams {
+    pub mass: String,
+    pub com: [String; 3],
+    pub inertia: [String; 6],
+}
+
+impl LinkParams {
+    /// The parameter names of a link whose identifier is `ident`.
+    pub fn of(ident: &str) -> LinkParams {
+        LinkParams {
+            mass: format!("{ident}_mass"),
+            com: ["x", "y", "z"].map(|c| format!("{ident}_com_{c}")),
+            inertia: INERTIA_KEYS.map(|k| format!("{ident}_{k}")),
+        }
+    }
+}
+
+const KEYWORDS: [&str; 41] = [
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub",
+    "ref", "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use",
+    "where", "while", "gen", "pi", "sin", "cos",
+];
+
+/// A URDF name made into an identifier: lower case, every character other than an ASCII
+/// letter, digit or `_` replaced by `_`, prefixed with `j_` when it starts with a digit,
+/// suffixed with `_` when it is a Rust keyword or a name of the description language.
+pub fn identifier(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert_str(0, "j_");
+    }
+    if KEYWORDS.contains(&s.as_str()) || ["tan", "sqrt", "exp", "ln"].contains(&s.as_str()) {
+        s.push('_');
+    }
+    s
+}
+
+/// Where the link and joint elements are in the text.
+struct Scan {
+    robot: Span,
+    /// Name, start tag, whether it has an `<inertial>`.
+    links: Vec<(String, Span, bool)>,
+    /// Name, start tag, the `<mimic>` tag if any.
+    joints: Vec<(String, Span, Option<Span>)>,
+}
+
+fn name_attr(e: &BytesStart) -> Option<String> {
+    e.try_get_attribute("name")
+        .ok()
+        .flatten()
+        .and_then(|a| a.unescape_value().ok().map(|v| v.into_owned()))
+}
+
+fn xml_error(at: usize, message: String) -> UrdfError {
+    UrdfError::new(
+        ErrorKind::Syntax,
+        Where::Urdf(Span { start: at, end: at }),
+        format!("malformed URDF: {message}"),
+        "fix the XML here (every element closed, attributes quoted)",
+    )
+}
+
+/// Reads the element structure of `text`, checking that it is well-formed XML.
+fn scan(text: &str) -> Result<Scan, UrdfError> {
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut stack: Vec<(Vec<u8>, usize)> = Vec::new();
+    let mut scan = Scan {
+        robot: Span::default(),
+        links: Vec::new(),
+        joints: Vec::new(),
+    };
+    let mut seen_root = false;
+    loop {
+        let before = reader.buffer_position() as usize;
+        let event = reader
+            .read_event()
+            .map_err(|e| xml_error(reader.error_position() as usize, e.to_string()))?;
+        let after = reader.buffer_position() as usize;
+        let tag = Span {
+            start: before,
+            end: after,
+        };
+        let (e, empty) = match &event {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(_) => {
+                stack.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        for attr in e.attributes() {
+            attr.map_err(|err| xml_error(before, format!("in this tag: {err}")))?;
+        }
+        let name = e.local_name().as_ref().to_vec();
+        match stack.len() {
+            0 => {
+                if seen_root || name != b"robot" {
+                    return Err(xml_error(
+                        before,
+                        "the document's one root element must be <robot>".into(),
+                    ));
+                }
+                seen_root = true;
+                scan.robot = tag;
+            }
+            1 => match name.as_slice() {
+                b"link" => scan
+                    .links
+                    .push((name_attr(e).unwrap_or_default(), tag, false)),
+                b"joint" => scan
+                    .joints
+                    .push((name_attr(e).unwrap_or_default(), tag, None)),
+                _ => {}
+            },
+            2 => match (stack[1].0.as_slice(), name.as_slice()) {
+                (b"link", b"inertial") => {
+                    if let Some(l) = scan.links.last_mut() {
+                        l.2 = true;
+                    }
+                }
+                (b"joint", b"mimic") => {
+                    if let Some(j) = scan.joints.last_mut() {
+                        j.2 = Some(tag);
+                    }
+                }
+                _ => {}
+            },
+            _ => {}
+        }
+        if !empty {
+            stack.push((name, before));
+        }
+    }
+    if let Some((name, at)) = stack.last() {
+        return Err(xml_error(
+            *at,
+            format!(
+                "<{}> is not closed before the end of the file",
+                String::from_utf8_lossy(name)
+            ),
+        ));
+    }
+    if !seen_root {
+        return Err(xml_error(0, "no <robot> element".into()));
+    }
+    Ok(scan)
+}
+
+/// `Rz(yaw) Ry(pitch) Rx(roll)`, with sines and cosines within 1e-15 of 0 or 1 made exact
+/// (so that `rpy="1.5707963267948966 0 0"` is an exact quarter turn).
+pub(crate) fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
+    let sc = |a: f64| {
+        let snap = |x: f64| {
+            if x.abs() < 1e-15 {
+                0.0
+            } else if (x.abs() - 1.0).abs() < 1e-15 {
+                x.signum()
+            } else {
+                x
+            }
+        };
+        (snap(a.sin()), snap(a.cos()))
+    };
+    let (sr, cr) = sc(rpy[0]);
+    let (sp, cp) = sc(rpy[1]);
+    let (sy, cy) = sc(rpy[2]);
+    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
+    let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
+    let rz = Matrix3::new(cy, -sy, 0.0, sy, cy, 0.0, 0.0, 0.0, 1.0);
+    rz * ry * rx
+}
+
+fn finite(values: &[f64]) -> bool {
+    values.iter().all(|x| x.is_finite())
+}
+
+impl Tree {
+    /// Parses `text`, a URDF file, and takes `passive` as the passive coordinate and
+    /// `active` (in order) as the active ones. Every other joint must be fixed.
+    pub fn parse(text: &str, passive: &str, active: &[&str]) -> Result<Tree, UrdfError> {
+        let scan = scan(text)?;
+        let robot = urdf_rs::read_from_string(text).map_err(|e| {
+            UrdfError::new(
+                ErrorKind::InvalidValue,
+                Where::Urdf(scan.robot),
+                format!("the URDF reader rejects this file: {e}"),
+                "check the attributes' values: numbers where numbers are expected, every required element present",
+            )
+        })?;
+        let link_span = |name: &str| {
+            scan.links
+                .iter()
+                .find(|l| l.0 == name)
+                .map_or(scan.robot, |l| l.1)
+        };
+        let joint_span = |name: &str| {
+            scan.joints
+                .iter()
+                .find(|j| j.0 == name)
+                .map_or(scan.robot, |j| j.1)
+        };
+        let at = Where::Urdf;
+
+        // Links by name.
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        for (i, l) in robot.links.iter().enumerate() {
+            if link_index.insert(&l.name, i).is_some() {
+                let span = scan
+                    .links
+                    .iter()
+                    .filter(|s| s.0 == l.name)
+                    .nth(1)
+                    .map_or(scan.robot, |s| s.1);
+                return Err(UrdfError::new(
+                    ErrorKind::DuplicateName,
+                    at(span),
+                    format!("two links are named `{}`", l.name),
+                    "give every link its own name",
+                ));
+            }
+        }
+
+        // Joints: kinds, links, and the parent of each link.
+        let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+        let mut joint_names: HashMap<&str, usize> = HashMap::new();
+        for (ji, j) in robot.joints.iter().enumerate() {
+            let span = joint_span(&j.name);
+            if joint_names.insert(&j.name, ji).is_some() {
+                return Err(UrdfError::new(
+                    ErrorKind::DuplicateName,
+                    at(scan
+                        .joints
+                        .iter()
+                        .filter(|s| s.0 == j.name)
+                        .nth(1)
+                        .map_or(span, |s| s.1)),
+                    format!("two joints are named `{}`", j.name),
+                    "give every joint its own name",
+                ));
+            }
+            use urdf_rs::JointType as T;
+            match j.joint_type {
+                T::Revolute | T::Continuous | T::Prismatic | T::Fixed => {}
+                T::Floating | T::Planar | T::Spherical => {
+                    return Err(UrdfError::new(
+                        ErrorKind::InvalidValue,
+                        at(span),
+                        format!(
+                            "joint `{}` is {}, which has more than one degree of freedom",
+                            j.name,
+                            format!("{:?}", j.joint_type).to_lowercase()
+                        ),
+                        "only revolute, continuous, prismatic and fixed joints are supported: split it into one-axis joints",
+                    ));
+                }
+            }
+            if j.mimic.is_some() {
+                let mimic = scan
+                    .joints
+                    .iter()
+                    .find(|s| s.0 == j.name)
+                    .and_then(|s| s.2)
+                    .unwrap_or(span);
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    at(mimic),
+                    format!("joint `{}` mimics another joint", j.name),
+                    "mimic joints are not supported: make the joint its own coordinate, or fixed",
+                ));
+            }
+            let find = |name: &str, role: &str| {
+                link_index.get(name).copied().ok_or_else(|| {
+                    UrdfError::new(
+                        ErrorKind::UnknownIdentifier,
+                        at(span),
+                        format!(
+                            "joint `{}` names the {role} link `{name}`, which does not exist",
+                            j.name
+                        ),
+                        "name a link defined in this file",
+                    )
+                })
+            };
+            let p = find(&j.parent.link, "parent")?;
+            let c = find(&j.child.link, "child")?;
+            if parent_joint[c].is_some() {
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    at(span),
+                    format!(
+                        "link `{}` is the child of two joints; a URDF must be a tree",
+                        j.child.link
+                    ),
+                    "give every link at most one parent joint",
+                ));
+            }
+            parent_joint[c] = Some(ji);
+            children[p].push(ji);
+        }
+
+        // The root and the order parents-before-children.
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&i| parent_joint[i].is_none())
+            .collect();
+        if roots.len() != 1 {
+            let (message, span) = match roots.get(1) {
+                Some(&r) => (
+                    format!(
+                        "links `{}` and `{}` both have no parent joint; a URDF must have one root",
+                        robot.links[roots[0]].name, robot.links[r].name
+                    ),
+                    link_span(&robot.links[r].name),
+                ),
+                None => (
+                    "every link has a parent joint, so the joints form a cycle".into(),
+                    scan.robot,
+                ),
+            };
+            return Err(UrdfError::new(
+                ErrorKind::InvalidValue,
+                at(span),
+                message,
+                "connect every link to one root link through joints",
+            ));
+        }
+        let mut order = vec![roots[0]];
+        let mut k = 0;
+        while k < order.len() {
+            for &ji in &children[order[k]] {
+                order.push(link_index[robot.joints[ji].child.link.as_str()]);
+            }
+            k += 1;
+        }
+        if order.len() != robot.links.len() {
+            let lost = (0..robot.links.len())
+                .find(|i| !order.contains(i))
+                .unwrap_or(0);
+            return Err(UrdfError::new(
+                ErrorKind::InvalidValue,
+                at(link_span(&robot.links[lost].name)),
+                format!(
+                    "link `{}` is not reachable from the root `{}`: its joints form a cycle",
+                    robot.links[lost].name, robot.links[roots[0]].name
+                ),
+                "a URDF must be a tree",
+            ));
+        }
+        let position: HashMap<usize, usize> =
+            order.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+
+        // The chosen coordinates.
+        let moving_names: Vec<&str> = robot
+            .joints
+            .iter()
+            .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+            .map(|j| j.name.as_str())
+            .collect();
+        let list = || {
+            if moving_names.is_empty() {
+                "it has none".to_string()
+            } else {
+                format!("they are {}", moving_names.join(", "))
+            }
+        };
+        let lookup = |name: &str, w: Where| {
+            joint_names.get(name).copied().ok_or_else(|| {
+                let near = moving_names
+                    .iter()
+                    .map(|n| (crate::desc::edit_distance(name, n), *n))
+                    .min();
+                let hint = match near {
+                    Some((d, n)) if d <= 2 => format!("did you mean `{n}`?"),
+                    _ => "name one of the URDF's moving joints".into(),
+                };
+                UrdfError::new(
+                    ErrorKind::UnknownIdentifier,
+                    w,
+                    format!(
+                        "the URDF has no joint `{name}`; of its moving joints, {}",
+                        list()
+                    ),
+                    hint,
+                )
+            })
+        };
+        let pj = lookup(passive, Where::Passive)?;
+        match robot.joints[pj].joint_type {
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {}
+            ref t => {
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    Where::Passive,
+                    format!(
+                        "the passive joint `{passive}` is {}, but the passive coordinate must be an angle",
+                        format!("{t:?}").to_lowercase()
+                    ),
+                    "Assumption 1: choose a revolute or continuous joint as the passive one",
+                ))
+            }
+        }
+        let mut coord_joints = Vec::new();
+        for (i, name) in active.iter().enumerate() {
+            let ji = lookup(name, Where::Active(i))?;
+            if robot.joints[ji].joint_type == urdf_rs::JointType::Fixed {
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    Where::Active(i),
+                    format!("joint `{name}` is fixed, so it has no coordinate"),
+                    "list only revolute, continuous and prismatic joints",
+                ));
+            }
+            if ji == pj || coord_joints.contains(&ji) {
+                return Err(UrdfError::new(
+                    ErrorKind::DuplicateName,
+                    Where::Active(i),
+                    format!("joint `{name}` is listed twice"),
+                    "list every moving joint once: the passive one, and the others as active",
+                ));
+            }
+            coord_joints.push(ji);
+        }
+        if active.is_empty() {
+            return Err(UrdfError::new(
+                ErrorKind::MissingBlock,
+                Where::Active(0),
+                "no active joints",
+                "list at least one actuated joint",
+            ));
+        }
+        coord_joints.push(pj);
+        if let Some(j) = robot
+            .joints
+            .iter()
+            .enumerate()
+            .find(|(ji, j)| j.joint_type != urdf_rs::JointType::Fixed && !coord_joints.contains(ji))
+            .map(|(_, j)| j)
+        {
+            return Err(UrdfError::new(
+                ErrorKind::MissingBlock,
+                at(joint_span(&j.name)),
+                format!(
+                    "joint `{}` moves, but it is neither the passive joint nor listed as active",
+                    j.name
+                ),
+                "add it to the active joints, or make it fixed in the URDF",
+            ));
+        }
+
+        // Joints in the order of their child links (links[0] is the root).
+        let joint_order: Vec<usize> = order[1..]
+            .iter()
+            .map(|&l| parent_joint[l].unwrap_or(0))
+            .collect();
+        let new_joint: HashMap<usize, usize> = joint_order
+            .iter()
+            .enumerate()
+            .map(|(k, &j)| (j, k))
+            .collect();
+        let mut joints = Vec::with_capacity(joint_order.len());
+        for &ji in &joint_order {
+            let j = &robot.joints[ji];
+            let span = joint_span(&j.name);
+            let (xyz, rpy, axis) = (*j.origin.xyz, *j.origin.rpy, *j.axis.xyz);
+            if !finite(&xyz) || !finite(&rpy) || !finite(&axis) {
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    at(span),
+                    format!("joint `{}` has a value that is not a finite number", j.name),
+                    "give finite numbers in <origin> and <axis>",
+                ));
+            }
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                urdf_rs::JointType::Fixed => JointKind::Fixed,
+                _ => JointKind::Revolute,
+            };
+            let axis_v = Vector3::from(axis);
+            if kind != JointKind::Fixed && axis_v.norm() < 1e-12 {
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    at(span),
+                    format!("joint `{}` has a zero axis", j.name),
+                    "give the axis as a nonzero vector, as in <axis xyz=\"0 0 1\"/>",
+                ));
+            }
+            let axis_unit = if kind == JointKind::Fixed {
+                Vector3::x()
+            } else {
+                axis_v / axis_v.norm()
+            };
+            joints.push(Joint {
+                name: j.name.clone(),
+                ident: identifier(&j.name),
+                kind,
+                parent: position[&link_index[j.parent.link.as_str()]],
+                child: position[&link_index[j.child.link.as_str()]],
+                xyz,
+                rpy,
+                rotation: rpy_matrix(rpy),
+                axis_raw: axis,
+                axis: axis_unit,
+                coord: coord_joints.iter().position(|&c| c == ji),
+                span,
+            });
+        }
+
+        let mut links: Vec<Link> = Vec::with_capacity(order.len());
+        for &li in &order {
+            let l = &robot.links[li];
+            let span = link_span(&l.name);
+            let has_inertial = scan.links.iter().any(|s| s.0 == l.name && s.2);
+            let joint = parent_joint[li].map(|j| new_joint[&j]);
+            let moving = joint.is_some_and(|j| {
+                joints[j].kind != JointKind::Fixed || links[joints[j].parent].moving
+            });
+            let inertial = if has_inertial {
+                let i = &l.inertial;
+                let t = &i.inertia;
+                let inertia = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+                let (com, rpy) = (*i.origin.xyz, *i.origin.rpy);
+                if !finite(&inertia) || !finite(&com) || !finite(&rpy) || !i.mass.value.is_finite()
+                {
+                    return Err(UrdfError::new(
+                        ErrorKind::InvalidValue,
+                        at(span),
+                        format!(
+                            "the <inertial> of link `{}` has a value that is not a finite number",
+                            l.name
+                        ),
+                        "give finite numbers for the mass, origin and inertia",
+                    ));
+                }
+                if i.mass.value < 0.0 {
+                    return Err(UrdfError::new(
+                        ErrorKind::InvalidValue,
+                        at(span),
+                        format!("link `{}` has a negative mass, {}", l.name, i.mass.value),
+                        "masses are at least 0",
+                    ));
+                }
+                Some(Inertial {
+                    mass: i.mass.value,
+                    com,
+                    rpy,
+                    rotation: rpy_matrix(rpy),
+                    inertia,
+                })
+            } else {
+                None
+            };
+            if moving && inertial.is_none() {
+                return Err(UrdfError::new(
+                    ErrorKind::MissingBlock,
+                    at(span),
+                    format!("link `{}` moves but has no <inertial>", l.name),
+                    "give it an <inertial> with <mass> and <inertia> (a massless link needs them as zeros)",
+                ));
+            }
+            links.push(Link {
+                name: l.name.clone(),
+                ident: identifier(&l.name),
+                joint,
+                inertial,
+                moving,
+                span,
+            });
+        }
+
+        // Identifiers must stay distinct.
+        for (k, j) in joints.iter().enumerate() {
+            if j.coord.is_some() {
+                if let Some(o) = joints[..k]
+                    .iter()
+                    .find(|o| o.coord.is_some() && o.ident == j.ident)
+                {
+                    return Err(UrdfError::new(
+                        ErrorKind::DuplicateName,
+                        at(j.span),
+                        format!(
+                            "joints `{}` and `{}` both become the coordinate `{}`",
+                            o.name, j.name, j.ident
+                        ),
+                        "rename one of the joints",
+                    ));
+                }
+            }
+        }
+        for (k, l) in links.iter().enumerate() {
+            if l.inertial.is_some() {
+                if let Some(o) = links[..k]
+                    .iter()
+                    .find(|o| o.inertial.is_some() && o.ident == l.ident)
+                {
+                    return Err(UrdfError::new(
+                        ErrorKind::DuplicateName,
+                        at(l.span),
+                        format!(
+                            "links `{}` and `{}` both give parameters named `{}_...`",
+                            o.name, l.name, l.ident
+                        ),
+                        "rename one of the links",
+                    ));
+                }
+            }
+        }
+        let mut coords = vec![0; coord_joints.len()];
+        for (k, j) in joints.iter().enumerate() {
+            if let Some(c) = j.coord {
+                coords[c] = k;
+            }
+        }
+        Ok(Tree {
+            name: robot.name,
+            links,
+            joints,
+            coords,
+        })
+    }
+
+    /// Number of coordinates (active and passive).
+    pub fn n_coords(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// The coordinates' names `[q1.., q2]`.
+    pub fn coord_names(&self) -> Vec<String> {
+        self.coords
+            .iter()
+            .map(|&j| self.joints[j].ident.clone())
+            .collect()
+    }
+
+    /// Every parameter, `(name, default value, unit)`: per link with an `<inertial>`, in
+    /// link order, its mass, centre of mass and inertia entries.
+    pub fn params(&self) -> Vec<(String, f64, &'static str)> {
+        let mut out = Vec::new();
+        for l in &self.links {
+            let Some(i) = &l.inertial else { continue };
+            let p = LinkParams::of(&l.ident);
+            out.push((p.mass, i.mass, "kg"));
+            for (name, v) in p.com.into_iter().zip(i.com) {
+                out.push((name, v, "m"));
+            }
+            for (name, v) in p.inertia.into_iter().zip(i.inertia) {
+                out.push((name, v, "kg m^2"));
+            }
+        }
+        out
+    }
+}
