@@ -3,7 +3,9 @@
 //! rotary pendulum (20 s from (47), ideal braking, tau_s at the top). The baseline in the same
 //! group evaluates the bare dynamics (terms + accelerations) as many times as the run calls
 //! its right-hand side, so the ratio of the two is the cost of the integrator, the law, the
-//! event location and the recording on top of the generated dynamics.
+//! event location and the recording on top of the generated dynamics. The run is measured
+//! twice: recording every sample and event (what `simulate` writes), and keeping only the
+//! summary numbers (`Config::record = false`, what a sweep needs).
 
 use controller::*;
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
@@ -66,6 +68,11 @@ fn bench_system<const N: usize, S: System<N>>(
     g.throughput(Throughput::Elements((simulated * 1000.0) as u64));
     g.bench_function("hybrid simulation (elements = simulated ms)", |b| {
         b.iter(|| simulate(s, black_box(&x0), &cfg, None).unwrap().steps)
+    });
+    let mut quiet = cfg.clone();
+    quiet.record = false;
+    g.bench_function("hybrid simulation, summary only (record = false)", |b| {
+        b.iter(|| simulate(s, black_box(&x0), &quiet, None).unwrap().steps)
     });
     g.bench_function("baseline: bare dynamics, same number of evaluations", |b| {
         b.iter(|| {

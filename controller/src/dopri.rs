@@ -117,6 +117,19 @@ impl<const N: usize> Step<N> {
         let inner = self.r[1].add_scaled(s1, &inner);
         self.r[0].add_scaled(s, &inner)
     }
+
+    /// The interpolant in the power basis: `y(t0 + s h) = c0 + c1 s + c2 s^2 + c3 s^3 + c4 s^4`
+    /// with `h = t1 - t0`, `s` in `[0, 1]` (the same polynomial as [`Step::eval`]).
+    pub fn power_basis(&self) -> [State<N>; 5] {
+        let [r0, r1, r2, r3, r4] = self.r;
+        [
+            r0,
+            r1.add_scaled(1.0, &r2),
+            r3.add_scaled(1.0, &r4).add_scaled(-1.0, &r2),
+            r3.scale(-1.0).add_scaled(-2.0, &r4),
+            r4,
+        ]
+    }
 }
 
 /// The stepper: current time, state, derivative and proposed step.
@@ -137,14 +150,22 @@ pub struct Dopri5<const N: usize> {
     pub evals: usize,
 }
 
+/// The components of a state in the order of (18), without allocating.
+fn components<const N: usize>(s: &State<N>) -> impl Iterator<Item = f64> + '_ {
+    s.q1.iter()
+        .copied()
+        .chain(std::iter::once(s.q2))
+        .chain(s.q1dot.iter().copied())
+        .chain(std::iter::once(s.q2dot))
+}
+
 fn err_norm<const N: usize>(e: &State<N>, y0: &State<N>, y1: &State<N>, o: &Options) -> f64 {
-    let (e, a, b) = (e.to_vec(), y0.to_vec(), y1.to_vec());
     let mut s = 0.0;
-    for i in 0..e.len() {
-        let sc = o.atol + o.rtol * a[i].abs().max(b[i].abs());
-        s += (e[i] / sc).powi(2);
+    for ((e, a), b) in components(e).zip(components(y0)).zip(components(y1)) {
+        let sc = o.atol + o.rtol * a.abs().max(b.abs());
+        s += (e / sc).powi(2);
     }
-    (s / e.len() as f64).sqrt()
+    (s / (2 * N + 2) as f64).sqrt()
 }
 
 impl<const N: usize> Dopri5<N> {
@@ -182,7 +203,9 @@ impl<const N: usize> Dopri5<N> {
         })
     }
 
-    /// Takes one accepted step, not beyond `t_limit`.
+    /// Takes one accepted step, not beyond `t_limit`. The last call of `f` is always at the
+    /// returned step's end `(t1, y1)` (the first stage of the next step), so a caller can keep
+    /// what `f` computed there.
     pub fn step(
         &mut self,
         t_limit: f64,
@@ -348,6 +371,35 @@ mod tests {
         assert!(worst_dense < 1e-8, "dense error {worst_dense}");
         // The interpolant reproduces both ends exactly.
         assert!(s.accepted > 5);
+    }
+
+    #[test]
+    fn power_basis_is_the_interpolant_and_the_last_call_is_at_the_step_end() {
+        let y0 = State::new(Vector::zeros(), 1.0, Vector::zeros(), 0.0);
+        let opts = Options {
+            h_max: 0.3,
+            ..Options::default()
+        };
+        let last = std::cell::Cell::new((f64::NAN, State::<1>::zeros()));
+        let mut ff = |t: f64, y: &State<1>| {
+            last.set((t, *y));
+            f(t, y)
+        };
+        let mut s = Dopri5::new(0.0, y0, opts, &mut ff).unwrap();
+        for _ in 0..5 {
+            let st = s.step(10.0, &mut ff).unwrap();
+            assert_eq!(last.get(), (st.t1, st.y1));
+            let c = st.power_basis();
+            for i in 0..=8 {
+                let u = i as f64 / 8.0;
+                let p = c[0].add_scaled(
+                    u,
+                    &c[1].add_scaled(u, &c[2].add_scaled(u, &c[3].add_scaled(u, &c[4]))),
+                );
+                let e = st.eval(st.t0 + u * (st.t1 - st.t0));
+                assert!((p.q2 - e.q2).abs() < 1e-15 && (p.q2dot - e.q2dot).abs() < 1e-15);
+            }
+        }
     }
 
     #[test]

@@ -136,8 +136,7 @@ impl<const N: usize> LevelSet<N> {
 /// Smallest eigenvalue of `Kd + Ke de Binv`.
 pub fn condition_i_eig<const N: usize>(g: &Gains<N>, de: f64, binv: &Matrix<N>) -> f64 {
     let m = Matrix::<N>::from_diagonal(&g.kd) + binv * (g.ke * de);
-    let m = (m + m.transpose()) * 0.5;
-    crate::linalg::sym_eigenvalues(&m)[0]
+    crate::linalg::sym_min_eigenvalue(&m)
 }
 
 /// Lemma 1 for braking (14): `dE = -1/2 q1dot' B^-1 q1dot`.

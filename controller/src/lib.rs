@@ -20,7 +20,10 @@ pub use baseline::FantoniLozano;
 pub use brake::Brake;
 pub use levelset::{Gains, LevelSet};
 
-pub use sim::{simulate, Catch, Config, Event, EventKind, Mode, Run, Sample, Summary, SwingLaw};
+pub use sim::{
+    normal_draw, simulate, simulate_plant, Catch, Config, Event, EventKind, Mode, Noise, Run,
+    Sample, Stats, Summary, SwingLaw,
+};
 pub use state::{wrap_angle, State};
 pub use switch::{LinearLaw, SwitchRule};
 

@@ -42,6 +42,20 @@ pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> 
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
+/// The smallest eigenvalue of the symmetric part of `m`; closed form (no allocation) for
+/// `N <= 2`.
+pub fn sym_min_eigenvalue<const N: usize>(m: &Matrix<N>) -> f64 {
+    match N {
+        1 => m[(0, 0)],
+        2 => {
+            let (a, d) = (m[(0, 0)], m[(1, 1)]);
+            let b = 0.5 * (m[(0, 1)] + m[(1, 0)]);
+            0.5 * (a + d) - (0.5 * (a - d)).hypot(b)
+        }
+        _ => sym_eigenvalues(m)[0],
+    }
+}
+
 /// Eigenvalues of the symmetric part of `m`, ascending.
 pub fn sym_eigenvalues<const N: usize>(m: &Matrix<N>) -> Vec<f64> {
     let d = DMatrix::from_fn(N, N, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
@@ -71,5 +85,9 @@ mod tests {
     fn eigenvalues_of_a_known_matrix() {
         let e = sym_eigenvalues(&Matrix::<2>::new(2.0, 1.0, 1.0, 2.0));
         assert!((e[0] - 1.0).abs() < 1e-14 && (e[1] - 3.0).abs() < 1e-14);
+        let m = Matrix::<2>::new(0.3, -1.2, -0.4, 2.0);
+        assert!((sym_min_eigenvalue(&m) - sym_eigenvalues(&m)[0]).abs() < 1e-14);
+        let m = Matrix::<3>::new(2.0, 1.0, 0.0, 1.0, 2.0, 0.5, 0.0, 0.5, 1.0);
+        assert_eq!(sym_min_eigenvalue(&m), sym_eigenvalues(&m)[0]);
     }
 }

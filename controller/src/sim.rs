@@ -1,9 +1,9 @@
 //! The hybrid simulator of the impulsive dynamical system (18)-(20), with the non-ideal
 //! brake, torque saturation, sampled-data control and the switch to a linear law.
 //!
-//! Flows are integrated by [`Dopri5`]; event functions are located on its dense output
-//! ([`events::first_crossing`]). Each event function fires when it goes from `< 0` to
-//! `>= 0`. **Re-trigger guard:** after every jump or mode change, an event function whose
+//! Flows are integrated by [`Dopri5`]; event functions are located on its dense output by
+//! the event layer ([`crate::events`]: cheap forms from the step's interpolant, polished on
+//! the exact functions). Each event function fires when it goes from `< 0` to `>= 0`. **Re-trigger guard:** after every jump or mode change, an event function whose
 //! value is `>= 0` is disarmed until it has been seen `< 0` at a sample point; so the
 //! braking function, exactly zero right after a braking (`q1dot = 0`), does not fire again.
 //! **Simultaneous events:** all events located within `1e-12 max(1, |t|)` of the earliest
@@ -17,12 +17,13 @@
 use crate::baseline::FantoniLozano;
 use crate::brake::Brake;
 use crate::dopri::{Dopri5, Options, Step};
-use crate::events::first_crossing;
+use crate::events::{polish, scan, Active, Constants, Dense, EventFn, MAX_ACTIVE};
 use crate::levelset::{brake_jump, LevelSet};
 use crate::state::{State, Q2_HIGH, Q2_LOW};
 use crate::switch::{LinearLaw, SwitchRule};
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
+use std::cell::Cell;
 use std::collections::VecDeque;
 use std::f64::consts::PI;
 
@@ -67,6 +68,55 @@ pub struct Catch<const N: usize> {
     pub rule: SwitchRule,
 }
 
+/// Measurement noise on the state the controller sees (sampled-data control only): at the
+/// `k`-th sample instant the controller sees `x + std .* n_k`, `n_k` standard normal, a pure
+/// function of `(seed, k, component)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise<const N: usize> {
+    /// Standard deviation per state component, in the order of (18).
+    pub std: State<N>,
+    /// Seed of the draws.
+    pub seed: u64,
+}
+
+/// SplitMix64: a counter-based hash, so a draw depends on its seed and indices only (not on
+/// which runs came before it on a thread).
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A standard normal draw indexed by `(seed, k, i)` (Box-Muller on two hashed uniforms).
+pub fn normal_draw(seed: u64, k: u64, i: u64) -> f64 {
+    let base = splitmix(seed ^ splitmix(k.wrapping_mul(0x1000_0000_01b3) ^ (i << 1)));
+    let u1 = ((splitmix(base) >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+    let u2 = (splitmix(base ^ 0x5bd1_e995) >> 11) as f64 / (1u64 << 53) as f64;
+    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+}
+
+impl<const N: usize> Noise<N> {
+    /// The noise added at sample instant `k`.
+    pub fn at(&self, k: u64) -> State<N> {
+        let mut i = 0u64;
+        let mut draw = |sd: f64| {
+            i += 1;
+            if sd == 0.0 {
+                0.0
+            } else {
+                sd * normal_draw(self.seed, k, i)
+            }
+        };
+        State::new(
+            self.std.q1.map(&mut draw),
+            draw(self.std.q2),
+            self.std.q1dot.map(&mut draw),
+            draw(self.std.q2dot),
+        )
+    }
+}
+
 /// Everything a run needs besides the system and the initial state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config<const N: usize> {
@@ -74,12 +124,17 @@ pub struct Config<const N: usize> {
     pub swing: SwingLaw<N>,
     /// Brake model (ignored by the Fantoni-Lozano law).
     pub brake: Brake,
+    /// Seconds from the braking decision to the brake acting (the jump, or engaging); the
+    /// motor law stays on meanwhile.
+    pub brake_delay: f64,
     /// Linear law at the top, if any.
     pub catch: Option<Catch<N>>,
     /// Symmetric limit on each motor torque.
     pub torque_limit: Option<f64>,
     /// Controller rate in Hz (zero-order hold); `None` for continuous-time control.
     pub rate: Option<f64>,
+    /// Measurement noise (needs `rate`).
+    pub noise: Option<Noise<N>>,
     /// End time.
     pub t_end: f64,
     /// Time to keep simulating after the switch (the run ends at `min(t_end, t_switch + hold)`).
@@ -94,6 +149,9 @@ pub struct Config<const N: usize> {
     pub zeno_max_jumps: usize,
     /// Zeno guard window (s).
     pub zeno_window: f64,
+    /// Keep every sample and event in the [`Run`]; `false` keeps only the numbers of its
+    /// [`Stats`] (what a sweep needs), so a run allocates nothing per step.
+    pub record: bool,
 }
 
 impl<const N: usize> Config<N> {
@@ -102,9 +160,11 @@ impl<const N: usize> Config<N> {
         Self {
             swing,
             brake: Brake::Ideal,
+            brake_delay: 0.0,
             catch: None,
             torque_limit: None,
             rate: None,
+            noise: None,
             t_end,
             hold: 5.0,
             level: 0.05,
@@ -112,6 +172,7 @@ impl<const N: usize> Config<N> {
             samples_per_step: 8,
             zeno_max_jumps: 200,
             zeno_window: 0.01,
+            record: true,
         }
     }
 
@@ -125,12 +186,35 @@ impl<const N: usize> Config<N> {
         if let Some(r) = self.rate {
             pos("controller rate", r)?;
         }
-        if self.hold.is_nan() || self.hold < 0.0 {
-            return Err(Error::BadParameter {
-                name: "hold",
-                value: self.hold,
-                why: "must be >= 0",
-            });
+        for (name, v) in [("hold", self.hold), ("brake delay", self.brake_delay)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::BadParameter {
+                    name,
+                    value: v,
+                    why: "must be finite and >= 0",
+                });
+            }
+        }
+        if let Some(n) = &self.noise {
+            if let Some(v) = n
+                .std
+                .to_vec()
+                .into_iter()
+                .find(|v| !(v.is_finite() && *v >= 0.0))
+            {
+                return Err(Error::BadParameter {
+                    name: "noise standard deviation",
+                    value: v,
+                    why: "must be finite and >= 0",
+                });
+            }
+            if self.rate.is_none() {
+                return Err(Error::BadParameter {
+                    name: "noise standard deviation",
+                    value: n.std.max_abs(),
+                    why: "measurement noise needs sampled-data control (a controller rate)",
+                });
+            }
         }
         self.brake.validate()?;
         self.solver.validate()
@@ -209,9 +293,9 @@ pub struct Sample<const N: usize> {
     pub u: Vector<N>,
     /// Brake torque (non-ideal brake engaged).
     pub brake: Vector<N>,
-    /// Energy.
+    /// Energy (of the plant).
     pub energy: f64,
-    /// `V` (15).
+    /// `V` (15), as the controller computes it (its model's energy at the true state).
     pub v: f64,
     /// `Vdot` under the applied input.
     pub vdot: f64,
@@ -221,14 +305,33 @@ pub struct Sample<const N: usize> {
     pub mode: Mode,
 }
 
+/// Running numbers of a run, kept whether or not samples are recorded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stats<const N: usize> {
+    /// The last sample.
+    pub last: Sample<N>,
+    /// Brakings (ideal jumps or brake engagements) and resets.
+    pub brakings: usize,
+    pub resets: usize,
+    /// Peak `|u_i|` of the motor and of the brake per active joint.
+    pub peak_torque: Vector<N>,
+    pub peak_brake_torque: Vector<N>,
+    /// Largest increase of `V` between consecutive samples before the switch.
+    pub max_v_increase: f64,
+    /// Smallest eigenvalue of condition (i) over the samples, and when.
+    pub min_cond_i: f64,
+    pub t_min_cond_i: f64,
+}
+
 /// Result of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run<const N: usize> {
-    /// Time series: every accepted step and both sides of every event.
+    /// Time series: every accepted step and both sides of every event (empty unless
+    /// [`Config::record`]).
     pub samples: Vec<Sample<N>>,
-    /// Event list.
+    /// Event list (empty unless [`Config::record`]).
     pub events: Vec<Event<N>>,
-    /// First time `V <= level`.
+    /// First time `V <= level` at a sample.
     pub t_level_set: Option<f64>,
     /// Time of the switch to the linear law.
     pub t_switch: Option<f64>,
@@ -236,6 +339,8 @@ pub struct Run<const N: usize> {
     pub rhs_evals: usize,
     /// Accepted steps.
     pub steps: usize,
+    /// Running numbers.
+    pub stats: Stats<N>,
 }
 
 /// Numbers that summarize a run.
@@ -265,56 +370,36 @@ pub struct Summary {
     /// Smallest eigenvalue of condition (i) seen along the run, and when.
     pub min_cond_i: f64,
     pub t_min_cond_i: f64,
-    /// Energy jumps of the brakings.
+    /// Energy jumps of the brakings (empty unless events are recorded).
     pub braking_de: Vec<f64>,
 }
 
 impl<const N: usize> Run<N> {
+    /// True when the run ends caught with `rule` holding at the last sample.
+    pub fn caught(&self, rule: Option<&SwitchRule>) -> bool {
+        let last = &self.stats.last;
+        last.mode == Mode::Caught && rule.is_some_and(|r| r.holds(last.v, &last.x))
+    }
+
     /// Summary numbers; `rule` decides whether the end counts as caught.
     pub fn summary(&self, rule: Option<&SwitchRule>) -> Summary {
-        let last = self.samples.last().expect("a run has samples");
-        let mut peak = vec![0.0f64; N];
-        let mut peak_b = vec![0.0f64; N];
-        let mut max_inc = f64::NEG_INFINITY;
-        let (mut min_c, mut t_min_c) = (f64::INFINITY, 0.0);
-        for (i, s) in self.samples.iter().enumerate() {
-            for j in 0..N {
-                peak[j] = peak[j].max(s.u[j].abs());
-                peak_b[j] = peak_b[j].max(s.brake[j].abs());
-            }
-            if s.cond_i < min_c {
-                min_c = s.cond_i;
-                t_min_c = s.t;
-            }
-            if i > 0 && s.mode != Mode::Caught && self.samples[i - 1].mode != Mode::Caught {
-                max_inc = max_inc.max(s.v - self.samples[i - 1].v);
-            }
-        }
-        let brakings: Vec<&Event<N>> = self
-            .events
-            .iter()
-            .filter(|e| matches!(e.kind, EventKind::Braking | EventKind::BrakeEngage))
-            .collect();
-        let caught = last.mode == Mode::Caught && rule.is_some_and(|r| r.holds(last.v, &last.x));
+        let st = &self.stats;
         Summary {
-            brakings: brakings.len(),
-            resets: self
-                .events
-                .iter()
-                .filter(|e| matches!(e.kind, EventKind::ResetUp | EventKind::ResetDown))
-                .count(),
+            brakings: st.brakings,
+            resets: st.resets,
             t_level_set: self.t_level_set,
             t_switch: self.t_switch,
-            caught,
-            peak_torque: peak,
-            peak_brake_torque: peak_b,
-            t_final: last.t,
-            final_state: last.x.to_vec(),
-            v_final: last.v,
-            max_v_increase: max_inc,
-            min_cond_i: min_c,
-            t_min_cond_i: t_min_c,
-            braking_de: brakings
+            caught: self.caught(rule),
+            peak_torque: st.peak_torque.iter().copied().collect(),
+            peak_brake_torque: st.peak_brake_torque.iter().copied().collect(),
+            t_final: st.last.t,
+            final_state: st.last.x.to_vec(),
+            v_final: st.last.v,
+            max_v_increase: st.max_v_increase,
+            min_cond_i: st.min_cond_i,
+            t_min_cond_i: st.t_min_cond_i,
+            braking_de: self
+                .events
                 .iter()
                 .filter(|e| e.kind == EventKind::Braking)
                 .map(|e| e.e_after - e.e_before)
@@ -330,23 +415,31 @@ fn saturate<const N: usize>(u: Vector<N>, limit: Option<f64>) -> Vector<N> {
     }
 }
 
-/// Which event functions exist.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Fn {
-    Brake,
-    Release,
-    ResetUp,
-    ResetDown,
-    Switch,
+/// What the right-hand side computed at the last state it saw: the model's terms, the
+/// plant's energy and its rate, and the inputs.
+#[derive(Debug, Clone, Copy)]
+struct Aux<const N: usize> {
+    terms: Terms<N>,
+    energy: f64,
+    edot: f64,
+    u: Vector<N>,
+    b: Vector<N>,
 }
 
 struct Sim<'a, const N: usize, S: System<N>> {
-    sys: &'a S,
+    plant: &'a S,
+    model: &'a S,
+    mismatch: bool,
     cfg: &'a Config<N>,
+    consts: Constants<N>,
     mode: Mode,
     held: Option<Vector<N>>,
+    pending_brake: Option<f64>,
+    instant: u64,
     run: Run<N>,
     jumps: VecDeque<f64>,
+    aux: Cell<Option<Aux<N>>>,
+    last_pt: Option<(f64, State<N>)>,
 }
 
 impl<const N: usize, S: System<N>> Sim<'_, N, S> {
@@ -361,34 +454,10 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         terms: &Terms<N>,
         x: &State<N>,
     ) -> Result<(Vector<N>, Vector<N>), Error> {
-        match self.mode {
-            Mode::Braking => Ok((Vector::zeros(), self.cfg.brake.torque(terms, x))),
-            _ if self.held.is_some() => {
-                Ok((self.held.unwrap_or_else(Vector::zeros), Vector::zeros()))
-            }
-            Mode::Swing => {
-                let u = self
-                    .cfg
-                    .swing
-                    .input(terms, x)
-                    .ok_or_else(|| Error::SingularLaw {
-                        t,
-                        state: x.to_string(),
-                    })?;
-                Ok((saturate(u, self.cfg.torque_limit), Vector::zeros()))
-            }
-            Mode::Caught => {
-                let law = &self
-                    .cfg
-                    .catch
-                    .as_ref()
-                    .expect("caught implies a catch law")
-                    .law;
-                Ok((
-                    saturate(law.input(x), self.cfg.torque_limit),
-                    Vector::zeros(),
-                ))
-            }
+        match (self.mode, self.held) {
+            (Mode::Braking, _) => Ok((Vector::zeros(), self.cfg.brake.torque(terms, x))),
+            (_, Some(u)) => Ok((u, Vector::zeros())),
+            _ => Ok((self.fresh_input(t, terms, x)?, Vector::zeros())),
         }
     }
 
@@ -419,9 +488,40 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         }
     }
 
+    /// The model's terms and the plant's energy at `x` (`None` if either is not finite).
+    fn terms_at(&self, x: &State<N>) -> Option<(Terms<N>, f64)> {
+        let tm = x.terms(self.model);
+        let e = if self.mismatch {
+            x.terms(self.plant).energy
+        } else {
+            tm.energy
+        };
+        (tm.is_finite() && e.is_finite()).then_some((tm, e))
+    }
+
     fn rhs(&self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
-        let terms = x.terms(self.sys);
-        if !terms.is_finite() {
+        let tm = x.terms(self.model);
+        let tp_own;
+        let tp = if self.mismatch {
+            tp_own = x.terms(self.plant);
+            &tp_own
+        } else {
+            &tm
+        };
+        // A singular mass matrix or Schur complement shows as a non-finite term, which
+        // reaches the accelerations or the energy; the integrator then rejects the step.
+        let (u, b) = if tm.b.iter().chain(tm.a.iter()).all(|v| v.is_finite()) {
+            self.inputs(t, &tm, x)?
+        } else {
+            (Vector::repeat(f64::NAN), Vector::zeros())
+        };
+        let (q1dd, q2dd) = tp.accelerations(&(u + b));
+        let ok = q2dd.is_finite()
+            && q1dd.iter().all(|v| v.is_finite())
+            && tp.energy.is_finite()
+            && tm.energy.is_finite();
+        if !ok {
+            self.aux.set(None);
             return Ok(State::new(
                 Vector::repeat(f64::NAN),
                 f64::NAN,
@@ -429,55 +529,92 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 0.0,
             ));
         }
-        let (u, b) = self.inputs(t, &terms, x)?;
-        let (q1dd, q2dd) = terms.accelerations(&(u + b));
+        self.aux.set(Some(Aux {
+            terms: tm,
+            energy: tp.energy,
+            edot: (u + b).dot(&x.q1dot),
+            u,
+            b,
+        }));
         Ok(State::new(x.q1dot, x.q2dot, q1dd, q2dd))
     }
 
-    fn sample(&self, t: f64, x: &State<N>) -> Result<Sample<N>, Error> {
-        let terms = x.terms(self.sys);
-        if !terms.is_finite() {
-            return Err(Error::SingularDynamics {
-                t,
-                state: x.to_string(),
-            });
-        }
-        let (u, b) = self.inputs(t, &terms, x)?;
-        let ls = self.ls();
-        Ok(Sample {
+    /// Records the sample at `(t, x)` from what the right-hand side computed there.
+    fn push(&mut self, t: f64, x: &State<N>, a: &Aux<N>) {
+        let ls = *self.ls();
+        let w = a.u + a.b;
+        let s = Sample {
             t,
             x: *x,
-            u,
-            brake: b,
-            energy: terms.energy,
-            v: ls.v(&terms, x),
-            vdot: ls.vdot(&terms, x, &(u + b)),
-            cond_i: ls.condition_i(&terms),
+            u: a.u,
+            brake: a.b,
+            energy: a.energy,
+            v: ls.v(&a.terms, x),
+            vdot: ls.vdot(&a.terms, x, &w),
+            cond_i: ls.condition_i(&a.terms),
             mode: self.mode,
-        })
+        };
+        if self.run.t_level_set.is_none() && s.v <= self.cfg.level {
+            self.run.t_level_set = Some(t);
+        }
+        let st = &mut self.run.stats;
+        for j in 0..N {
+            st.peak_torque[j] = st.peak_torque[j].max(s.u[j].abs());
+            st.peak_brake_torque[j] = st.peak_brake_torque[j].max(s.brake[j].abs());
+        }
+        if s.cond_i < st.min_cond_i {
+            st.min_cond_i = s.cond_i;
+            st.t_min_cond_i = t;
+        }
+        if self.last_pt.is_some() && s.mode != Mode::Caught && st.last.mode != Mode::Caught {
+            st.max_v_increase = st.max_v_increase.max(s.v - st.last.v);
+        }
+        st.last = s;
+        self.last_pt = Some((t, *x));
+        if self.cfg.record {
+            self.run.samples.push(s);
+        }
+    }
+
+    /// Records the sample at `(t, x)`, evaluating the dynamics there.
+    fn push_fresh(&mut self, t: f64, x: &State<N>) -> Result<(), Error> {
+        let (terms, energy) = self.terms_at(x).ok_or_else(|| Error::SingularDynamics {
+            t,
+            state: x.to_string(),
+        })?;
+        let (u, b) = self.inputs(t, &terms, x)?;
+        let a = Aux {
+            terms,
+            energy,
+            edot: (u + b).dot(&x.q1dot),
+            u,
+            b,
+        };
+        self.push(t, x, &a);
+        Ok(())
     }
 
     /// Event functions active in the current mode (state events only).
-    fn active(&self) -> Vec<Fn> {
+    fn active(&self) -> Active {
         let sampled = self.cfg.rate.is_some();
-        let mut v = Vec::new();
+        let mut v = Active::default();
         match self.mode {
             Mode::Swing => {
-                if self.cfg.swing.brakes() && !sampled {
-                    v.push(Fn::Brake);
+                if self.cfg.swing.brakes() && !sampled && self.pending_brake.is_none() {
+                    v.push(EventFn::Brake);
                 }
-                v.push(Fn::ResetUp);
-                v.push(Fn::ResetDown);
+                v.push(EventFn::ResetUp);
+                v.push(EventFn::ResetDown);
                 if self.cfg.catch.is_some() && !sampled {
-                    v.push(Fn::Switch);
+                    v.push(EventFn::Switch);
                 }
             }
             Mode::Braking => {
                 if !sampled {
-                    v.push(Fn::Release);
+                    v.push(EventFn::Release);
                 }
-                v.push(Fn::ResetUp);
-                v.push(Fn::ResetDown);
+                v.push(EventFn::ResetUp);
+                v.push(EventFn::ResetDown);
             }
             Mode::Caught => {}
         }
@@ -493,14 +630,15 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         }
     }
 
-    fn value(&self, f: Fn, t: f64, x: &State<N>) -> Result<f64, Error> {
+    /// The exact value of an event function at `(t, x)`.
+    fn value(&self, f: EventFn, t: f64, x: &State<N>) -> Result<f64, Error> {
         Ok(match f {
-            Fn::ResetUp => Q2_LOW - x.q2,
-            Fn::ResetDown => x.q2 - Q2_HIGH,
-            Fn::Release => self.cfg.brake.mu() - x.q1dot.norm(),
-            Fn::Brake | Fn::Switch => {
-                let terms = x.terms(self.sys);
-                if f == Fn::Brake {
+            EventFn::ResetUp => Q2_LOW - x.q2,
+            EventFn::ResetDown => x.q2 - Q2_HIGH,
+            EventFn::Release => self.cfg.brake.mu() - x.q1dot.norm(),
+            EventFn::Brake | EventFn::Switch => {
+                let terms = x.terms(self.model);
+                if f == EventFn::Brake {
                     let (u, _) = self.inputs(t, &terms, x)?;
                     self.brake_value(&terms, x, &u)
                 } else {
@@ -514,6 +652,60 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         })
     }
 
+    /// The exact value at the interpolated state (errors kept in `err`, the value then `-1`).
+    fn value_on(&self, f: EventFn, step: &Step<N>, t: f64, err: &mut Option<Error>) -> f64 {
+        match self.value(f, t, &step.eval(t)) {
+            Ok(v) => v,
+            Err(e) => {
+                err.get_or_insert(e);
+                -1.0
+            }
+        }
+    }
+
+    /// Where `f` crosses in the step, if it does.
+    fn locate(
+        &self,
+        f: EventFn,
+        step: &Step<N>,
+        dense: &Dense<N>,
+        armed: &mut bool,
+    ) -> Result<Option<f64>, Error> {
+        let n = self.cfg.samples_per_step;
+        let mut err = None;
+        // Under mismatch the controller's functions use its model, not the plant the
+        // interpolant follows; under a torque limit the braking function's cheap form is not
+        // reliable near q1dot = 0 (where it decides arming). Both sample the exact function.
+        let exact = self.mismatch || (f == EventFn::Brake && !self.consts.unsaturated);
+        let hit = if exact {
+            let mut g = |tt: f64| self.value_on(f, step, tt, &mut err);
+            scan(&mut g, step.t0, step.t1, n, armed).map(|h| h.1)
+        } else {
+            match self.consts.sign_over(f, dense) {
+                Some(true) => {
+                    *armed = true;
+                    None
+                }
+                Some(false) => None,
+                None => {
+                    let c = &self.consts;
+                    let mut g = |tt: f64| c.cheap(f, &dense.point(dense.s(tt)));
+                    match scan(&mut g, step.t0, step.t1, n, armed) {
+                        Some((lo, t_hat)) if f.needs_polish() => {
+                            let mut g = |tt: f64| self.value_on(f, step, tt, &mut err);
+                            polish(&mut g, t_hat, lo, step.t1)
+                        }
+                        h => h.map(|h| h.1),
+                    }
+                }
+            }
+        };
+        match err {
+            Some(e) => Err(e),
+            None => Ok(hit),
+        }
+    }
+
     fn log(
         &mut self,
         t: f64,
@@ -521,19 +713,35 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         before: State<N>,
         after: State<N>,
     ) -> Result<(), Error> {
-        let tb = before.terms(self.sys);
-        let ta = after.terms(self.sys);
-        let ls = *self.ls();
-        self.run.events.push(Event {
-            t,
-            kind,
-            before,
-            after,
-            e_before: tb.energy,
-            e_after: ta.energy,
-            v_before: ls.v(&tb, &before),
-            v_after: ls.v(&ta, &after),
-        });
+        match kind {
+            EventKind::Braking | EventKind::BrakeEngage => self.run.stats.brakings += 1,
+            EventKind::ResetUp | EventKind::ResetDown => self.run.stats.resets += 1,
+            _ => {}
+        }
+        if self.cfg.record {
+            let ls = *self.ls();
+            let energies = |x: &State<N>| {
+                let tm = x.terms(self.model);
+                let e = if self.mismatch {
+                    x.terms(self.plant).energy
+                } else {
+                    tm.energy
+                };
+                (tm, e)
+            };
+            let (tb, eb) = energies(&before);
+            let (ta, ea) = energies(&after);
+            self.run.events.push(Event {
+                t,
+                kind,
+                before,
+                after,
+                e_before: eb,
+                e_after: ea,
+                v_before: ls.v(&tb, &before),
+                v_after: ls.v(&ta, &after),
+            });
+        }
         self.jumps.push_back(t);
         while let Some(&t0) = self.jumps.front() {
             if t0 < t - self.cfg.zeno_window {
@@ -553,43 +761,65 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         Ok(())
     }
 
+    /// The brake acts at `t`: the jump (17) for the ideal brake, else it engages.
+    fn brake_now(&mut self, t: f64, x: State<N>) -> Result<State<N>, Error> {
+        if self.mode != Mode::Swing {
+            return Ok(x);
+        }
+        if self.cfg.brake == Brake::Ideal {
+            let terms = x.terms(self.plant);
+            let after = brake_jump(&terms, &x);
+            self.log(t, EventKind::Braking, x, after)?;
+            Ok(after)
+        } else {
+            self.mode = Mode::Braking;
+            self.log(t, EventKind::BrakeEngage, x, x)?;
+            Ok(x)
+        }
+    }
+
     /// Applies the events in `fired` at `t` in the stated order; returns the new state.
-    fn apply(&mut self, t: f64, x: State<N>, fired: &[Fn]) -> Result<State<N>, Error> {
+    /// `seen` is the state the controller measured, for the switching rule.
+    fn apply(
+        &mut self,
+        t: f64,
+        x: State<N>,
+        fired: &[EventFn],
+        seen: Option<&State<N>>,
+    ) -> Result<State<N>, Error> {
         let mut x = x;
         let has = |f| fired.contains(&f);
-        if has(Fn::Brake) && self.mode == Mode::Swing {
-            let terms = x.terms(self.sys);
-            if self.cfg.brake == Brake::Ideal {
-                let after = brake_jump(&terms, &x);
-                self.log(t, EventKind::Braking, x, after)?;
-                x = after;
+        if has(EventFn::Brake) && self.mode == Mode::Swing {
+            if self.cfg.brake_delay > 0.0 {
+                self.pending_brake.get_or_insert(t + self.cfg.brake_delay);
             } else {
-                self.mode = Mode::Braking;
-                self.log(t, EventKind::BrakeEngage, x, x)?;
+                x = self.brake_now(t, x)?;
             }
         }
-        if has(Fn::Release) && self.mode == Mode::Braking {
+        if has(EventFn::Release) && self.mode == Mode::Braking {
             self.mode = Mode::Swing;
             self.log(t, EventKind::BrakeRelease, x, x)?;
         }
         if self.mode != Mode::Caught {
-            if has(Fn::ResetUp) && x.q2dot < 0.0 {
+            if has(EventFn::ResetUp) && x.q2dot < 0.0 {
                 let mut after = x;
                 after.q2 += 2.0 * PI;
                 self.log(t, EventKind::ResetUp, x, after)?;
                 x = after;
-            } else if has(Fn::ResetDown) && x.q2dot > 0.0 {
+            } else if has(EventFn::ResetDown) && x.q2dot > 0.0 {
                 let mut after = x;
                 after.q2 -= 2.0 * PI;
                 self.log(t, EventKind::ResetDown, x, after)?;
                 x = after;
             }
         }
-        if has(Fn::Switch) && self.mode == Mode::Swing {
+        if has(EventFn::Switch) && self.mode == Mode::Swing {
             if let Some(c) = &self.cfg.catch {
-                let terms = x.terms(self.sys);
-                if c.rule.holds(self.ls().v(&terms, &x), &x) {
+                let y = seen.copied().unwrap_or(x);
+                let terms = y.terms(self.model);
+                if c.rule.holds(self.ls().v(&terms, &y), &y) {
                     self.mode = Mode::Caught;
+                    self.pending_brake = None;
                     self.run.t_switch = Some(t);
                     self.log(t, EventKind::Switch, x, x)?;
                 }
@@ -598,59 +828,63 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         Ok(x)
     }
 
+    /// The state the controller sees at the current sample instant.
+    fn measure(&self, x: &State<N>) -> State<N> {
+        match &self.cfg.noise {
+            Some(n) => x.add_scaled(1.0, &n.at(self.instant)),
+            None => *x,
+        }
+    }
+
     /// The controller's decisions at a sample instant (sampled-data) or at `t = 0`.
     fn decide(&mut self, t: f64, x: State<N>) -> Result<State<N>, Error> {
-        let mut fired = Vec::new();
-        let terms = x.terms(self.sys);
+        let mut fired = Active::default();
+        let y = self.measure(&x);
+        let terms = y.terms(self.model);
         if !terms.is_finite() {
             return Err(Error::SingularDynamics {
                 t,
-                state: x.to_string(),
+                state: y.to_string(),
             });
         }
         match self.mode {
             Mode::Swing => {
                 if let Some(c) = &self.cfg.catch {
-                    if c.rule.holds(self.ls().v(&terms, &x), &x) {
-                        fired.push(Fn::Switch);
+                    if c.rule.holds(self.ls().v(&terms, &y), &y) {
+                        fired.push(EventFn::Switch);
                     }
                 }
-                if fired.is_empty() && self.cfg.swing.brakes() {
-                    let u = self.fresh_input(t, &terms, &x)?;
-                    let moving = x.q1dot.iter().any(|v| *v != 0.0);
-                    if moving && self.brake_value(&terms, &x, &u) >= 0.0 {
-                        fired.push(Fn::Brake);
+                if fired.as_slice().is_empty()
+                    && self.cfg.swing.brakes()
+                    && self.pending_brake.is_none()
+                {
+                    let u = self.fresh_input(t, &terms, &y)?;
+                    let moving = y.q1dot.iter().any(|v| *v != 0.0);
+                    if moving && self.brake_value(&terms, &y, &u) >= 0.0 {
+                        fired.push(EventFn::Brake);
                     }
                 }
             }
             Mode::Braking => {
-                if self.cfg.brake.mu() - x.q1dot.norm() >= 0.0 {
-                    fired.push(Fn::Release);
+                if self.cfg.brake.mu() - y.q1dot.norm() >= 0.0 {
+                    fired.push(EventFn::Release);
                 }
             }
             Mode::Caught => {}
         }
-        if fired.is_empty() {
+        if fired.as_slice().is_empty() {
             return Ok(x);
         }
-        self.apply(t, x, &fired)
+        self.apply(t, x, fired.as_slice(), Some(&y))
     }
 
     fn hold_input(&mut self, t: f64, x: &State<N>) -> Result<(), Error> {
         if self.cfg.rate.is_some() {
             self.held = None;
-            let terms = x.terms(self.sys);
-            self.held = Some(self.fresh_input(t, &terms, x)?);
+            let y = self.measure(x);
+            let terms = y.terms(self.model);
+            self.held = Some(self.fresh_input(t, &terms, &y)?);
         }
-        Ok(())
-    }
-
-    fn push_sample(&mut self, t: f64, x: &State<N>) -> Result<(), Error> {
-        let s = self.sample(t, x)?;
-        if self.run.t_level_set.is_none() && s.v <= self.cfg.level {
-            self.run.t_level_set = Some(t);
-        }
-        self.run.samples.push(s);
         Ok(())
     }
 }
@@ -659,6 +893,19 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
 /// called with the current time after every accepted step.
 pub fn simulate<const N: usize, S: System<N>>(
     system: &S,
+    x0: &State<N>,
+    cfg: &Config<N>,
+    progress: Option<&mut dyn FnMut(f64)>,
+) -> Result<Run<N>, Error> {
+    simulate_plant(system, system, x0, cfg, progress)
+}
+
+/// [`simulate`] with a plant that differs from the controller's model: the flow follows
+/// `plant`; the law, the brake torque, the braking and switching decisions and `V` use
+/// `model` (at the true state, or at the measured one under [`Config::noise`]).
+pub fn simulate_plant<const N: usize, S: System<N>>(
+    plant: &S,
+    model: &S,
     x0: &State<N>,
     cfg: &Config<N>,
     mut progress: Option<&mut dyn FnMut(f64)>,
@@ -670,11 +917,38 @@ pub fn simulate<const N: usize, S: System<N>>(
             index,
         });
     }
+    let ls = *cfg.swing.level_set();
+    let g = ls.gains;
+    let nan = Sample {
+        t: 0.0,
+        x: *x0,
+        u: Vector::zeros(),
+        brake: Vector::zeros(),
+        energy: f64::NAN,
+        v: f64::NAN,
+        vdot: f64::NAN,
+        cond_i: f64::NAN,
+        mode: Mode::Swing,
+    };
     let mut sim = Sim {
-        sys: system,
+        plant,
+        model,
+        mismatch: !std::ptr::eq(plant, model),
         cfg,
+        consts: Constants {
+            kp: g.kp,
+            kd: g.kd,
+            kc: g.kc,
+            ke: g.ke,
+            e_des: ls.e_des,
+            mu: (cfg.brake != Brake::Ideal).then(|| cfg.brake.mu()),
+            unsaturated: cfg.torque_limit.is_none(),
+            rule: cfg.catch.as_ref().map(|c| c.rule),
+        },
         mode: Mode::Swing,
         held: None,
+        pending_brake: None,
+        instant: 0,
         run: Run {
             samples: Vec::new(),
             events: Vec::new(),
@@ -682,16 +956,25 @@ pub fn simulate<const N: usize, S: System<N>>(
             t_switch: None,
             rhs_evals: 0,
             steps: 0,
+            stats: Stats {
+                last: nan,
+                brakings: 0,
+                resets: 0,
+                peak_torque: Vector::zeros(),
+                peak_brake_torque: Vector::zeros(),
+                max_v_increase: f64::NEG_INFINITY,
+                min_cond_i: f64::INFINITY,
+                t_min_cond_i: 0.0,
+            },
         },
-        jumps: VecDeque::new(),
+        jumps: VecDeque::with_capacity(cfg.zeno_max_jumps.min(4096) + 2),
+        aux: Cell::new(None),
+        last_pt: None,
     };
-    let terms0 = x0.terms(system);
-    if !terms0.is_finite() {
-        return Err(Error::SingularDynamics {
-            t: 0.0,
-            state: x0.to_string(),
-        });
-    }
+    let (terms0, _) = sim.terms_at(x0).ok_or_else(|| Error::SingularDynamics {
+        t: 0.0,
+        state: x0.to_string(),
+    })?;
     let starts_caught = cfg
         .catch
         .as_ref()
@@ -706,7 +989,7 @@ pub fn simulate<const N: usize, S: System<N>>(
     let mut t = 0.0;
     let mut x = *x0;
     sim.hold_input(t, &x)?;
-    sim.push_sample(t, &x)?;
+    sim.push_fresh(t, &x)?;
     x = sim.decide(t, x)?;
     sim.hold_input(t, &x)?;
     let period = cfg.rate.map(|r| 1.0 / r);
@@ -717,73 +1000,46 @@ pub fn simulate<const N: usize, S: System<N>>(
     }
     let simultaneous = |t: f64| 1e-12 * t.abs().max(1.0);
     while t < t_end {
-        if sim.run.samples.last().map(|s| s.t) != Some(t)
-            || sim.run.samples.last().map(|s| s.x) != Some(x)
-        {
-            sim.push_sample(t, &x)?;
+        if sim.last_pt != Some((t, x)) {
+            sim.push_fresh(t, &x)?;
         }
         let active = sim.active();
-        let mut armed: Vec<bool> = Vec::with_capacity(active.len());
-        for &f in &active {
-            armed.push(sim.value(f, t, &x)? < 0.0);
+        let mut armed = [false; MAX_ACTIVE];
+        for (i, &f) in active.as_slice().iter().enumerate() {
+            armed[i] = sim.value(f, t, &x)? < 0.0;
         }
         let mut stepper = {
             let s = &sim;
             let mut f = |tt: f64, y: &State<N>| s.rhs(tt, y);
             Dopri5::new(t, x, cfg.solver, &mut f)?
         };
-        // Integrate this segment until an event, a sample instant, or the end.
+        let mut aux0 = sim.aux.get();
+        // Integrate this segment until an event, a sample instant, the brake, or the end.
         loop {
-            let t_limit = match period {
+            let mut t_limit = match period {
                 Some(p) => t_end.min((k_sample + 1) as f64 * p),
                 None => t_end,
             };
+            if let Some(tb) = sim.pending_brake {
+                t_limit = t_limit.min(tb);
+            }
             let step: Step<N> = {
                 let s = &sim;
                 let mut f = |tt: f64, y: &State<N>| s.rhs(tt, y);
                 stepper.step(t_limit, &mut f)?
             };
+            let aux1 = sim
+                .aux
+                .get()
+                .expect("an accepted step ends at a finite state");
             sim.run.steps += 1;
+            let a0 = aux0.unwrap_or(aux1);
+            let dense = Dense::new(&step, [a0.energy, aux1.energy], [a0.edot, aux1.edot]);
             // Locate the earliest event in (t0, t1].
-            let mut hits: Vec<(f64, Fn)> = Vec::new();
-            for (i, &f) in active.iter().enumerate() {
-                let mut err = None;
-                let mut g = |tt: f64| match sim.value(f, tt, &step.eval(tt)) {
-                    Ok(v) => v,
-                    Err(e) => {
-                        err = Some(e);
-                        -1.0
-                    }
-                };
-                let mut ta = step.t0;
-                let mut ga = g(ta);
-                if !armed[i] {
-                    // Arm at the first sample point where the function is negative.
-                    let n = cfg.samples_per_step.max(1);
-                    let mut found = false;
-                    for j in 1..=n {
-                        let tj = step.t0 + (step.t1 - step.t0) * j as f64 / n as f64;
-                        let gj = g(tj);
-                        if gj < 0.0 {
-                            ta = tj;
-                            ga = gj;
-                            found = true;
-                            break;
-                        }
-                    }
-                    if !found {
-                        continue;
-                    }
-                    armed[i] = true;
-                }
-                if ta < step.t1 {
-                    if let Some(te) = first_crossing(&mut g, ta, ga, step.t1, cfg.samples_per_step)
-                    {
-                        hits.push((te, f));
-                    }
-                }
-                if let Some(e) = err {
-                    return Err(e);
+            let mut hits = [(f64::INFINITY, EventFn::ResetUp); MAX_ACTIVE];
+            for (i, &f) in active.as_slice().iter().enumerate() {
+                if let Some(te) = sim.locate(f, &step, &dense, &mut armed[i])? {
+                    hits[i] = (te, f);
                 }
             }
             let t_first = hits.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
@@ -791,11 +1047,13 @@ pub fn simulate<const N: usize, S: System<N>>(
                 p(t_first.min(step.t1));
             }
             if t_first.is_finite() {
-                let fired: Vec<Fn> = hits
+                let mut fired = Active::default();
+                for h in hits
                     .iter()
                     .filter(|h| h.0 <= t_first + simultaneous(t_first))
-                    .map(|h| h.1)
-                    .collect();
+                {
+                    fired.push(h.1);
+                }
                 let xe = step.eval(t_first);
                 if !xe.is_finite() {
                     return Err(Error::BlowUp {
@@ -804,9 +1062,9 @@ pub fn simulate<const N: usize, S: System<N>>(
                         last_good: step.eval(step.t0).to_string(),
                     });
                 }
-                sim.push_sample(t_first, &xe)?;
+                sim.push_fresh(t_first, &xe)?;
                 t = t_first;
-                x = sim.apply(t, xe, &fired)?;
+                x = sim.apply(t, xe, fired.as_slice(), None)?;
                 if let Some(ts) = sim.run.t_switch {
                     t_end = t_end.min(ts + cfg.hold);
                 }
@@ -816,10 +1074,18 @@ pub fn simulate<const N: usize, S: System<N>>(
             }
             t = step.t1;
             x = step.y1;
-            sim.push_sample(t, &x)?;
-            if period.is_some() && t >= t_limit && t < t_end {
+            sim.push(t, &x, &aux1);
+            aux0 = Some(aux1);
+            let mut jumped = false;
+            if sim.pending_brake.is_some_and(|tb| t >= tb) {
+                sim.pending_brake = None;
+                x = sim.brake_now(t, x)?;
+                jumped = true;
+            }
+            if period.is_some_and(|p| t >= (k_sample + 1) as f64 * p) && t < t_end {
                 // Sample instant: decide, then hold the new input.
                 k_sample += 1;
+                sim.instant = k_sample;
                 x = sim.decide(t, x)?;
                 if let Some(ts) = sim.run.t_switch {
                     t_end = t_end.min(ts + cfg.hold);
@@ -827,14 +1093,14 @@ pub fn simulate<const N: usize, S: System<N>>(
                 sim.hold_input(t, &x)?;
                 break;
             }
-            if t >= t_end {
+            if jumped || t >= t_end {
                 break;
             }
         }
         sim.run.rhs_evals += stepper.evals;
     }
-    if sim.run.samples.last().map(|s| (s.t, s.x)) != Some((t, x)) {
-        sim.push_sample(t, &x)?;
+    if sim.last_pt != Some((t, x)) {
+        sim.push_fresh(t, &x)?;
     }
     Ok(sim.run)
 }
@@ -897,11 +1163,37 @@ mod tests {
     }
 
     fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
+        let ls = *cfg.swing.level_set();
+        let nan = Sample {
+            t: 0.0,
+            x: State::zeros(),
+            u: Vector::zeros(),
+            brake: Vector::zeros(),
+            energy: f64::NAN,
+            v: f64::NAN,
+            vdot: f64::NAN,
+            cond_i: f64::NAN,
+            mode: Mode::Swing,
+        };
         let mut s = Sim {
-            sys,
+            plant: sys,
+            model: sys,
+            mismatch: false,
             cfg,
+            consts: Constants {
+                kp: ls.gains.kp,
+                kd: ls.gains.kd,
+                kc: ls.gains.kc,
+                ke: ls.gains.ke,
+                e_des: ls.e_des,
+                mu: None,
+                unsaturated: true,
+                rule: None,
+            },
             mode: Mode::Swing,
             held: None,
+            pending_brake: None,
+            instant: 0,
             run: Run {
                 samples: vec![],
                 events: vec![],
@@ -909,11 +1201,25 @@ mod tests {
                 t_switch: None,
                 rhs_evals: 0,
                 steps: 0,
+                stats: Stats {
+                    last: nan,
+                    brakings: 0,
+                    resets: 0,
+                    peak_torque: Vector::zeros(),
+                    peak_brake_torque: Vector::zeros(),
+                    max_v_increase: f64::NEG_INFINITY,
+                    min_cond_i: f64::INFINITY,
+                    t_min_cond_i: 0.0,
+                },
             },
             jumps: VecDeque::new(),
+            aux: Cell::new(None),
+            last_pt: None,
         };
         let x = State::new(Vector::<1>::new(0.0), Q2_HIGH, Vector::<1>::new(1.0), 0.3);
-        let after = s.apply(2.0, x, &[Fn::ResetDown, Fn::Brake]).unwrap();
+        let after = s
+            .apply(2.0, x, &[EventFn::ResetDown, EventFn::Brake], None)
+            .unwrap();
         let mut ev = s.run.events.clone();
         ev.push(Event {
             t: f64::NAN,

@@ -136,10 +136,22 @@ impl<const N: usize> LinearLaw<N> {
         DVector::from_vec(d.to_vec())
     }
 
-    /// The input at `x`.
+    /// The input at `x` (without allocating: it runs at every step once caught).
     pub fn input(&self, x: &State<N>) -> Vector<N> {
-        let du = &self.k * self.error(x);
-        self.u_eq - Vector::from_column_slice(du.as_slice())
+        let mut d = x.add_scaled(-1.0, &self.x_eq);
+        d.q2 = wrap_angle(d.q2);
+        let once = std::iter::once;
+        let e = (d.q1.iter().copied())
+            .chain(once(d.q2))
+            .chain(d.q1dot.iter().copied())
+            .chain(once(d.q2dot));
+        let mut du = Vector::<N>::zeros();
+        for (j, ej) in e.enumerate() {
+            for i in 0..N {
+                du[i] += self.k[(i, j)] * ej;
+            }
+        }
+        self.u_eq - du
     }
 
     /// Closed-loop poles `eig(A - B K)` of the linearization about the equilibrium.

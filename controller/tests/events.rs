@@ -4,7 +4,7 @@
 mod common;
 use common::{Fixture, Rotor};
 use controller::*;
-use dynamics_api::Vector;
+use dynamics_api::{System, Vector};
 use std::f64::consts::PI;
 
 fn rotor_run(x0: State<1>, cfg_edit: impl Fn(&mut Config<1>)) -> Result<Run<1>, Error> {
@@ -199,4 +199,112 @@ fn sampled_input_is_held_across_a_reset() {
         .collect();
     assert!(held.len() >= 3 && held[0] != 0.0);
     assert!(held.iter().all(|u| *u == held[0]), "{held:?}");
+}
+
+#[test]
+fn cheap_event_location_agrees_with_sampling_the_exact_functions() {
+    // A plant that is a copy of the model takes the path that samples the exact event
+    // functions at every point (the mismatch path); the same system twice takes the cheap
+    // forms on the dense output, polished on the exact functions. Same events, same times.
+    let s = common::rotary();
+    let copy = s;
+    let ls = common::level_set(&s);
+    let d = s.defaults().unwrap();
+    let k = nalgebra::DMatrix::from_row_slice(1, 4, &[-1.4, 20.23, -1.14, 1.98]);
+    let law = LinearLaw::from_gain(&s, d.upright_q1, d.upright_q2, k).unwrap();
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 30.0);
+    cfg.catch = Some(Catch {
+        law,
+        rule: SwitchRule::paper(d.upright_q2),
+    });
+    for brake in [Brake::Ideal, Brake::high_gain()] {
+        cfg.brake = brake;
+        let fast = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+        let exact = simulate_plant(&copy, &s, &common::x0(&s), &cfg, None).unwrap();
+        assert_eq!(fast.events.len(), exact.events.len(), "{brake:?}");
+        assert!(fast.events.len() > 10);
+        for (a, b) in fast.events.iter().zip(&exact.events) {
+            assert_eq!(a.kind, b.kind);
+            assert!(
+                (a.t - b.t).abs() < 1e-9,
+                "{:?} at {} vs {}",
+                a.kind,
+                a.t,
+                b.t
+            );
+        }
+        // The ideal brake reaches the switch; the high-gain one stalls (see the README).
+        assert_eq!(fast.t_switch.is_some(), brake == Brake::Ideal);
+    }
+}
+
+#[test]
+fn a_late_brake_acts_its_delay_after_the_decision() {
+    // From (47) the braking condition holds at t = 0; with a delay the jump comes later.
+    let s = common::rotary();
+    let ls = common::level_set(&s);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 3.0);
+    let first = |cfg: &Config<1>| {
+        let run = simulate(&s, &common::x0(&s), cfg, None).unwrap();
+        let e = *run.events.first().unwrap();
+        (e, run)
+    };
+    let (e0, _) = first(&cfg);
+    assert_eq!((e0.kind, e0.t), (EventKind::Braking, 0.0));
+    cfg.brake_delay = 0.02;
+    let (e1, run) = first(&cfg);
+    assert_eq!(e1.kind, EventKind::Braking);
+    assert!((e1.t - 0.02).abs() < 1e-12, "t = {}", e1.t);
+    // The motor law stayed on meanwhile: q1dot moved away from its initial value.
+    assert!(e1.before.q1dot[0] != common::x0(&s).q1dot[0]);
+    assert_eq!(e1.after.q1dot[0], 0.0);
+    assert!(
+        run.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Braking)
+            .count()
+            > 1
+    );
+    cfg.brake_delay = -1.0;
+    assert!(matches!(
+        simulate(&s, &common::x0(&s), &cfg, None),
+        Err(Error::BadParameter { .. })
+    ));
+}
+
+#[test]
+fn measurement_noise_is_seeded_and_needs_a_rate() {
+    let s = common::rotary();
+    let ls = common::level_set(&s);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 5.0);
+    let std = State::<1>::new(Vector::<1>::new(0.01), 0.01, Vector::<1>::new(0.05), 0.05);
+    cfg.noise = Some(Noise { std, seed: 7 });
+    assert!(matches!(
+        simulate(&s, &common::x0(&s), &cfg, None),
+        Err(Error::BadParameter { .. })
+    ));
+    cfg.rate = Some(200.0);
+    let a = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+    let b = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+    assert_eq!(a, b, "same seed, same run");
+    cfg.noise = Some(Noise { std, seed: 8 });
+    let c = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+    assert_ne!(a.stats.last.x, c.stats.last.x);
+    // Zero noise is no noise.
+    cfg.noise = Some(Noise {
+        std: State::zeros(),
+        seed: 8,
+    });
+    let z = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+    cfg.noise = None;
+    assert_eq!(z, simulate(&s, &common::x0(&s), &cfg, None).unwrap());
+    // The draws are standard normal.
+    let n = 20_000;
+    let xs: Vec<f64> = (0..n).map(|k| normal_draw(3, k, 1)).collect();
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    assert!(
+        mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
+        "{mean} {var}"
+    );
 }

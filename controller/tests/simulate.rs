@@ -91,3 +91,44 @@ fn rotary_fixture_ideal_braking_reaches_the_homoclinic_level_and_tau_s_catches()
     let sum = run.summary(Some(&rule));
     assert!(sum.t_switch.is_some() && sum.caught, "{sum:?}");
 }
+
+#[test]
+fn summary_only_runs_give_the_recorded_runs_numbers() {
+    // `record = false` (what a sweep uses) keeps no samples or events but the same summary.
+    let s = common::rotary();
+    let d = s.defaults().unwrap();
+    let ls = common::level_set(&s);
+    let k = DMatrix::from_row_slice(1, 4, &[-1.4, 20.23, -1.14, 1.98]);
+    let law = LinearLaw::from_gain(&s, d.upright_q1, d.upright_q2, k).unwrap();
+    let rule = SwitchRule::paper(d.upright_q2);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 30.0);
+    cfg.catch = Some(Catch { law, rule });
+    for limit in [None, Some(0.3)] {
+        cfg.torque_limit = limit;
+        cfg.record = true;
+        let full = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+        cfg.record = false;
+        let quiet = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
+        assert!(quiet.samples.is_empty() && quiet.events.is_empty());
+        assert!(!full.samples.is_empty());
+        let (a, mut b) = (full.summary(Some(&rule)), quiet.summary(Some(&rule)));
+        assert!(!a.braking_de.is_empty() && b.braking_de.is_empty());
+        b.braking_de = a.braking_de.clone();
+        assert_eq!(a, b);
+        // The running numbers agree with the recorded samples.
+        let last = full.samples.last().unwrap();
+        assert_eq!(a.t_final, last.t);
+        let peak = full
+            .samples
+            .iter()
+            .map(|s| s.u[0].abs())
+            .fold(0.0, f64::max);
+        assert_eq!(a.peak_torque[0], peak);
+        let n = full
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::Braking)
+            .count();
+        assert_eq!(a.brakings, n);
+    }
+}
