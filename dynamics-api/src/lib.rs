@@ -161,6 +161,23 @@ pub trait System<const N: usize> {
     /// The paper's control choices, if the description has them.
     fn defaults(&self) -> Option<Defaults<N>>;
 
+    /// The physical parameters' values, in the order of `info().params` (by default the
+    /// declared defaults).
+    fn parameters(&self) -> Vec<f64> {
+        self.info().params.iter().map(|p| p.default).collect()
+    }
+
+    /// The same system with other parameter values, in the order of `info().params`
+    /// (a plant that differs from the controller's model); `None` when the count is wrong or
+    /// the system cannot be rebuilt (hand-written test systems).
+    fn with_parameters(&self, values: &[f64]) -> Option<Self>
+    where
+        Self: Sized,
+    {
+        let _ = values;
+        None
+    }
+
     /// Jacobians of the open-loop accelerations with respect to state and input.
     fn linearize(
         &self,

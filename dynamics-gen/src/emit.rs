@@ -1119,6 +1119,17 @@ fn assemble(
                 #defaults
             }
 
+            fn parameters(&self) -> Vec<f64> {
+                vec![#(self.params.#pnames),*]
+            }
+
+            fn with_parameters(&self, values: &[f64]) -> Option<Self> {
+                let [#(#pnames),*] = values else {
+                    return None;
+                };
+                Some(Self::new(#params_ty { #(#pnames: *#pnames),* }))
+            }
+
             fn linearize(&self, q1: &Vector<#n>, q2: f64, q1dot: &Vector<#n>, q2dot: f64, u: &Vector<#n>) -> Linearization<#n> {
                 #ty::linearize(self, q1, q2, q1dot, q2dot, u)
             }
