@@ -51,6 +51,11 @@ pub fn tree_ops(g: &Graph, roots: &[Id]) -> f64 {
     roots.iter().map(|r| memo[r]).sum()
 }
 
+/// Deepest nesting of nodes written inline into one expression; a deeper node gets a `let`,
+/// so the emitted expressions (and the passes of `syn` and `prettyplease` over them) stay
+/// shallow whatever the depth of the graph.
+pub const MAX_INLINE_DEPTH: usize = 48;
+
 /// The straight-line schedule of a block.
 #[derive(Debug, Clone, Default)]
 pub struct Schedule {
@@ -92,13 +97,24 @@ pub fn schedule(g: &Graph, roots: &[Id], is_leaf: &dyn Fn(Id) -> bool) -> Schedu
     }
     let mut ops = 0;
     let mut bound = Vec::new();
+    // Depth of each node written inline; bound nodes and leaves count 0.
+    let mut depth: FastMap<Id, usize> = FastMap::default();
     for &id in &order {
         ops += node_ops(g, id);
         let shared = uses.get(&id).copied().unwrap_or(0) > 1;
         let trig = matches!(g.node(id), Node::Call(Func::Sin | Func::Cos, _));
         let atomic = matches!(g.node(id), Node::Num(_) | Node::Pi | Node::Sym(_));
-        if (shared || trig) && !atomic {
+        let d = 1 + g
+            .children(id)
+            .iter()
+            .map(|c| depth.get(c).copied().unwrap_or(0))
+            .max()
+            .unwrap_or(0);
+        if (shared || trig || d > MAX_INLINE_DEPTH) && !atomic {
             bound.push(id);
+            depth.insert(id, 0);
+        } else {
+            depth.insert(id, d);
         }
     }
     Schedule { bound, order, ops }

@@ -2,16 +2,40 @@
 
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node, Sym};
+use crate::hash::FastSet;
 use crate::num::Num;
 
 impl Graph {
     /// `d id / d s`. Results are memoized, so differentiating a shared subexpression twice
-    /// costs one lookup.
+    /// costs one lookup. Iterative, so the depth of `id` costs no stack.
     pub fn diff(&mut self, id: Id, s: Sym) -> Id {
         if let Some(&d) = self.diff_memo.get(&(id, s)) {
             return d;
         }
-        let d = match self.node(id).clone() {
+        let mut seen: FastSet<Id> = FastSet::default();
+        let mut stack = vec![(id, false)];
+        while let Some((n, done)) = stack.pop() {
+            if done {
+                let d = self.diff_node(n, s);
+                self.diff_memo.insert((n, s), d);
+                continue;
+            }
+            if self.diff_memo.contains_key(&(n, s)) || !seen.insert(n) {
+                continue;
+            }
+            stack.push((n, true));
+            for c in self.children(n).into_iter().rev() {
+                if !self.diff_memo.contains_key(&(c, s)) && !seen.contains(&c) {
+                    stack.push((c, false));
+                }
+            }
+        }
+        self.diff_memo[&(id, s)]
+    }
+
+    /// The derivative of one node whose children's derivatives are memoized.
+    fn diff_node(&mut self, id: Id, s: Sym) -> Id {
+        match self.node(id).clone() {
             Node::Num(_) | Node::Pi => self.int(0),
             Node::Sym(t) => self.int(i64::from(t == s)),
             Node::Add(ts, _) => {
@@ -61,9 +85,7 @@ impl Graph {
                     self.mul(outer, da)
                 }
             }
-        };
-        self.diff_memo.insert((id, s), d);
-        d
+        }
     }
 }
 

@@ -32,6 +32,9 @@ pub struct Stats {
     pub precomputed: usize,
     /// Nodes in the expression graph after derivation.
     pub nodes: usize,
+    /// True when a constant of the emitted code is not finite (an overflow in the
+    /// derivation); [`crate::generate`] turns it into a located error.
+    pub non_finite: bool,
 }
 
 impl Stats {
@@ -85,9 +88,68 @@ fn ident(name: &str) -> proc_macro2::Ident {
 }
 
 fn float(v: f64) -> TokenStream {
+    // The model rejects non-finite constants (`check`); this keeps the emitter total.
+    if v.is_nan() {
+        return quote!(f64::NAN);
+    }
+    if v.is_infinite() {
+        return if v > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        };
+    }
     let text = format!("{v:?}");
     let lit = syn::LitFloat::new(&text, proc_macro2::Span::call_site());
     quote!(#lit)
+}
+
+/// Most operands of one `+` or `*` chain written flat; longer chains are grouped in
+/// parentheses, so that no emitted expression is a left-deep chain of thousands of nodes.
+const MAX_FLAT: usize = 64;
+
+/// `t1 ± t2 ± ...` from `(negated, term)` pairs, grouped in parentheses by [`MAX_FLAT`].
+fn grouped_sum(mut level: Vec<(bool, TokenStream)>) -> TokenStream {
+    let flat = |terms: &[(bool, TokenStream)]| {
+        let mut out = TokenStream::new();
+        for (i, (neg, body)) in terms.iter().enumerate() {
+            match (i, neg) {
+                (0, false) => out.extend(body.clone()),
+                (0, true) => out.extend(quote!(-#body)),
+                (_, false) => out.extend(quote!(+ #body)),
+                (_, true) => out.extend(quote!(- #body)),
+            }
+        }
+        out
+    };
+    while level.len() > MAX_FLAT {
+        level = level
+            .chunks(MAX_FLAT)
+            .map(|c| {
+                let g = flat(c);
+                (false, quote!((#g)))
+            })
+            .collect();
+    }
+    flat(&level)
+}
+
+/// `f1 * f2 * ...`, grouped in parentheses by [`MAX_FLAT`].
+fn grouped_product(mut level: Vec<TokenStream>) -> TokenStream {
+    let flat = |fs: &[TokenStream]| match fs.split_first() {
+        None => quote!(1.0),
+        Some((first, rest)) => rest.iter().fold(first.clone(), |acc, f| quote!(#acc * #f)),
+    };
+    while level.len() > MAX_FLAT {
+        level = level
+            .chunks(MAX_FLAT)
+            .map(|c| {
+                let g = flat(c);
+                quote!((#g))
+            })
+            .collect();
+    }
+    flat(&level)
 }
 
 fn num_tokens(n: Num) -> (TokenStream, Prec) {
@@ -198,8 +260,8 @@ impl<'m> Emitter<'m> {
             Node::Pi => (quote!(::core::f64::consts::PI), Prec::Atom),
             Node::Sym(s) => (self.sym_tokens(*s, scope), Prec::Atom),
             Node::Add(ts, c) => {
-                let mut out = TokenStream::new();
-                for (i, &(t, k)) in ts.iter().enumerate() {
+                let mut terms = Vec::with_capacity(ts.len());
+                for &(t, k) in ts.iter() {
                     let neg = k.is_negative();
                     let mag = if neg { k.neg() } else { k };
                     let body = if mag.is_one() {
@@ -209,13 +271,9 @@ impl<'m> Emitter<'m> {
                         let b = wrap(self.render(t, named, scope), Prec::Product);
                         quote!(#m * #b)
                     };
-                    match (i, neg) {
-                        (0, false) => out.extend(body),
-                        (0, true) => out.extend(quote!(-#body)),
-                        (_, false) => out.extend(quote!(+ #body)),
-                        (_, true) => out.extend(quote!(- #body)),
-                    }
+                    terms.push((neg, body));
                 }
+                let mut out = grouped_sum(terms);
                 if !c.is_zero() {
                     let m = float(c.to_f64().abs());
                     out = if c.is_negative() {
@@ -247,14 +305,14 @@ impl<'m> Emitter<'m> {
                         num.push(self.power(b, e, named, scope, false));
                     }
                 }
-                let mut out = match num.split_first() {
-                    None => quote!(1.0),
-                    Some((first, rest)) => {
-                        rest.iter().fold(first.clone(), |acc, f| quote!(#acc * #f))
+                let mut out = grouped_product(num);
+                if den.len() > MAX_FLAT {
+                    let d = grouped_product(den);
+                    out.extend(quote!(/ (#d)));
+                } else {
+                    for d in den {
+                        out.extend(quote!(/ #d));
                     }
-                };
-                for d in den {
-                    out.extend(quote!(/ #d));
                 }
                 (out, Prec::Product)
             }
@@ -615,6 +673,8 @@ pub fn emit(model: &Model) -> Emitted {
     let mut stats = Stats {
         precomputed: em.hoisted.len(),
         nodes: em.g.len(),
+        non_finite: crate::check::non_finite_constant(&em.g, &every).is_some()
+            || crate::check::non_finite_constant(&em.g, &em.consts).is_some(),
         ..Stats::default()
     };
     let cat =

@@ -10,52 +10,144 @@
 
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node};
+use crate::hash::FastSet;
 use crate::num::Num;
+use std::collections::BTreeMap;
 
 /// Highest positive integer power of a sum that is multiplied out.
 const MAX_EXPAND_POWER: i64 = 8;
 
+/// Highest total degree in sines and cosines of one monomial that is turned into a sum.
+pub const MAX_TRIG_DEGREE: i64 = 32;
+
+/// Most terms one expanded expression may have; a product whose expansion would be larger
+/// keeps its factored form.
+pub const MAX_TERMS: usize = 2048;
+
+/// The work the normal form may do in one graph, in term products (one product of two
+/// monomials, or one product-to-sum step, is one unit). Past it, every further product
+/// keeps its factored form, which is still exact.
+pub const DEFAULT_EXPAND_BUDGET: u64 = 4_000_000;
+
+/// How much of the normal form's budget a graph has used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExpandBudget {
+    /// Work units spent so far.
+    pub used: u64,
+    /// Work units allowed.
+    pub limit: u64,
+    /// Products that were left factored because expanding them was too large or the
+    /// budget ran out.
+    pub kept_factored: u64,
+}
+
+impl Default for ExpandBudget {
+    fn default() -> Self {
+        ExpandBudget {
+            used: 0,
+            limit: DEFAULT_EXPAND_BUDGET,
+            kept_factored: 0,
+        }
+    }
+}
+
+impl ExpandBudget {
+    /// Takes `units` from the budget; false (and nothing taken) when they do not fit.
+    fn take(&mut self, units: u64) -> bool {
+        if self.used.saturating_add(units) > self.limit {
+            return false;
+        }
+        self.used += units;
+        true
+    }
+}
+
 impl Graph {
-    /// The normal form of `id` (memoized).
+    /// The normal form of `id` (memoized). A product whose expansion exceeds
+    /// [`MAX_TERMS`] or [`MAX_TRIG_DEGREE`], or the graph's [`ExpandBudget`], is kept as a
+    /// product of expanded factors: the result is always equal to `id`, and in normal form
+    /// whenever it stays small. Iterative, so the depth of `id` costs no stack.
     pub fn expand(&mut self, id: Id) -> Id {
         if let Some(&e) = self.expand_memo.get(&id) {
             return e;
         }
-        let e = match self.node(id).clone() {
+        for n in self.unmemoized_postorder(id) {
+            let e = self.expand_node(n);
+            self.expand_memo.insert(n, e);
+            self.expand_memo.insert(e, e);
+        }
+        self.expand_memo[&id]
+    }
+
+    /// Nodes below `id` (itself included) that have no normal form yet, children first.
+    fn unmemoized_postorder(&self, id: Id) -> Vec<Id> {
+        let mut seen: FastSet<Id> = FastSet::default();
+        let mut out = Vec::new();
+        let mut stack = vec![(id, false)];
+        while let Some((n, done)) = stack.pop() {
+            if done {
+                out.push(n);
+                continue;
+            }
+            if self.expand_memo.contains_key(&n) || !seen.insert(n) {
+                continue;
+            }
+            stack.push((n, true));
+            for c in self.children(n).into_iter().rev() {
+                if !self.expand_memo.contains_key(&c) && !seen.contains(&c) {
+                    stack.push((c, false));
+                }
+            }
+        }
+        out
+    }
+
+    /// The normal form of one node whose children are already expanded.
+    fn expand_node(&mut self, id: Id) -> Id {
+        match self.node(id).clone() {
             Node::Num(_) | Node::Pi | Node::Sym(_) => id,
             Node::Add(ts, c) => {
                 let mut items: Vec<(Id, Num)> =
-                    ts.iter().map(|&(t, k)| (self.expand(t), k)).collect();
+                    ts.iter().map(|&(t, k)| (self.expand_memo[&t], k)).collect();
                 let cid = self.num(c);
                 items.push((cid, Num::ONE));
                 self.linear(&items)
             }
             Node::Mul(fs) => {
-                let mut acc = self.int(1);
-                for &(b, e) in fs.iter() {
-                    let b = self.expand(b);
-                    match e.as_int() {
-                        Some(n) if (1..=MAX_EXPAND_POWER).contains(&n) => {
-                            for _ in 0..n {
-                                acc = self.mul_expanded(acc, b);
-                            }
-                        }
-                        _ => {
-                            let p = self.pow(b, e);
-                            acc = self.mul_expanded(acc, p);
-                        }
+                let factors: Vec<(Id, Num)> =
+                    fs.iter().map(|&(b, e)| (self.expand_memo[&b], e)).collect();
+                match self.expand_product(&factors) {
+                    Some(e) => e,
+                    None => {
+                        self.expand_budget.kept_factored += 1;
+                        self.product(&factors)
                     }
                 }
-                acc
             }
             Node::Call(f, a) => {
-                let a = self.expand(a);
+                let a = self.expand_memo[&a];
                 self.call(f, a)
             }
-        };
-        self.expand_memo.insert(id, e);
-        self.expand_memo.insert(e, e);
-        e
+        }
+    }
+
+    /// `prod b_i ^ e_i` (bases in normal form) multiplied out, or `None` when that is too large.
+    fn expand_product(&mut self, factors: &[(Id, Num)]) -> Option<Id> {
+        let mut acc = self.int(1);
+        for &(b, e) in factors {
+            match e.as_int() {
+                Some(n) if (1..=MAX_EXPAND_POWER).contains(&n) => {
+                    for _ in 0..n {
+                        acc = self.mul_expanded(acc, b)?;
+                    }
+                }
+                _ => {
+                    let p = self.pow(b, e);
+                    acc = self.mul_expanded(acc, p)?;
+                }
+            }
+        }
+        Some(acc)
     }
 
     /// The terms of a sum in normal form, as `(monomial, coefficient)`; constants as `(1, c)`.
@@ -77,55 +169,102 @@ impl Graph {
         }
     }
 
-    /// Product of two expressions in normal form, in normal form.
-    fn mul_expanded(&mut self, a: Id, b: Id) -> Id {
+    /// Number of terms of a sum (1 for anything else).
+    fn n_terms(&self, id: Id) -> usize {
+        match self.node(id) {
+            Node::Add(ts, c) => ts.len() + usize::from(!c.is_zero()),
+            _ => 1,
+        }
+    }
+
+    /// Product of two expressions in normal form, in normal form; `None` when it would
+    /// exceed [`MAX_TERMS`] or the budget.
+    fn mul_expanded(&mut self, a: Id, b: Id) -> Option<Id> {
+        let (na, nb) = (self.n_terms(a), self.n_terms(b));
+        if na.saturating_mul(nb) > 4 * MAX_TERMS || !self.expand_budget.take((na * nb) as u64) {
+            return None;
+        }
         let ta = self.terms_of(a);
         let tb = self.terms_of(b);
         let mut items = Vec::with_capacity(ta.len() * tb.len());
         for &(ma, ka) in &ta {
             for &(mb, kb) in &tb {
                 let m = self.mul(ma, mb);
-                let m = self.reduce_trig(m);
-                items.push((m, ka.mul(kb)));
+                for (t, k) in self.reduce_trig(m, 0)? {
+                    items.push((t, k.mul(ka).mul(kb)));
+                }
             }
         }
-        self.linear(&items)
+        let r = self.linear(&items);
+        (self.n_terms(r) <= MAX_TERMS).then_some(r)
     }
 
-    /// Applies the product-to-sum identities to a monomial until at most one trigonometric
-    /// factor is left.
-    fn reduce_trig(&mut self, m: Id) -> Id {
+    /// Applies the product-to-sum identities to a monomial until each term has at most one
+    /// trigonometric factor; the result as `(monomial, coefficient)` terms. The trigonometric
+    /// factors are multiplied in one at a time into a sum over distinct angles, so `cos(x)^n`
+    /// costs `O(n^2)` steps.
+    fn reduce_trig(&mut self, m: Id, depth: u32) -> Option<Vec<(Id, Num)>> {
         let (coeff, body) = match self.node(m).clone() {
             Node::Add(ts, c) if ts.len() == 1 && c.is_zero() => (ts[0].1, ts[0].0),
             _ => (Num::ONE, m),
         };
         let Node::Mul(fs) = self.node(body).clone() else {
-            return m;
+            return Some(vec![(m, Num::ONE)]);
         };
         let is_trig = |g: &Graph, b: Id| matches!(g.node(b), Node::Call(Func::Sin | Func::Cos, _));
-        let mut trig: Vec<usize> = Vec::new();
-        for (i, &(b, e)) in fs.iter().enumerate() {
-            if is_trig(self, b) && e.as_int().is_some_and(|n| n > 0) {
-                trig.push(i);
+        let mut trig: Vec<(Id, i64)> = Vec::new();
+        let mut rest: Vec<(Id, Num)> = Vec::new();
+        for &(b, e) in fs.iter() {
+            match e.as_int() {
+                Some(n) if n > 0 && is_trig(self, b) => trig.push((b, n)),
+                _ => rest.push((b, e)),
             }
         }
-        let degree: i64 = trig.iter().map(|&i| fs[i].1.as_int().unwrap_or(0)).sum();
+        let degree = trig.iter().fold(0i64, |d, t| d.saturating_add(t.1));
         if degree < 2 {
-            return m;
+            return Some(vec![(m, Num::ONE)]);
         }
-        let first = trig[0];
-        let second = if fs[first].1.as_int() >= Some(2) {
-            first
-        } else {
-            trig[1]
-        };
-        let mut rest: Vec<(Id, Num)> = fs.to_vec();
-        rest[first].1 = rest[first].1.add(Num::MINUS_ONE);
-        rest[second].1 = rest[second].1.add(Num::MINUS_ONE);
-        let pair = self.product_to_sum(fs[first].0, fs[second].0);
+        if degree > MAX_TRIG_DEGREE || depth > 4 {
+            return None;
+        }
+        // A sum over single sines/cosines (or 1), keyed by node, multiplied by each factor.
+        let one = self.int(1);
+        let mut acc: BTreeMap<Id, Num> = BTreeMap::from([(one, coeff)]);
+        for &(t, n) in &trig {
+            for _ in 0..n {
+                if !self.expand_budget.take(acc.len() as u64) {
+                    return None;
+                }
+                let mut next: BTreeMap<Id, Num> = BTreeMap::new();
+                for (&a, &k) in &acc {
+                    let pair = if a == one {
+                        t
+                    } else {
+                        self.product_to_sum(a, t)
+                    };
+                    for (p, kp) in self.terms_of(pair) {
+                        let e = next.entry(p).or_insert(Num::ZERO);
+                        *e = e.add(k.mul(kp));
+                    }
+                }
+                next.retain(|_, k| !k.is_zero());
+                if next.len() > MAX_TERMS {
+                    return None;
+                }
+                acc = next;
+            }
+        }
         let rest = self.product(&rest);
-        let r = self.mul_expanded(rest, pair);
-        self.scale(r, coeff)
+        let mut out = Vec::new();
+        for (mr, kr) in self.terms_of(rest) {
+            for (&a, &k) in &acc {
+                let p = self.mul(mr, a);
+                for (t, kt) in self.reduce_trig(p, depth + 1)? {
+                    out.push((t, kt.mul(k).mul(kr)));
+                }
+            }
+        }
+        Some(out)
     }
 
     /// `t1 * t2` for two sines/cosines, as a sum of sines/cosines of the sum and difference.

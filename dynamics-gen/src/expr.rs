@@ -45,6 +45,8 @@ pub struct Graph {
     names: Vec<String>,
     pub(crate) diff_memo: FastMap<(Id, Sym), Id>,
     pub(crate) expand_memo: FastMap<Id, Id>,
+    /// What the trigonometric normal form may still spend in this graph.
+    pub expand_budget: crate::expand::ExpandBudget,
 }
 
 impl Graph {

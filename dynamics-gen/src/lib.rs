@@ -9,6 +9,7 @@
 
 #[cfg(feature = "casadi")]
 pub mod casadi;
+pub mod check;
 pub mod cse;
 pub mod desc;
 pub mod diff;
@@ -82,6 +83,18 @@ pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
     let model = Model::from_description(&desc)?;
     let t2 = Instant::now();
     let Emitted { code, stats } = emit::emit(&model);
+    if stats.non_finite {
+        return Err(check::locate_non_finite(&model, &desc).unwrap_or_else(|| {
+            DescError::new(
+                ErrorKind::InvalidValue,
+                &desc.path,
+                &desc.text,
+                desc.potential.span(),
+                "a constant of the generated code overflows",
+                "scale the constants and exponents down (the derivation multiplies them)",
+            )
+        }));
+    }
     let t3 = Instant::now();
     Ok(Generated {
         model,

@@ -398,6 +398,7 @@ impl Model {
         };
         model.check_periodic(desc, &m_spans, f_raw)?;
         model.check_positive_definite(desc, &m_spans)?;
+        crate::check::check_model(&model, desc)?;
         Ok(model)
     }
 

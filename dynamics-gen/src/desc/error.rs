@@ -28,6 +28,8 @@ pub enum ErrorKind {
     NotPositiveDefinite,
     /// `M` or `F` is not `2 pi`-periodic in the passive coordinate (Assumption 1).
     NotPeriodic,
+    /// An input past a documented size limit (expression depth, file size, model size).
+    TooLarge,
 }
 
 /// An error in a description, with its file, line, column and the offending text.

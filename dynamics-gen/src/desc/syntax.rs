@@ -6,6 +6,10 @@ use super::{Ast, BinOp, DescError, ErrorKind, Func, Span};
 /// Deepest nesting of parentheses, calls and signs before the parser gives up.
 const MAX_DEPTH: usize = 200;
 
+/// Deepest syntax tree of one expression: a sum or product of `n` terms is `n` levels
+/// deep, each nesting adds its own. Every later pass may then recurse on the tree.
+pub const MAX_TREE_DEPTH: usize = 1000;
+
 /// Where an expression's text sits in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Placement {
@@ -47,6 +51,7 @@ pub fn parse_expr_placed(
         toks,
         pos: 0,
         depth: 0,
+        tree: 0,
     };
     parser
         .whole()
@@ -239,6 +244,8 @@ struct Parser {
     toks: Vec<Token>,
     pos: usize,
     depth: usize,
+    /// Depth of the tree the last parsing function returned.
+    tree: usize,
 }
 
 fn join(a: Span, b: Span) -> Span {
@@ -333,6 +340,23 @@ impl Parser {
         Ok(())
     }
 
+    /// The depth of a node over children of depths `kids`; past [`MAX_TREE_DEPTH`] an error
+    /// at `at`.
+    fn grow(&mut self, kids: usize, at: Span) -> Result<(), Failure> {
+        self.tree = kids + 1;
+        if self.tree > MAX_TREE_DEPTH {
+            return Err(Failure {
+                kind: ErrorKind::TooLarge,
+                span: at,
+                message: format!(
+                    "expression too large: its syntax tree is deeper than {MAX_TREE_DEPTH} levels here (a sum or product of n terms is n levels deep)"
+                ),
+                hint: "group the terms in parentheses, or split the expression into lumped parameters".into(),
+            });
+        }
+        Ok(())
+    }
+
     fn sum(&mut self) -> Result<Ast, Failure> {
         let mut lhs = self.product()?;
         loop {
@@ -341,8 +365,10 @@ impl Parser {
                 Tok::Minus => BinOp::Sub,
                 _ => return Ok(lhs),
             };
-            self.bump();
+            let at = self.bump().span;
+            let dl = self.tree;
             let rhs = self.product()?;
+            self.grow(dl.max(self.tree), at)?;
             lhs = binary(op, lhs, rhs);
         }
     }
@@ -350,8 +376,10 @@ impl Parser {
     fn product(&mut self) -> Result<Ast, Failure> {
         let mut lhs = self.unary()?;
         while let Tok::Op(op @ (BinOp::Mul | BinOp::Div)) = self.peek().tok {
-            self.bump();
+            let at = self.bump().span;
+            let dl = self.tree;
             let rhs = self.unary()?;
+            self.grow(dl.max(self.tree), at)?;
             lhs = binary(op, lhs, rhs);
         }
         Ok(lhs)
@@ -366,6 +394,7 @@ impl Parser {
         self.enter(minus.span)?;
         let arg = self.unary()?;
         self.depth -= 1;
+        self.grow(self.tree, minus.span)?;
         Ok(Ast::Neg {
             span: join(minus.span, arg.span()),
             arg: Box::new(arg),
@@ -379,14 +408,17 @@ impl Parser {
             return Ok(base);
         }
         let caret = self.bump();
+        let db = self.tree;
         self.enter(caret.span)?;
         let exp = self.unary()?;
         self.depth -= 1;
+        self.grow(db.max(self.tree), caret.span)?;
         Ok(binary(BinOp::Pow, base, exp))
     }
 
     fn atom(&mut self) -> Result<Ast, Failure> {
         let t = self.bump();
+        self.tree = 1;
         match t.tok {
             Tok::Num(text) => Ok(Ast::Num { text, span: t.span }),
             Tok::Ident(name) if self.peek().tok == Tok::LParen => self.call(name, t.span),
@@ -470,6 +502,7 @@ impl Parser {
         self.depth -= 1;
         let close = self.expect_close(open)?;
         let span = join(name_span, close);
+        self.grow(self.tree, span)?;
         if args.len() != 1 {
             return Err(syntax(
                 span,
