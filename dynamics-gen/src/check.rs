@@ -39,7 +39,9 @@ pub fn entry_span(desc: &Description, i: usize, j: usize) -> Span {
                 m12.get(i).map_or(*span, |a| a.span())
             } else {
                 let k = if *m11_full { j } else { j - i };
-                m11.get(i).and_then(|r| r.get(k)).map_or(*span, |a| a.span())
+                m11.get(i)
+                    .and_then(|r| r.get(k))
+                    .map_or(*span, |a| a.span())
             }
         }
         Inertia::PointMasses(ms) => ms.first().map_or(Span::default(), |p| p.span),
@@ -476,11 +478,7 @@ fn find_zero(g: &Graph, d: Id, model: &Model, base: &[f64]) -> Option<Vec<(Sym, 
             }
             let x = g.eval(d, &point);
             if !x.is_finite() || x.abs() <= 1e-6 {
-                return Some(
-                    syms.iter()
-                        .map(|&s| (s, point[s.0 as usize]))
-                        .collect(),
-                );
+                return Some(syms.iter().map(|&s| (s, point[s.0 as usize])).collect());
             }
             continue;
         }

@@ -169,6 +169,14 @@ impl Graph {
         }
     }
 
+    /// Number of terms of the argument of a sine or cosine.
+    fn angle_size(&self, t: Id) -> usize {
+        match self.node(t) {
+            Node::Call(_, a) => self.n_terms(*a),
+            _ => 1,
+        }
+    }
+
     /// Number of terms of a sum (1 for anything else).
     fn n_terms(&self, id: Id) -> usize {
         match self.node(id) {
@@ -240,6 +248,11 @@ impl Graph {
                     let pair = if a == one {
                         t
                     } else {
+                        // Adding the two angles touches every term of both.
+                        let size = self.angle_size(a) + self.angle_size(t);
+                        if !self.expand_budget.take(size as u64) {
+                            return None;
+                        }
                         self.product_to_sum(a, t)
                     };
                     for (p, kp) in self.terms_of(pair) {
