@@ -345,7 +345,8 @@ impl Iv {
     }
 
     fn cos(self) -> Iv {
-        if !(self.hi - self.lo < 2.0 * PI) {
+        let width = self.hi - self.lo;
+        if width.is_nan() || width >= 2.0 * PI {
             return Iv { lo: -1.0, hi: 1.0 };
         }
         let has = |t: f64| {

@@ -1,7 +1,7 @@
 //! Regression tests for inputs that used to crash the generator or run away in time or
 //! memory: each gives a result or a located error, within the library's budgets.
 
-use dynamics_gen::expand::{DEFAULT_EXPAND_BUDGET, MAX_TERMS};
+use dynamics_gen::expand::DEFAULT_EXPAND_BUDGET;
 use dynamics_gen::{generate, model, ErrorKind};
 
 const ROTARY: &str = include_str!("../../systems/descriptions/rotary-pendulum.toml");
@@ -132,7 +132,7 @@ fn nested_cosines_stay_bounded() {
 
 #[test]
 fn expansion_budget_is_honoured() {
-    // A product whose normal form has more than MAX_TERMS terms stays factored.
+    // A product whose normal form has more than `MAX_TERMS` terms stays factored.
     let f = format!(
         "gamma4 * {}",
         (1..=12)
@@ -142,7 +142,7 @@ fn expansion_budget_is_honoured() {
     );
     let m = model::load("wide.toml", &rotary(&f, None)).unwrap();
     assert!(m.graph.expand_budget.kept_factored > 0);
-    assert!(MAX_TERMS >= 64);
+    assert!(m.graph.expand_budget.used <= DEFAULT_EXPAND_BUDGET);
 }
 
 #[test]
