@@ -6,7 +6,6 @@
 //! description's `[control]` defaults into a run.
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 
 mod cmd;
 mod options;
@@ -23,10 +22,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Print the Rust that a description file generates, with operation counts.
-    Generate {
-        /// The description file (TOML).
-        file: PathBuf,
-    },
+    Generate(cmd::generate::Args),
     /// Evaluate M11 M12 M22 h1 h2 B A F E at one state and print them as JSON.
     Eval(cmd::eval::Args),
     /// Simulate a system under the level-set controller (or the baseline) and print a summary.
@@ -42,7 +38,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::Generate { file }) => cmd::generate::run(&file),
+        Some(Command::Generate(args)) => cmd::generate::run(&args),
         Some(Command::Eval(args)) => cmd::eval::run(&args),
         Some(Command::Simulate(args)) => cmd::simulate::run(args),
         Some(Command::CheckGains(args)) => cmd::check_gains::run(args),

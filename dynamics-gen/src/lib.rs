@@ -37,12 +37,12 @@ pub enum Error {
     /// A problem in a description, located in its file.
     #[error("{0}")]
     Description(Box<DescError>),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    /// A file could not be read or written (said once: the I/O error is part of the
+    /// message, not a separate cause).
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Two descriptions would generate the same module or type.
     #[error("{0}")]
@@ -78,6 +78,7 @@ pub struct Generated {
 #[allow(clippy::result_large_err)]
 pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
     let t0 = Instant::now();
+    check_text(path, text)?;
     let desc = desc::parse(path, text)?;
     let t1 = Instant::now();
     let model = Model::from_description(&desc)?;
@@ -108,12 +109,80 @@ pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
     })
 }
 
+/// Largest description file read, in bytes.
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+
+/// Reads a description file: an I/O error names the path once; a file that is not UTF-8
+/// or is larger than [`MAX_FILE_BYTES`] is a located error.
+pub fn read_description(path: &Path) -> Result<String, Error> {
+    let io = |error| Error::Io {
+        path: path.into(),
+        error,
+    };
+    let name = path.display().to_string();
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > MAX_FILE_BYTES {
+        return Err(DescError::new(
+            ErrorKind::TooLarge,
+            &name,
+            "",
+            desc::Span::default(),
+            format!("the file has {len} bytes; descriptions are limited to {MAX_FILE_BYTES}"),
+            "split the expressions into lumped parameters",
+        )
+        .into());
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bad = e.as_bytes()[at];
+        let text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+        DescError::new(
+            ErrorKind::Syntax,
+            &name,
+            &text,
+            desc::Span {
+                start: at,
+                end: at + '\u{FFFD}'.len_utf8(),
+            },
+            format!("the file is not valid UTF-8 (byte 0x{bad:02x} here)"),
+            "save the description as UTF-8 text",
+        )
+        .into()
+    })
+}
+
+/// Checks of the raw text that come before TOML: bare carriage returns as line ends.
+#[allow(clippy::result_large_err)]
+pub fn check_text(path: &str, text: &str) -> Result<(), DescError> {
+    let bytes = text.as_bytes();
+    if let Some(at) =
+        (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
+    {
+        return Err(DescError::new(
+            ErrorKind::Syntax,
+            path,
+            text,
+            desc::Span { start: at, end: at + 1 },
+            "a line ends with a bare carriage return (CR without LF); TOML needs LF or CRLF line endings",
+            "save the file with Unix (LF) or Windows (CRLF) line endings",
+        ));
+    }
+    Ok(())
+}
+
+/// Reads, checks and lowers one description file into its symbolic model (no code
+/// generation): what `eval` of a file uses.
+pub fn load_file(path: &Path) -> Result<Model, Error> {
+    let text = read_description(path)?;
+    let name = path.display().to_string();
+    check_text(&name, &text)?;
+    Ok(model::load(&name, &text)?)
+}
+
 /// Reads and generates one description file.
 pub fn generate_file(path: &Path) -> Result<Generated, Error> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.into(),
-        source,
-    })?;
+    let text = read_description(path)?;
     Ok(generate(&path.display().to_string(), &text)?)
 }
 
@@ -161,7 +230,7 @@ impl Config {
         };
         let io = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| Error::Io { path, source }
+            move |error| Error::Io { path, error }
         };
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(io(dir))?

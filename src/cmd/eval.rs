@@ -80,14 +80,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !args.q2.is_finite() || !args.q2dot.is_finite() {
         bail!("--q2 and --q2dot must be finite");
     }
-    let value = if Path::new(&args.target)
-        .extension()
-        .is_some_and(|e| e == "toml")
-    {
-        let path = Path::new(&args.target);
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let model = dynamics_gen::model::load(&args.target, &text)?;
+    let path = Path::new(&args.target);
+    // A path (a `.toml` name, a separator, or an existing file) is a description file.
+    let is_file = path.extension().is_some_and(|e| e == "toml")
+        || args.target.contains(std::path::MAIN_SEPARATOR)
+        || args.target.contains('/')
+        || path.is_file();
+    let value = if is_file {
+        let model = dynamics_gen::load_file(path)?;
         let n = model.n_active();
         let e = model.evaluate(&args.q1, args.q2, &args.q1dot, args.q2dot).with_context(|| {
             format!("{} has {n} active coordinate(s): --q1 and --q1dot need {n} comma-separated values each", args.target)
@@ -106,6 +106,29 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ),
         }
     };
+    let bad = non_finite(&value, "");
+    if !bad.is_empty() {
+        bail!(
+            "the terms are not finite at this state: {} (the state or the system is out of range)",
+            bad.join(", ")
+        );
+    }
     println!("{value}");
     Ok(())
+}
+
+/// The names (with indices) of the entries of `v` that are not finite numbers; JSON writes
+/// NaN and infinity as `null`.
+fn non_finite(v: &Value, name: &str) -> Vec<String> {
+    match v {
+        Value::Null => vec![name.to_string()],
+        Value::Number(n) if !n.as_f64().is_some_and(f64::is_finite) => vec![name.to_string()],
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .flat_map(|(i, x)| non_finite(x, &format!("{name}[{i}]")))
+            .collect(),
+        Value::Object(o) => o.iter().flat_map(|(k, x)| non_finite(x, k)).collect(),
+        _ => vec![],
+    }
 }

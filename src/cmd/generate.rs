@@ -1,11 +1,22 @@
 //! `generate FILE`: the Rust a description generates, with operation counts.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::PathBuf;
 
-/// Prints the generated Rust for a description, preceded by the operation counts.
-pub fn run(file: &Path) -> anyhow::Result<()> {
-    let g = dynamics_gen::generate_file(file)?;
+/// Arguments of `generate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The description file (TOML).
+    pub file: PathBuf,
+    /// Also print the time of each stage (parse, derive, emit) to stderr.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+/// Prints the generated Rust for a description, preceded by the operation counts. The
+/// output depends on the description only (the stage timings go to stderr on request).
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let g = dynamics_gen::generate_file(&args.file)?;
     let mut text = format!(
         "// {} ({}): operation counts per call\n// {:<10} {:>14} {:>12}\n",
         g.model.type_name, g.model.cli_name, "function", "before CSE", "after CSE"
@@ -20,10 +31,12 @@ pub fn run(file: &Path) -> anyhow::Result<()> {
         "// {} parameter-only constants computed once per parameter set; {} graph nodes\n",
         g.stats.precomputed, g.stats.nodes
     );
-    text += &format!(
-        "// generation: parse {:?}, derive {:?}, emit {:?}\n",
-        g.timings.parse, g.timings.derive, g.timings.emit
-    );
+    if args.timings {
+        eprintln!(
+            "generation: parse {:?}, derive {:?}, emit {:?}",
+            g.timings.parse, g.timings.derive, g.timings.emit
+        );
+    }
     text += &g.code;
     match std::io::stdout().lock().write_all(text.as_bytes()) {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),

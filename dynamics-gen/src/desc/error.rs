@@ -62,11 +62,23 @@ impl DescError {
         message: impl Into<String>,
         hint: impl Into<String>,
     ) -> DescError {
-        let start = span.start.min(text.len());
-        let end = span.end.clamp(start, text.len());
-        let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
-        let line_end = text[start..].find('\n').map_or(text.len(), |i| start + i);
-        let line = text[..start].matches('\n').count() + 1;
+        let mut start = span.start.min(text.len());
+        while !text.is_char_boundary(start) {
+            start -= 1;
+        }
+        let mut end = span.end.clamp(start, text.len());
+        while !text.is_char_boundary(end) {
+            end += 1;
+        }
+        // A bare CR ends a line too, so that such a file is still located by line.
+        let is_break = |c: char| c == '\n' || c == '\r';
+        let line_start = text[..start].rfind(is_break).map_or(0, |i| i + 1);
+        let line_end = text[start..]
+            .find(is_break)
+            .map_or(text.len(), |i| start + i);
+        let line = text[..start].matches('\n').count() + text[..start].matches('\r').count()
+            - text[..start].matches("\r\n").count()
+            + 1;
         let column = text[line_start..start].chars().count() + 1;
         DescError {
             kind,
@@ -75,7 +87,21 @@ impl DescError {
             column,
             snippet: text[start..end].to_string(),
             source_line: text[line_start..line_end].to_string(),
-            message: message.into(),
+            message: {
+                // Some TOML errors (a control character, a bare CR) come without words.
+                let m: String = message.into();
+                if m.trim().is_empty() {
+                    let c = text[start..].chars().next();
+                    match c {
+                        Some(c) if c.is_control() => {
+                            format!("invalid character U+{:04X} here", u32::from(c))
+                        }
+                        _ => "invalid syntax here".to_string(),
+                    }
+                } else {
+                    m
+                }
+            },
             hint: hint.into(),
         }
     }
