@@ -21,6 +21,27 @@ pub const MAX_BOXES: usize = 4000;
 /// Width below which a box that still may hold a zero is checked at its centre.
 const TINY: f64 = 1e-9;
 
+/// Most active coordinates a description may have: the generated code grows as about
+/// `n^4` (the linearization) and its generation with it (see the README's "Limits").
+pub const MAX_ACTIVE: usize = 16;
+
+/// Limits checked before any derivation.
+pub fn check_size(desc: &Description) -> Result<(), DescError> {
+    if let Some(extra) = desc.active.get(MAX_ACTIVE) {
+        return Err(err(
+            desc,
+            ErrorKind::TooLarge,
+            extra.span,
+            format!(
+                "{} active coordinates; at most {MAX_ACTIVE} are supported (the generated code grows as n^4)",
+                desc.active.len()
+            ),
+            "model fewer links, or lump the distal ones",
+        ));
+    }
+    Ok(())
+}
+
 /// The span of entry `(i, j)` of `M` in the description (the first point mass for point masses).
 pub fn entry_span(desc: &Description, i: usize, j: usize) -> Span {
     match &desc.inertia {

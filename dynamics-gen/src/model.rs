@@ -219,6 +219,7 @@ impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
+        crate::check::check_size(desc)?;
         let mut lw = Lowerer {
             path: &desc.path,
             text: &desc.text,

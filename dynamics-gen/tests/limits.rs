@@ -174,3 +174,18 @@ fn singular_denominators_are_found_where_sampling_misses_them() {
     let text = rotary("gamma4 / (1.0001 + cos(theta))", None);
     model::load("ok.toml", &text).expect("1.0001 + cos(theta) > 0");
 }
+
+#[test]
+fn more_active_coordinates_than_supported_is_too_large() {
+    use dynamics_gen::check::MAX_ACTIVE;
+    let n = MAX_ACTIVE + 2;
+    let active: Vec<String> = (2..=n).map(|i| format!("\"th{i}\"")).collect();
+    let text = format!(
+        "[system]\nname = \"Big\"\ndoc = \"d\"\nsource = \"s\"\n\n[coordinates]\nactive = [{}]\npassive = \"th1\"\n\n[parameters]\nm = {{ value = 1.0, unit = \"kg\" }}\n\n[[point_mass]]\nmass = \"m\"\nposition = [\"cos(th1)\", \"sin(th1)\"]\n\n[potential]\nF = \"m * sin(th1)\"\n",
+        active.join(", ")
+    );
+    let e = model::load("big.toml", &text).expect_err("too many coordinates");
+    assert_eq!(e.kind, ErrorKind::TooLarge, "{e}");
+    assert_eq!(e.line, 7);
+    assert!(e.snippet.contains(&format!("th{}", MAX_ACTIVE + 2)), "{e}");
+}
