@@ -64,7 +64,7 @@ fn missing_and_non_utf8_files_are_reported_once() {
     bytes.extend(b"x = \"\xff\"\n");
     let p = scratch("latin1.toml", &bytes);
     let e = stderr_of_failure(&["generate", &p]);
-    assert_eq!(e.matches("UTF-8").count(), 1, "{e}");
+    assert_eq!(e.matches("not valid UTF-8").count(), 1, "{e}");
     assert!(
         e.contains("latin1.toml:2:6"),
         "located at line 2, column 6: {e}"
