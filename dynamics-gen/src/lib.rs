@@ -7,6 +7,7 @@
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod body;
 #[cfg(feature = "casadi")]
 pub mod casadi;
 pub mod cse;

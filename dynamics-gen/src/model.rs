@@ -6,7 +6,8 @@
 //! for one and two active coordinates and a Cholesky factorization of `S`, written out
 //! entry by entry, beyond.
 
-use crate::desc::{self, Ast, BinOp, DescError, Description, ErrorKind, Inertia, Span};
+use crate::body::{self, Frame, RigidBody};
+use crate::desc::{self, Ast, BinOp, BodyFrame, DescError, Description, ErrorKind, Inertia, Span};
 use crate::expr::{Graph, Id, Sym};
 use crate::num::Num;
 use nalgebra::DMatrix;
@@ -52,6 +53,8 @@ pub struct Model {
     pub type_name: String,
     /// Command-line name (the file stem).
     pub cli_name: String,
+    /// The description's text (errors point into it).
+    pub text: String,
     pub doc: String,
     pub source: String,
     /// Active coordinates, passive coordinate, and their velocities.
@@ -78,6 +81,8 @@ pub struct Model {
     pub b: Vec<Vec<Id>>,
     /// `A = B r`.
     pub a: Vec<Id>,
+    /// The point masses and bodies `M` was built from (empty when it was given as blocks).
+    pub bodies: Vec<RigidBody>,
     pub control: Option<ControlDef>,
 }
 
@@ -215,76 +220,220 @@ pub fn load(path: &str, text: &str) -> Result<Model, DescError> {
     Model::from_description(&desc)
 }
 
+/// The explicit blocks of `M`, lowered, with the span of each entry's source.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Blocks {
+    /// The full symmetric `M`, coordinates ordered `[q1.., q2]`, in normal form.
+    pub m: Vec<Vec<Id>>,
+    pub spans: Vec<Vec<Span>>,
+}
+
+/// A system lowered into the graph, before its dynamics are derived: what [`Model::derive`]
+/// takes. [`lower`] makes it from a description; other sources (URDF) may add bodies and
+/// parameters to it directly, creating their symbols in `graph`.
+#[derive(Debug, Clone)]
+pub struct Lowered {
+    pub graph: Graph,
+    /// The description file, as given, and its text (errors point into it).
+    pub path: String,
+    pub text: String,
+    pub type_name: String,
+    pub cli_name: String,
+    pub doc: String,
+    pub source: String,
+    pub q1: Vec<Sym>,
+    pub q2: Sym,
+    pub q1dot: Vec<Sym>,
+    pub q2dot: Sym,
+    pub params: Vec<ParamDef>,
+    pub lumped: Vec<LumpedDef>,
+    /// `M` given as blocks; exclusive with `bodies`.
+    pub blocks: Option<Blocks>,
+    /// Point masses and rigid bodies, all planar or all spatial.
+    pub bodies: Vec<RigidBody>,
+    /// An explicit potential `F` and its span.
+    pub potential: Option<(Id, Span)>,
+    /// Uniform gravity (world frame) and its span: adds `-sum m g . com` over `bodies`.
+    pub gravity: Option<(Vec<Id>, Span)>,
+    /// Span of the `[potential]` header.
+    pub potential_span: Span,
+    pub control: Option<ControlDef>,
+}
+
+/// Lowers a parsed description into the graph (no derivation yet).
+pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
+    let mut lw = Lowerer {
+        path: &desc.path,
+        text: &desc.text,
+        graph: Graph::new(),
+        names: HashMap::new(),
+    };
+    let mut params = Vec::new();
+    for p in &desc.params {
+        let (sym, id) = lw.graph.symbol(&p.name.value);
+        lw.names.insert(p.name.value.clone(), id);
+        params.push(ParamDef {
+            sym,
+            name: p.name.value.clone(),
+            value: p.value.value,
+            unit: p.unit.value.clone(),
+        });
+    }
+    let mut lumped = Vec::new();
+    for l in &desc.lumped {
+        let def = lw.lower(&l.expr)?;
+        let (sym, id) = lw.graph.symbol(&l.name.value);
+        lw.names.insert(l.name.value.clone(), id);
+        lumped.push(LumpedDef {
+            sym,
+            name: l.name.value.clone(),
+            def,
+        });
+    }
+    let coord = |lw: &mut Lowerer, name: &str| {
+        let (s, id) = lw.graph.symbol(name);
+        lw.names.insert(name.to_string(), id);
+        s
+    };
+    let q1: Vec<Sym> = desc
+        .active
+        .iter()
+        .map(|a| coord(&mut lw, &a.value))
+        .collect();
+    let q2 = coord(&mut lw, &desc.passive.value);
+    let q1dot: Vec<Sym> = desc
+        .active
+        .iter()
+        .map(|a| lw.graph.symbol(&format!("{}_dot", a.value)).0)
+        .collect();
+    let q2dot = lw.graph.symbol(&format!("{}_dot", desc.passive.value)).0;
+    let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
+
+    let (blocks, bodies) = match &desc.inertia {
+        Inertia::Blocks { .. } => (Some(lower_blocks(&mut lw, desc, &q)?), Vec::new()),
+        Inertia::Bodies {
+            point_masses,
+            bodies,
+        } => (None, lower_bodies(&mut lw, point_masses, bodies)?),
+    };
+    let potential = match &desc.potential.f {
+        Some(f) => Some((lw.lower(f)?, f.span())),
+        None => None,
+    };
+    let gravity = match &desc.potential.gravity {
+        Some(g) => Some((
+            g.value
+                .iter()
+                .map(|a| lw.lower(a))
+                .collect::<Result<_, _>>()?,
+            g.span,
+        )),
+        None => None,
+    };
+    let control = match &desc.control {
+        Some(c) => Some(ControlDef {
+            energy_target: lw.lower(&c.energy_target)?,
+            upright: c.upright.value.clone(),
+            initial_state: c.initial_state.value.clone(),
+            kp: c.kp.value.clone(),
+            kd: c.kd.value.clone(),
+            kc: c.kc.value.clone(),
+            ke: c.ke.value,
+        }),
+        None => None,
+    };
+    Ok(Lowered {
+        graph: lw.graph,
+        path: desc.path.clone(),
+        text: desc.text.clone(),
+        type_name: desc.name.value.clone(),
+        cli_name: cli_name(&desc.path),
+        doc: desc.doc.value.clone(),
+        source: desc.source.value.clone(),
+        q1,
+        q2,
+        q1dot,
+        q2dot,
+        params,
+        lumped,
+        blocks,
+        bodies,
+        potential,
+        gravity,
+        potential_span: desc.potential.span,
+        control,
+    })
+}
+
 impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        let mut lw = Lowerer {
-            path: &desc.path,
-            text: &desc.text,
-            graph: Graph::new(),
-            names: HashMap::new(),
-        };
-        let mut params = Vec::new();
-        for p in &desc.params {
-            let (sym, id) = lw.graph.symbol(&p.name.value);
-            lw.names.insert(p.name.value.clone(), id);
-            params.push(ParamDef {
-                sym,
-                name: p.name.value.clone(),
-                value: p.value.value,
-                unit: p.unit.value.clone(),
-            });
-        }
-        let mut lumped = Vec::new();
-        for l in &desc.lumped {
-            let def = lw.lower(&l.expr)?;
-            let (sym, id) = lw.graph.symbol(&l.name.value);
-            lw.names.insert(l.name.value.clone(), id);
-            lumped.push(LumpedDef {
-                sym,
-                name: l.name.value.clone(),
-                def,
-            });
-        }
-        let coord = |lw: &mut Lowerer, name: &str| {
-            let (s, id) = lw.graph.symbol(name);
-            lw.names.insert(name.to_string(), id);
-            s
-        };
-        let q1: Vec<Sym> = desc
-            .active
-            .iter()
-            .map(|a| coord(&mut lw, &a.value))
-            .collect();
-        let q2 = coord(&mut lw, &desc.passive.value);
-        let q1dot: Vec<Sym> = desc
-            .active
-            .iter()
-            .map(|a| lw.graph.symbol(&format!("{}_dot", a.value)).0)
-            .collect();
-        let q2dot = lw.graph.symbol(&format!("{}_dot", desc.passive.value)).0;
+        Model::derive(lower(desc)?)
+    }
+
+    /// Derives the dynamics of a lowered system and checks it: masses nonnegative, body
+    /// inertias symmetric positive semidefinite, `M` positive definite at sampled states,
+    /// Assumption 1 (periodicity in `q2`).
+    pub fn derive(low: Lowered) -> Result<Model, DescError> {
+        let Lowered {
+            mut graph,
+            path,
+            text,
+            type_name,
+            cli_name,
+            doc,
+            source,
+            q1,
+            q2,
+            q1dot,
+            q2dot,
+            params,
+            lumped,
+            blocks,
+            bodies,
+            potential,
+            gravity,
+            potential_span,
+            control,
+        } = low;
         let n = q1.len() + 1;
         let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
         let qd: Vec<Sym> = q1dot.iter().copied().chain([q2dot]).collect();
-
-        let (m, m_spans) = lower_mass_matrix(&mut lw, desc, &q)?;
-        let f_raw = lw.lower(&desc.potential)?;
-        let control = match &desc.control {
-            Some(c) => Some(ControlDef {
-                energy_target: lw.lower(&c.energy_target)?,
-                upright: c.upright.value.clone(),
-                initial_state: c.initial_state.value.clone(),
-                kp: c.kp.value.clone(),
-                kd: c.kd.value.clone(),
-                kc: c.kc.value.clone(),
-                ke: c.ke.value,
-            }),
-            None => None,
+        let located = |kind, span, msg: String, hint: &str| {
+            DescError::new(kind, &path, &text, span, msg, hint)
         };
-        let g = &mut lw.graph;
+        check_bodies(&graph, &params, &lumped, &bodies, &located)?;
+        let (m, m_spans) = match &blocks {
+            Some(b) => (b.m.clone(), b.spans.clone()),
+            None => {
+                let m = body::mass_matrix(&mut graph, &bodies, &q);
+                let span = bodies.first().map_or(Span::default(), |b| b.span);
+                (m, vec![vec![span; n]; n])
+            }
+        };
+        let mut f_items = Vec::new();
+        let mut f_spans = Vec::new();
+        if let Some((f, span)) = potential {
+            f_items.push((f, Num::ONE));
+            f_spans.push((f, span));
+        }
+        if let Some((gv, span)) = &gravity {
+            let fg = body::gravity_potential(&mut graph, &bodies, gv);
+            f_items.push((fg, Num::ONE));
+            f_spans.push((fg, *span));
+        }
+        if f_items.is_empty() {
+            return Err(located(
+                ErrorKind::MissingBlock,
+                potential_span,
+                "no potential: give `F` or `gravity` in [potential]".into(),
+                "add `F = \"...\"` or `gravity = [...]`",
+            ));
+        }
+        let f_raw = graph.linear(&f_items);
+        let g = &mut graph;
         let f = g.expand(f_raw);
-
         let qd_ids: Vec<Id> = qd.iter().map(|&s| g.sym(s)).collect();
         let dm: Vec<Vec<Vec<Id>>> = q
             .iter()
@@ -374,12 +523,13 @@ impl Model {
             .collect();
 
         let model = Model {
-            graph: lw.graph,
-            path: desc.path.clone(),
-            type_name: desc.name.value.clone(),
-            cli_name: cli_name(&desc.path),
-            doc: desc.doc.value.clone(),
-            source: desc.source.value.clone(),
+            graph,
+            path,
+            text,
+            type_name,
+            cli_name,
+            doc,
+            source,
             q1,
             q2,
             q1dot,
@@ -394,10 +544,11 @@ impl Model {
             r,
             b,
             a,
+            bodies,
             control,
         };
-        model.check_periodic(desc, &m_spans, f_raw)?;
-        model.check_positive_definite(desc, &m_spans)?;
+        model.check_periodic(&m_spans, &f_spans)?;
+        model.check_positive_definite(&m_spans)?;
         Ok(model)
     }
 
@@ -495,11 +646,7 @@ impl Model {
         q
     }
 
-    fn check_positive_definite(
-        &self,
-        desc: &Description,
-        spans: &[Vec<Span>],
-    ) -> Result<(), DescError> {
+    fn check_positive_definite(&self, spans: &[Vec<Span>]) -> Result<(), DescError> {
         let mut rng = Rng::new(0x5EED);
         let mut v = self.default_values();
         for _ in 0..SAMPLES {
@@ -517,8 +664,8 @@ impl Model {
             let eig = m.symmetric_eigen().eigenvalues.min();
             return Err(DescError::new(
                 ErrorKind::NotPositiveDefinite,
-                &desc.path,
-                &desc.text,
+                &self.path,
+                &self.text,
                 spans[0][0],
                 format!(
                     "the mass matrix is not positive definite at {} with the default parameters (smallest eigenvalue {eig:.3e})",
@@ -530,12 +677,7 @@ impl Model {
         Ok(())
     }
 
-    fn check_periodic(
-        &self,
-        desc: &Description,
-        spans: &[Vec<Span>],
-        f_raw: Id,
-    ) -> Result<(), DescError> {
+    fn check_periodic(&self, spans: &[Vec<Span>], f: &[(Id, Span)]) -> Result<(), DescError> {
         let mut rng = Rng::new(0xF00D);
         let mut v = self.default_values();
         let q2 = self.q2.0 as usize;
@@ -546,7 +688,7 @@ impl Model {
                 exprs.push((self.m[i][j], spans[i][j]));
             }
         }
-        exprs.push((f_raw, desc.potential.span()));
+        exprs.extend_from_slice(f);
         for _ in 0..SAMPLES / 4 {
             self.random_state(&mut rng, &mut v);
             for &(id, span) in &exprs {
@@ -557,8 +699,8 @@ impl Model {
                 if (a - b).abs() > 1e-9 * (1.0 + a.abs()) || a.is_finite() != b.is_finite() {
                     return Err(DescError::new(
                         ErrorKind::NotPeriodic,
-                        &desc.path,
-                        &desc.text,
+                        &self.path,
+                        &self.text,
                         span,
                         format!(
                             "this expression is not 2*pi-periodic in the passive coordinate `{}` ({a:.6} at {} = {:.4}, {b:.6} at {} + 2*pi)",
@@ -585,93 +727,213 @@ pub fn cli_name(path: &str) -> String {
         .to_string()
 }
 
-/// The entries of `M` and the span of each entry's source.
-type MassMatrix = (Vec<Vec<Id>>, Vec<Vec<Span>>);
-
-/// Builds the full, symmetric `M` in normal form, and the span of each entry's source.
-fn lower_mass_matrix(
-    lw: &mut Lowerer,
-    desc: &Description,
-    q: &[Sym],
-) -> Result<MassMatrix, DescError> {
+/// Builds the full, symmetric `M` from its blocks, in normal form, and the span of each
+/// entry's source.
+fn lower_blocks(lw: &mut Lowerer, desc: &Description, q: &[Sym]) -> Result<Blocks, DescError> {
     let n = q.len();
     let na = n - 1;
-    match &desc.inertia {
-        Inertia::Blocks {
-            m11,
-            m11_full,
-            m12,
-            m22,
-            span,
-        } => {
-            let mut m = vec![vec![Id(0); n]; n];
-            let mut spans = vec![vec![*span; n]; n];
-            for (i, row) in m11.iter().enumerate() {
-                let start = if *m11_full { 0 } else { i };
-                for (k, ast) in row.iter().enumerate() {
-                    let j = start + k;
-                    let id = lw.lower(ast)?;
-                    let id = lw.graph.expand(id);
-                    if *m11_full && j < i {
-                        check_symmetric(lw, m[j][i], id, ast.span(), i, j)?;
-                        continue;
-                    }
-                    m[i][j] = id;
-                    m[j][i] = id;
-                    spans[i][j] = ast.span();
-                    spans[j][i] = ast.span();
-                }
+    let Inertia::Blocks {
+        m11,
+        m11_full,
+        m12,
+        m22,
+        span,
+    } = &desc.inertia
+    else {
+        unreachable!("lower_blocks is called for blocks only")
+    };
+    let mut m = vec![vec![Id(0); n]; n];
+    let mut spans = vec![vec![*span; n]; n];
+    for (i, row) in m11.iter().enumerate() {
+        let start = if *m11_full { 0 } else { i };
+        for (k, ast) in row.iter().enumerate() {
+            let j = start + k;
+            let id = lw.lower(ast)?;
+            let id = lw.graph.expand(id);
+            if *m11_full && j < i {
+                check_symmetric(lw, m[j][i], id, ast.span(), "M11", i, j)?;
+                continue;
             }
-            for (i, ast) in m12.iter().enumerate() {
-                let id = lw.lower(ast)?;
-                let id = lw.graph.expand(id);
-                m[i][na] = id;
-                m[na][i] = id;
-                spans[i][na] = ast.span();
-                spans[na][i] = ast.span();
-            }
-            let id = lw.lower(m22)?;
-            m[na][na] = lw.graph.expand(id);
-            spans[na][na] = m22.span();
-            Ok((m, spans))
+            m[i][j] = id;
+            m[j][i] = id;
+            spans[i][j] = ast.span();
+            spans[j][i] = ast.span();
         }
-        Inertia::PointMasses(masses) => {
-            let mut items: Vec<Vec<Vec<(Id, Num)>>> = vec![vec![Vec::new(); n]; n];
-            for pm in masses {
-                let mass = lw.lower(&pm.mass)?;
-                let mut jac = Vec::with_capacity(pm.position.len());
-                for p in &pm.position {
-                    let x = lw.lower(p)?;
-                    let x = lw.graph.expand(x);
-                    let row: Vec<Id> = q.iter().map(|&qk| lw.graph.diff(x, qk)).collect();
-                    jac.push(row);
+    }
+    for (i, ast) in m12.iter().enumerate() {
+        let id = lw.lower(ast)?;
+        let id = lw.graph.expand(id);
+        m[i][na] = id;
+        m[na][i] = id;
+        spans[i][na] = ast.span();
+        spans[na][i] = ast.span();
+    }
+    let id = lw.lower(m22)?;
+    m[na][na] = lw.graph.expand(id);
+    spans[na][na] = m22.span();
+    Ok(Blocks { m, spans })
+}
+
+/// Point masses and bodies as [`RigidBody`]s (point masses first, each list in file order).
+fn lower_bodies(
+    lw: &mut Lowerer,
+    point_masses: &[desc::PointMass],
+    bodies: &[desc::Body],
+) -> Result<Vec<RigidBody>, DescError> {
+    let mut out = Vec::new();
+    for (k, pm) in point_masses.iter().enumerate() {
+        out.push(RigidBody {
+            name: format!("point mass {}", k + 1),
+            mass: lw.lower(&pm.mass)?,
+            com: pm
+                .position
+                .iter()
+                .map(|p| lw.lower(p))
+                .collect::<Result<_, _>>()?,
+            frame: Frame::Point,
+            span: pm.span,
+        });
+    }
+    for (k, b) in bodies.iter().enumerate() {
+        let frame = match &b.frame {
+            BodyFrame::Planar { angle, inertia } => Frame::Planar {
+                angle: lw.lower(angle)?,
+                inertia: lw.lower(inertia)?,
+            },
+            BodyFrame::Spatial {
+                rotation,
+                inertia,
+                inertia_full,
+                ..
+            } => {
+                let mut r = body::identity(&mut lw.graph);
+                for (axis, angle) in rotation {
+                    let a = lw.lower(angle)?;
+                    let e = body::rotation_about(&mut lw.graph, *axis, a);
+                    r = body::mat_mul(&mut lw.graph, &r, &e);
                 }
-                for a in 0..n {
-                    for b in a..n {
-                        for row in &jac {
-                            let t = lw.graph.product(&[
-                                (mass, Num::ONE),
-                                (row[a], Num::ONE),
-                                (row[b], Num::ONE),
-                            ]);
-                            items[a][b].push((t, Num::ONE));
+                let mut i3 = [[Id(0); 3]; 3];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let id = lw.lower(&inertia[i][j])?;
+                        i3[i][j] = lw.graph.expand(id);
+                    }
+                }
+                if *inertia_full {
+                    for i in 0..3 {
+                        for j in 0..i {
+                            check_symmetric(
+                                lw,
+                                i3[j][i],
+                                i3[i][j],
+                                inertia[i][j].span(),
+                                "the inertia",
+                                i,
+                                j,
+                            )?;
                         }
                     }
                 }
-            }
-            let mut m = vec![vec![Id(0); n]; n];
-            for a in 0..n {
-                for b in a..n {
-                    let s = lw.graph.linear(&items[a][b]);
-                    let s = lw.graph.expand(s);
-                    m[a][b] = s;
-                    m[b][a] = s;
+                Frame::Spatial {
+                    rotation: r,
+                    inertia: i3,
                 }
             }
-            let span = masses.first().map_or(Span::default(), |p| p.span);
-            Ok((m, vec![vec![span; n]; n]))
+        };
+        out.push(RigidBody {
+            name: format!("body {}", k + 1),
+            mass: lw.lower(&b.mass)?,
+            com: b
+                .com
+                .iter()
+                .map(|p| lw.lower(p))
+                .collect::<Result<_, _>>()?,
+            frame,
+            span: b.span,
+        });
+    }
+    Ok(out)
+}
+
+/// Each body's mass is nonnegative and its inertia symmetric positive semidefinite, at the
+/// default parameters.
+fn check_bodies(
+    graph: &Graph,
+    params: &[ParamDef],
+    lumped: &[LumpedDef],
+    bodies: &[RigidBody],
+    located: &dyn Fn(ErrorKind, Span, String, &str) -> DescError,
+) -> Result<(), DescError> {
+    let mut v = vec![f64::NAN; graph.n_symbols()];
+    for p in params {
+        v[p.sym.0 as usize] = p.value;
+    }
+    for l in lumped {
+        v[l.sym.0 as usize] = graph.eval(l.def, &v);
+    }
+    for b in bodies {
+        let m = graph.eval(b.mass, &v);
+        if m.is_nan() || m < 0.0 {
+            return Err(located(
+                ErrorKind::InvalidValue,
+                b.span,
+                format!(
+                    "the mass of {} is {m} with the default parameters; a mass is nonnegative",
+                    b.name
+                ),
+                "check the sign of the mass and of the parameters it uses",
+            ));
+        }
+        match &b.frame {
+            Frame::Point => {}
+            Frame::Planar { inertia, .. } => {
+                let i = graph.eval(*inertia, &v);
+                if i.is_nan() || i < 0.0 {
+                    return Err(located(
+                        ErrorKind::NotPositiveDefinite,
+                        b.span,
+                        format!(
+                            "the moment of inertia of {} is {i} with the default parameters; it is nonnegative",
+                            b.name
+                        ),
+                        "give the moment of inertia about the centre of mass, a nonnegative number",
+                    ));
+                }
+            }
+            Frame::Spatial { inertia, .. } => {
+                let vals: Vec<f64> = inertia
+                    .iter()
+                    .flatten()
+                    .map(|&id| graph.eval(id, &v))
+                    .collect();
+                let m3 = nalgebra::Matrix3::from_row_slice(&vals);
+                let asym = (m3 - m3.transpose()).abs().max();
+                let scale = m3.abs().max().max(f64::MIN_POSITIVE);
+                let eig = if m3.iter().all(|x| x.is_finite()) && asym <= 1e-12 * scale {
+                    m3.symmetric_eigen().eigenvalues.min()
+                } else {
+                    f64::NAN
+                };
+                if eig.is_nan() || eig < -1e-12 * scale {
+                    let what = if asym > 1e-12 * scale {
+                        "is not symmetric".to_string()
+                    } else {
+                        format!("is not positive semidefinite (smallest eigenvalue {eig:.3e})")
+                    };
+                    return Err(located(
+                        ErrorKind::NotPositiveDefinite,
+                        b.span,
+                        format!(
+                            "the inertia of {} {what} with the default parameters",
+                            b.name
+                        ),
+                        "give the inertia about the centre of mass in body axes: symmetric, with nonnegative principal moments",
+                    ));
+                }
+            }
         }
     }
+    Ok(())
 }
 
 fn check_symmetric(
@@ -679,6 +941,7 @@ fn check_symmetric(
     upper: Id,
     lower: Id,
     span: Span,
+    what: &str,
     i: usize,
     j: usize,
 ) -> Result<(), DescError> {
@@ -695,7 +958,7 @@ fn check_symmetric(
                 ErrorKind::NotSymmetric,
                 span,
                 format!(
-                    "M11 is not symmetric: entry ({}, {}) differs from entry ({}, {}) = {}",
+                    "{what} is not symmetric: entry ({}, {}) differs from entry ({}, {}) = {}",
                     i + 1,
                     j + 1,
                     j + 1,

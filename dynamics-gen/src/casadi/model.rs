@@ -6,7 +6,7 @@
 //! `h = (d(M qd)/dq) qd - d(1/2 qd' M qd)/dq + dF/dq`.
 
 use super::{CasadiError, Function, Sx};
-use crate::desc::{Ast, BinOp, Description, Func, Inertia};
+use crate::desc::{Ast, Axis, BinOp, BodyFrame, Description, Func, Inertia};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
@@ -111,6 +111,15 @@ impl<'a> Lowering<'a> {
             "{}: unknown identifier `{name}`",
             self.desc.path
         )))
+    }
+
+    /// A column vector of expressions.
+    fn column(&mut self, asts: &[Ast]) -> Result<Sx, CasadiError> {
+        let v = asts
+            .iter()
+            .map(|a| self.lower(a))
+            .collect::<Result<Vec<_>, _>>()?;
+        Sx::vertcat(&v.iter().collect::<Vec<_>>())
     }
 
     fn lower(&mut self, ast: &Ast) -> Result<Sx, CasadiError> {
@@ -228,6 +237,7 @@ impl CasadiModel {
 
         let q = Sx::vertcat(&[&q1, &q2])?;
         let qd = Sx::vertcat(&[&q1dot, &q2dot])?;
+        let mut gravity = Vec::new();
         let m = match &desc.inertia {
             Inertia::Blocks {
                 m11,
@@ -259,23 +269,41 @@ impl CasadiModel {
                 }
                 Sx::vertcat(&rows.iter().collect::<Vec<_>>())?
             }
-            Inertia::PointMasses(masses) => {
+            Inertia::Bodies {
+                point_masses,
+                bodies,
+            } => {
                 let mut m = Sx::zeros(n + 1, n + 1)?;
-                for pm in masses {
+                let mut gravity_terms = Vec::new();
+                for pm in point_masses {
                     let mass = low.lower(&pm.mass)?;
-                    let pos = pm
-                        .position
-                        .iter()
-                        .map(|c| low.lower(c))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    let pos = Sx::vertcat(&pos.iter().collect::<Vec<_>>())?;
+                    let pos = low.column(&pm.position)?;
                     let j = pos.jacobian(&q)?;
                     m = m.add(&mass.mul(&j.t()?.mtimes(&j)?)?)?;
+                    gravity_terms.push((mass, pos));
                 }
+                for b in bodies {
+                    let mass = low.lower(&b.mass)?;
+                    let com = low.column(&b.com)?;
+                    let j = com.jacobian(&q)?;
+                    m = m.add(&mass.mul(&j.t()?.mtimes(&j)?)?)?;
+                    m = m.add(&rotational(&mut low, &b.frame, &q, &qd)?)?;
+                    gravity_terms.push((mass, com));
+                }
+                gravity = gravity_terms;
                 m
             }
         };
-        let f = low.lower(&desc.potential)?;
+        let mut f = match &desc.potential.f {
+            Some(f) => low.lower(f)?,
+            None => Sx::constant(0.0)?,
+        };
+        if let Some(gv) = &desc.potential.gravity {
+            let gv = low.column(&gv.value)?;
+            for (mass, pos) in &gravity {
+                f = f.sub(&mass.mul(&gv.t()?.mtimes(pos)?)?)?;
+            }
+        }
 
         let mqd = m.mtimes(&qd)?;
         let kinetic = Sx::constant(0.5)?.mul(&qd.t()?.mtimes(&mqd)?)?;
@@ -351,5 +379,67 @@ impl CasadiModel {
         q2dot: f64,
     ) -> Result<CasadiTerms, CasadiError> {
         self.terms_with(&self.default_params(), q1, q2, q1dot, q2dot)
+    }
+}
+
+/// A body's rotational part of `M`, derived differently from the symbolic core: the
+/// world-frame angular velocity `sum_k (R_1 .. R_{k-1} e_k) dtheta_k/dt` of the elementary
+/// rotations, `Jw` its jacobian in `qd`, and `Jw' R I R' Jw`.
+fn rotational(low: &mut Lowering, frame: &BodyFrame, q: &Sx, qd: &Sx) -> Result<Sx, CasadiError> {
+    match frame {
+        BodyFrame::Planar { angle, inertia } => {
+            let jw = low.lower(angle)?.jacobian(q)?;
+            low.lower(inertia)?.mul(&jw.t()?.mtimes(&jw)?)
+        }
+        BodyFrame::Spatial {
+            rotation, inertia, ..
+        } => {
+            let (zero, one) = (Sx::constant(0.0)?, Sx::constant(1.0)?);
+            let mat = |rows: [[&Sx; 3]; 3]| -> Result<Sx, CasadiError> {
+                let r = rows
+                    .iter()
+                    .map(|r| Sx::horzcat(r))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Sx::vertcat(&r.iter().collect::<Vec<_>>())
+            };
+            let mut r = mat([
+                [&one, &zero, &zero],
+                [&zero, &one, &zero],
+                [&zero, &zero, &one],
+            ])?;
+            let mut omega = Sx::zeros(3, 1)?;
+            for (axis, angle) in rotation {
+                let th = low.lower(angle)?;
+                let rate = th.jacobian(q)?.mtimes(qd)?;
+                let e = match axis {
+                    Axis::X => Sx::vertcat(&[&one, &zero, &zero])?,
+                    Axis::Y => Sx::vertcat(&[&zero, &one, &zero])?,
+                    Axis::Z => Sx::vertcat(&[&zero, &zero, &one])?,
+                };
+                omega = omega.add(&r.mtimes(&e)?.mul(&rate)?)?;
+                let (c, s) = (th.cos()?, th.sin()?);
+                let ns = s.neg()?;
+                let step = match axis {
+                    Axis::X => mat([[&one, &zero, &zero], [&zero, &c, &ns], [&zero, &s, &c]])?,
+                    Axis::Y => mat([[&c, &zero, &s], [&zero, &one, &zero], [&ns, &zero, &c]])?,
+                    Axis::Z => mat([[&c, &ns, &zero], [&s, &c, &zero], [&zero, &zero, &one]])?,
+                };
+                r = r.mtimes(&step)?;
+            }
+            let rows = inertia
+                .iter()
+                .map(|row| {
+                    let row = row
+                        .iter()
+                        .map(|a| low.lower(a))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    Sx::horzcat(&row.iter().collect::<Vec<_>>())
+                })
+                .collect::<Result<Vec<_>, CasadiError>>()?;
+            let i_body = Sx::vertcat(&rows.iter().collect::<Vec<_>>())?;
+            let i_world = r.mtimes(&i_body)?.mtimes(&r.t()?)?;
+            let jw = omega.jacobian(qd)?;
+            jw.t()?.mtimes(&i_world)?.mtimes(&jw)
+        }
     }
 }

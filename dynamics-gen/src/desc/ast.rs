@@ -123,6 +123,56 @@ pub struct PointMass {
     pub span: Span,
 }
 
+/// An axis of an elementary rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    /// Index of the axis: x = 0, y = 1, z = 2.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
+
+/// A rigid body's orientation and rotational inertia, as written in a `[[body]]` entry.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BodyFrame {
+    /// Planar body: its orientation `angle` in the plane (an expression of the coordinates)
+    /// and its moment of inertia about the centre of mass (parameters only).
+    Planar { angle: Ast, inertia: Ast },
+    /// Spatial body: the rotation body -> world as a product of elementary rotations taken
+    /// left to right, and the inertia about the centre of mass in body axes, row by row
+    /// (`inertia[i][j]`, a full symmetric 3 x 3 matrix; the diagonal and upper-triangle forms
+    /// are completed when parsed, `inertia_full` says whether the lower triangle was written and
+    /// must be checked for symmetry).
+    Spatial {
+        rotation: Vec<(Axis, Ast)>,
+        inertia: Vec<Vec<Ast>>,
+        inertia_full: bool,
+        /// Span of the `inertia` value.
+        inertia_span: Span,
+    },
+}
+
+/// A rigid body: mass, centre of mass in world coordinates, and orientation with inertia.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    pub mass: Ast,
+    /// Centre of mass, world frame: 2 (planar) or 3 (spatial) expressions of the coordinates.
+    pub com: Vec<Ast>,
+    pub frame: BodyFrame,
+    /// Span of the whole `[[body]]` entry.
+    pub span: Span,
+}
+
 /// How the mass matrix is given.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Inertia {
@@ -136,8 +186,24 @@ pub enum Inertia {
         m22: Ast,
         span: Span,
     },
-    /// Point masses; `M = sum m J^T J`.
-    PointMasses(Vec<PointMass>),
+    /// Point masses and rigid bodies (either list may be empty, not both);
+    /// `M = sum m Jv' Jv + Jw' I Jw`.
+    Bodies {
+        point_masses: Vec<PointMass>,
+        bodies: Vec<Body>,
+    },
+}
+
+/// The `[potential]` table: an explicit `F`, uniform gravity, or both (they add).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Potential {
+    /// `F = "..."`, for springs or a lumped potential.
+    pub f: Option<Ast>,
+    /// `gravity = [..]`: the acceleration of gravity in world coordinates (2 or 3 expressions
+    /// of the parameters); adds `-sum m g . com` over point masses and bodies.
+    pub gravity: Option<Spanned<Vec<Ast>>>,
+    /// Span of the `[potential]` header.
+    pub span: Span,
 }
 
 /// A whole description file, parsed and checked for names, sizes and syntax.
@@ -161,7 +227,7 @@ pub struct Description {
     pub lumped: Vec<Lumped>,
     pub inertia: Inertia,
     /// The potential energy `F`.
-    pub potential: Ast,
+    pub potential: Potential,
     /// The paper's control choices for this system, when the description gives them.
     pub control: Option<Control>,
 }

@@ -2,9 +2,10 @@
 
 use super::syntax::{parse_expr_placed, Placement};
 use super::{
-    Ast, Control, DescError, Description, ErrorKind, Func, Inertia, Lumped, Param, PointMass, Span,
-    Spanned,
+    Ast, Axis, Body, BodyFrame, Control, DescError, Description, ErrorKind, Func, Inertia, Lumped,
+    Param, PointMass, Potential, Span, Spanned,
 };
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -13,6 +14,7 @@ type TStr = toml::Spanned<String>;
 type Table<V> = toml::Spanned<BTreeMap<TStr, toml::Spanned<V>>>;
 type Numbers = toml::Spanned<Vec<toml::Spanned<f64>>>;
 type RawPointMasses = toml::Spanned<Vec<toml::Spanned<RawPointMass>>>;
+type RawBodies = toml::Spanned<Vec<toml::Spanned<RawBody>>>;
 type Result<T> = std::result::Result<T, DescError>;
 
 #[derive(Deserialize)]
@@ -24,6 +26,7 @@ struct RawFile {
     lumped: Option<Table<String>>,
     mass_matrix: Option<toml::Spanned<RawMassMatrix>>,
     point_mass: Option<RawPointMasses>,
+    body: Option<RawBodies>,
     potential: Option<toml::Spanned<RawPotential>>,
     control: Option<toml::Spanned<RawControl>>,
 }
@@ -68,9 +71,90 @@ struct RawPointMass {
     position: Option<toml::Spanned<Vec<TStr>>>,
 }
 
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBody {
+    mass: Option<TStr>,
+    com: Option<toml::Spanned<Vec<TStr>>>,
+    angle: Option<TStr>,
+    rotation: Option<toml::Spanned<Vec<toml::Spanned<Vec<TStr>>>>>,
+    inertia: Option<toml::Spanned<RawBodyInertia>>,
+}
+
+/// The `inertia` of a `[[body]]`: one string (planar), or a list whose entries are strings
+/// (the diagonal) or lists of strings (rows). Deserialized by hand because serde's untagged
+/// enums lose toml's spans.
+enum RawBodyInertia {
+    Scalar(String),
+    List(Vec<toml::Spanned<RawInertiaEntry>>),
+}
+
+enum RawInertiaEntry {
+    Str(String),
+    Row(Vec<TStr>),
+}
+
+impl<'de> Deserialize<'de> for RawBodyInertia {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawBodyInertia;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a string (planar) or a list of 3 strings or 3 rows (spatial)")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<Self::Value, E> {
+                Ok(RawBodyInertia::Scalar(v.to_string()))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some(e) = seq.next_element()? {
+                    v.push(e);
+                }
+                Ok(RawBodyInertia::List(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawInertiaEntry {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawInertiaEntry;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a string or a list of strings")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<Self::Value, E> {
+                Ok(RawInertiaEntry::Str(v.to_string()))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some(e) = seq.next_element()? {
+                    v.push(e);
+                }
+                Ok(RawInertiaEntry::Row(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A `[[point_mass]]` or `[[body]]` entry, to take them in file order.
+enum Entry {
+    Mass(toml::Spanned<RawPointMass>),
+    Body(toml::Spanned<RawBody>),
+}
+
 enum RawInertia {
     Blocks(toml::Spanned<RawMassMatrix>),
-    PointMasses(RawPointMasses),
+    Bodies(Option<RawPointMasses>, Option<RawBodies>),
 }
 
 #[derive(Deserialize)]
@@ -78,6 +162,7 @@ enum RawInertia {
 struct RawPotential {
     #[serde(rename = "F")]
     f: Option<TStr>,
+    gravity: Option<toml::Spanned<Vec<TStr>>>,
 }
 
 #[derive(Deserialize)]
@@ -330,7 +415,7 @@ impl<'a> Cx<'a> {
             "[coordinates]",
             "add a [coordinates] table with `active = [...]` and `passive = \"...\"`",
         )?;
-        let inertia = self.inertia_source(raw.mass_matrix, raw.point_mass)?;
+        let inertia = self.inertia_source(raw.mass_matrix, raw.point_mass, raw.body)?;
         let potential = self.require_table(
             raw.potential,
             "[potential]",
@@ -346,9 +431,9 @@ impl<'a> Cx<'a> {
         let lumped = self.lumped(&lumped_raw, &names)?;
         let inertia = match inertia {
             RawInertia::Blocks(m) => self.blocks(m, active.len(), &names)?,
-            RawInertia::PointMasses(p) => self.point_masses(p, &names)?,
+            RawInertia::Bodies(p, b) => self.bodies(p, b, &names)?,
         };
-        let potential = self.potential(potential, &names)?;
+        let potential = self.potential(potential, &inertia, &names)?;
         let control = raw
             .control
             .map(|c| self.control(c, active.len(), &names))
@@ -369,32 +454,39 @@ impl<'a> Cx<'a> {
         })
     }
 
-    /// Exactly one of the two ways to give the inertia.
+    /// Exactly one of the two ways to give the inertia: blocks, or point masses and bodies.
     fn inertia_source(
         &self,
         blocks: Option<toml::Spanned<RawMassMatrix>>,
         masses: Option<RawPointMasses>,
+        bodies: Option<RawBodies>,
     ) -> Result<RawInertia> {
         let masses = masses.filter(|m| !m.get_ref().is_empty());
-        match (blocks, masses) {
+        let bodies = bodies.filter(|b| !b.get_ref().is_empty());
+        let first_entry = masses
+            .as_ref()
+            .map(|m| (m.get_ref()[0].span(), "[[point_mass]]"))
+            .into_iter()
+            .chain(bodies.as_ref().map(|b| (b.get_ref()[0].span(), "[[body]]")))
+            .min_by_key(|(r, _)| r.start);
+        match (blocks, first_entry) {
             (None, None) => Err(self.err(
                 ErrorKind::MissingBlock,
                 NO_SPAN,
-                "missing inertia: neither [mass_matrix] nor [[point_mass]] is given",
-                "add a [mass_matrix] table (M11, M12, M22) or [[point_mass]] entries",
+                "missing inertia: neither [mass_matrix] nor [[point_mass]] nor [[body]] is given",
+                "add a [mass_matrix] table (M11, M12, M22), or [[point_mass]] and [[body]] entries",
             )),
-            (Some(b), Some(m)) => {
-                let first_mass = m.get_ref()[0].span();
-                let later = span(std::cmp::max_by_key(b.span(), first_mass, |r| r.start));
+            (Some(b), Some((first, what))) => {
+                let later = span(std::cmp::max_by_key(b.span(), first, |r| r.start));
                 Err(self.err(
                     ErrorKind::MissingBlock,
                     self.header(later),
-                    "both [mass_matrix] and [[point_mass]] are given",
-                    "describe the inertia one way only: remove one of them",
+                    format!("both [mass_matrix] and {what} are given"),
+                    "describe the inertia one way only: blocks, or point masses and bodies",
                 ))
             }
             (Some(b), None) => Ok(RawInertia::Blocks(b)),
-            (None, Some(m)) => Ok(RawInertia::PointMasses(m)),
+            (None, Some(_)) => Ok(RawInertia::Bodies(masses, bodies)),
         }
     }
 
@@ -806,48 +898,85 @@ impl<'a> Cx<'a> {
         Ok(full)
     }
 
-    fn point_masses(&self, raw: RawPointMasses, names: &[Decl]) -> Result<Inertia> {
+    /// Point masses and bodies; all planar (2 coordinates) or all spatial (3).
+    fn bodies(
+        &self,
+        masses: Option<RawPointMasses>,
+        bodies: Option<RawBodies>,
+        names: &[Decl],
+    ) -> Result<Inertia> {
+        // Entries in file order, so that the first one fixes the dimension.
+        let mut entries: Vec<(usize, Entry)> = Vec::new();
+        for m in masses.map(|m| m.into_inner()).unwrap_or_default() {
+            entries.push((m.span().start, Entry::Mass(m)));
+        }
+        for b in bodies.map(|b| b.into_inner()).unwrap_or_default() {
+            entries.push((b.span().start, Entry::Body(b)));
+        }
+        entries.sort_by_key(|(start, _)| *start);
         let mut dim = None;
-        raw.into_inner()
-            .into_iter()
-            .map(|entry| self.point_mass(entry, &mut dim, names))
-            .collect::<Result<_>>()
-            .map(Inertia::PointMasses)
+        let mut point_masses = Vec::new();
+        let mut bodies = Vec::new();
+        for (_, e) in entries {
+            match e {
+                Entry::Mass(m) => point_masses.push(self.point_mass(m, &mut dim, names)?),
+                Entry::Body(b) => bodies.push(self.body(b, &mut dim, names)?),
+            }
+        }
+        Ok(Inertia::Bodies {
+            point_masses,
+            bodies,
+        })
+    }
+
+    /// Checks that a position has 2 or 3 entries and as many as the first entry's.
+    fn check_dim(
+        &self,
+        v: &toml::Spanned<Vec<TStr>>,
+        key: &str,
+        dim: &mut Option<(usize, &'static str)>,
+        what: &'static str,
+    ) -> Result<()> {
+        let len = v.get_ref().len();
+        if len != 2 && len != 3 {
+            return Err(self.err(
+                ErrorKind::WrongSize,
+                span(v.span()),
+                format!(
+                    "`{key}` has {}, expected 2 (planar) or 3 (spatial)",
+                    count(len, "entry", "entries")
+                ),
+                "give the coordinates as a list of 2 or 3 expressions",
+            ));
+        }
+        if let Some((d, first)) = *dim {
+            if d != len {
+                return Err(self.err(
+                    ErrorKind::WrongSize,
+                    span(v.span()),
+                    format!(
+                        "`{key}` has {len} entries, but the first {first} has {d}: planar and spatial entries are mixed"
+                    ),
+                    "all point masses and bodies must be planar (2 entries) or all spatial (3 entries)",
+                ));
+            }
+        } else {
+            *dim = Some((len, what));
+        }
+        Ok(())
     }
 
     fn point_mass(
         &self,
         raw: toml::Spanned<RawPointMass>,
-        dim: &mut Option<usize>,
+        dim: &mut Option<(usize, &'static str)>,
         names: &[Decl],
     ) -> Result<PointMass> {
         let at = span(raw.span());
         let pm = raw.into_inner();
         let mass = self.require(pm.mass, at, "mass", "[[point_mass]]")?;
         let position = self.require(pm.position, at, "position", "[[point_mass]]")?;
-        let len = position.get_ref().len();
-        if len != 2 && len != 3 {
-            return Err(self.err(
-                ErrorKind::WrongSize,
-                span(position.span()),
-                format!(
-                    "`position` has {}, expected 2 (planar) or 3 (spatial)",
-                    count(len, "entry", "entries")
-                ),
-                "give the point's coordinates as a list of 2 or 3 expressions",
-            ));
-        }
-        if let Some(d) = *dim {
-            if d != len {
-                return Err(self.err(
-                    ErrorKind::WrongSize,
-                    span(position.span()),
-                    format!("`position` has {len} entries, but the first point mass has {d}"),
-                    "all point masses must be planar (2 entries) or all spatial (3 entries)",
-                ));
-            }
-        }
-        *dim = Some(len);
+        self.check_dim(&position, "position", dim, "point mass")?;
         Ok(PointMass {
             mass: self.expr(&mass, names, Allow::Constants("the mass of a point mass"))?,
             position: self.exprs(position.get_ref(), names, Allow::All)?,
@@ -855,10 +984,254 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn potential(&self, raw: toml::Spanned<RawPotential>, names: &[Decl]) -> Result<Ast> {
+    fn body(
+        &self,
+        raw: toml::Spanned<RawBody>,
+        dim: &mut Option<(usize, &'static str)>,
+        names: &[Decl],
+    ) -> Result<Body> {
         let at = span(raw.span());
-        let f = self.require(raw.into_inner().f, at, "F", "[potential]")?;
-        self.expr(&f, names, Allow::All)
+        let b = raw.into_inner();
+        let mass = self.require(b.mass, at, "mass", "[[body]]")?;
+        let com = self.require(b.com, at, "com", "[[body]]")?;
+        let inertia = self.require(b.inertia, at, "inertia", "[[body]]")?;
+        self.check_dim(&com, "com", dim, "body")?;
+        let planar = com.get_ref().len() == 2;
+        let frame = if planar {
+            if let Some(r) = &b.rotation {
+                return Err(self.err(
+                    ErrorKind::InvalidValue,
+                    span(r.span()),
+                    "a planar body (2 `com` entries) has an `angle`, not a `rotation`",
+                    "write `angle = \"...\"`, or give `com` 3 entries for a spatial body",
+                ));
+            }
+            let angle = self.require(b.angle, at, "angle", "the planar [[body]]")?;
+            let inertia = match inertia.get_ref() {
+                RawBodyInertia::Scalar(text) => toml::Spanned::new(inertia.span(), text.clone()),
+                RawBodyInertia::List(_) => {
+                    return Err(self.err(
+                        ErrorKind::WrongSize,
+                        span(inertia.span()),
+                        "a planar body's `inertia` is one expression (the moment about the centre of mass)",
+                        "write `inertia = \"...\"`, or give `com` 3 entries for a spatial body",
+                    ))
+                }
+            };
+            BodyFrame::Planar {
+                angle: self.expr(&angle, names, Allow::All)?,
+                inertia: self.expr(&inertia, names, Allow::Constants("the inertia of a body"))?,
+            }
+        } else {
+            if let Some(a) = &b.angle {
+                return Err(self.err(
+                    ErrorKind::InvalidValue,
+                    span(a.span()),
+                    "a spatial body (3 `com` entries) has a `rotation`, not an `angle`",
+                    "write `rotation = [[\"z\", \"phi\"], ...]`, or give `com` 2 entries for a planar body",
+                ));
+            }
+            let rotation = self.require(b.rotation, at, "rotation", "the spatial [[body]]")?;
+            let rotation = rotation
+                .get_ref()
+                .iter()
+                .map(|r| self.elementary_rotation(r, names))
+                .collect::<Result<_>>()?;
+            let (matrix, inertia_full) = self.spatial_inertia(&inertia, names)?;
+            BodyFrame::Spatial {
+                rotation,
+                inertia: matrix,
+                inertia_full,
+                inertia_span: span(inertia.span()),
+            }
+        };
+        Ok(Body {
+            mass: self.expr(&mass, names, Allow::Constants("the mass of a body"))?,
+            com: self.exprs(com.get_ref(), names, Allow::All)?,
+            frame,
+            span: at,
+        })
+    }
+    /// One elementary rotation `["z", "angle"]`.
+    fn elementary_rotation(
+        &self,
+        r: &toml::Spanned<Vec<TStr>>,
+        names: &[Decl],
+    ) -> Result<(Axis, Ast)> {
+        let [axis, angle] = r.get_ref().as_slice() else {
+            return Err(self.err(
+                ErrorKind::WrongSize,
+                span(r.span()),
+                format!(
+                    "an elementary rotation has {}, expected 2: an axis and an angle",
+                    count(r.get_ref().len(), "entry", "entries")
+                ),
+                "write each rotation as `[\"x\", \"angle\"]` with axis x, y or z",
+            ));
+        };
+        let axis = match axis.get_ref().as_str() {
+            "x" => Axis::X,
+            "y" => Axis::Y,
+            "z" => Axis::Z,
+            other => {
+                return Err(self.err(
+                    ErrorKind::InvalidValue,
+                    self.content_span(axis),
+                    format!("`{other}` is not a rotation axis"),
+                    "the axis of an elementary rotation is \"x\", \"y\" or \"z\" (taken left to right, each about the axes the rotations before it have moved)",
+                ))
+            }
+        };
+        Ok((axis, self.expr(angle, names, Allow::All)?))
+    }
+
+    /// A spatial body's inertia as a full 3 x 3 matrix of expressions, and whether the lower
+    /// triangle was written (so that symmetry must be checked).
+    fn spatial_inertia(
+        &self,
+        raw: &toml::Spanned<RawBodyInertia>,
+        names: &[Decl],
+    ) -> Result<(Vec<Vec<Ast>>, bool)> {
+        let allow = Allow::Constants("the inertia of a body");
+        let hint = "give the 3 diagonal entries, the upper triangle [[ixx, ixy, ixz], [iyy, iyz], [izz]], or the full 3 x 3 matrix";
+        let bad = |msg: String, at: Span| self.err(ErrorKind::WrongSize, at, msg, hint);
+        let at = span(raw.span());
+        let RawBodyInertia::List(entries) = raw.get_ref() else {
+            return Err(bad(
+                "a spatial body's `inertia` is a 3 x 3 matrix or its diagonal, not one expression"
+                    .into(),
+                at,
+            ));
+        };
+        if entries.len() != 3 {
+            return Err(bad(
+                format!(
+                    "`inertia` has {}, expected 3 (the diagonal or the rows)",
+                    count(entries.len(), "entry", "entries")
+                ),
+                at,
+            ));
+        }
+        let zero = Ast::Num {
+            text: "0".into(),
+            span: at,
+        };
+        let strs: Option<Vec<TStr>> = entries
+            .iter()
+            .map(|e| match e.get_ref() {
+                RawInertiaEntry::Str(s) => Some(toml::Spanned::new(e.span(), s.clone())),
+                RawInertiaEntry::Row(_) => None,
+            })
+            .collect();
+        if let Some(diag) = strs {
+            let d = self.exprs(&diag, names, allow)?;
+            let m = (0..3)
+                .map(|i| {
+                    (0..3)
+                        .map(|j| if i == j { d[i].clone() } else { zero.clone() })
+                        .collect()
+                })
+                .collect();
+            return Ok((m, false));
+        }
+        let mut rows = Vec::new();
+        for e in entries {
+            let RawInertiaEntry::Row(r) = e.get_ref() else {
+                return Err(bad(
+                    "`inertia` mixes expressions and rows".into(),
+                    span(e.span()),
+                ));
+            };
+            rows.push((self.exprs(r, names, allow)?, span(e.span())));
+        }
+        let full = rows.iter().all(|(r, _)| r.len() == 3);
+        let mut m = vec![vec![zero.clone(); 3]; 3];
+        for (i, (r, rs)) in rows.iter().enumerate() {
+            let expected = if full { 3 } else { 3 - i };
+            if r.len() != expected {
+                let form = if full {
+                    "the full matrix"
+                } else {
+                    "the upper triangle"
+                };
+                return Err(bad(
+                    format!(
+                        "row {} of `inertia` has {}, expected {expected} for {form}",
+                        i + 1,
+                        count(r.len(), "entry", "entries")
+                    ),
+                    *rs,
+                ));
+            }
+            let start = 3 - expected;
+            for (k, a) in r.iter().enumerate() {
+                let j = start + k;
+                m[i][j] = a.clone();
+                if !full {
+                    m[j][i] = a.clone();
+                }
+            }
+        }
+        Ok((m, full))
+    }
+
+    fn potential(
+        &self,
+        raw: toml::Spanned<RawPotential>,
+        inertia: &Inertia,
+        names: &[Decl],
+    ) -> Result<Potential> {
+        let header = self.header(span(raw.span()));
+        let p = raw.into_inner();
+        if p.f.is_none() && p.gravity.is_none() {
+            return Err(self.err(
+                ErrorKind::MissingBlock,
+                header,
+                "missing key `F` in [potential] (or `gravity`)",
+                "add `F = \"...\"`, or `gravity = [\"0\", \"-g\"]` to derive F from the masses",
+            ));
+        }
+        let f = p.f.map(|f| self.expr(&f, names, Allow::All)).transpose()?;
+        let gravity = match p.gravity {
+            None => None,
+            Some(g) => {
+                let dim = match inertia {
+                    Inertia::Bodies {
+                        point_masses,
+                        bodies,
+                    } => point_masses
+                        .first()
+                        .map(|m| m.position.len())
+                        .or(bodies.first().map(|b| b.com.len())),
+                    Inertia::Blocks { .. } => None,
+                };
+                let Some(dim) = dim else {
+                    return Err(self.err(
+                        ErrorKind::InvalidValue,
+                        span(g.span()),
+                        "`gravity` needs [[point_mass]] or [[body]] entries to act on",
+                        "with a [mass_matrix], write the potential as `F = \"...\"`",
+                    ));
+                };
+                if g.get_ref().len() != dim {
+                    return Err(self.wrong_size(
+                        &g,
+                        "gravity",
+                        dim,
+                        "one entry per world axis, as many as the masses' positions have",
+                    ));
+                }
+                Some(Spanned {
+                    value: self.exprs(g.get_ref(), names, Allow::Constants("`gravity`"))?,
+                    span: span(g.span()),
+                })
+            }
+        };
+        Ok(Potential {
+            f,
+            gravity,
+            span: header,
+        })
     }
 
     fn control(&self, raw: toml::Spanned<RawControl>, n: usize, names: &[Decl]) -> Result<Control> {

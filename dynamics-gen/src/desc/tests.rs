@@ -154,7 +154,10 @@ fn parses_rotary_pendulum() {
     );
     assert_eq!(sexp(&m12[0]), "(* gamma3 (sin theta))");
     assert_eq!(sexp(m22), "gamma2");
-    assert_eq!(sexp(&d.potential), "(* gamma4 (sin theta))");
+    assert_eq!(
+        sexp(d.potential.f.as_ref().unwrap()),
+        "(* gamma4 (sin theta))"
+    );
     let c = d.control.unwrap();
     assert_eq!(sexp(&c.energy_target), "gamma4");
     assert_eq!(c.upright.value, [0.0, std::f64::consts::FRAC_PI_2]);
@@ -179,7 +182,10 @@ fn parses_tiptoebot() {
         ["a1", "a2", "a3", "a4", "a5", "a6", "beta1", "beta2", "beta3"]
     );
     assert_eq!(sexp(&d.lumped[0].expr), "(* (+ (+ m1 m2) m3) (^ l1 2))");
-    let Inertia::PointMasses(pms) = &d.inertia else {
+    let Inertia::Bodies {
+        point_masses: pms, ..
+    } = &d.inertia
+    else {
         panic!("expected point masses");
     };
     assert_eq!(pms.len(), 3);
@@ -229,7 +235,10 @@ fn parses_point_masses_and_optional_tables() {
     let d = parse("test.toml", &text).unwrap();
     assert!(d.control.is_none());
     assert!(d.lumped.is_empty());
-    let Inertia::PointMasses(pms) = &d.inertia else {
+    let Inertia::Bodies {
+        point_masses: pms, ..
+    } = &d.inertia
+    else {
         panic!("expected point masses");
     };
     assert_eq!(sexp(&pms[1].position[0]), "(+ x (* l (cos th)))");
@@ -254,7 +263,14 @@ fn escaped_strings_point_at_the_whole_string() {
     );
     let text = replaced(BASE, "F = \"b * sin(th)\"", "F = \"b * sin(\\u0074h)\"");
     assert_eq!(
-        sexp(&parse("test.toml", &text).unwrap().potential),
+        sexp(
+            parse("test.toml", &text)
+                .unwrap()
+                .potential
+                .f
+                .as_ref()
+                .unwrap()
+        ),
         "(* b (sin th))"
     );
 }
