@@ -52,6 +52,14 @@ mod race {
         let mut table = String::new();
         let mut build = cc::Build::new();
         build.opt_level(3).warnings(false);
+        let (isa, mut cflags) = isa();
+        // cc compiles with -fPIC, under which gcc may not inline the file's own global helpers
+        // (`casadi_sq`, ...) because a shared library could interpose them. A program that
+        // includes CasADi's C gets them inlined; so do we.
+        cflags.push("-fno-semantic-interposition");
+        for f in &cflags {
+            build.flag(f);
+        }
         for file in &files {
             println!("cargo:rerun-if-changed={}", file.display());
             let text = std::fs::read_to_string(file)
@@ -73,7 +81,21 @@ mod race {
             let k = params.len();
             let mut raw_fns = String::new();
             let mut counts = Vec::new();
-            for (m, sym) in [(&model, &symbol), (&folded, &folded_symbol)] {
+            let variants = [
+                (
+                    &model,
+                    &symbol,
+                    "Input",
+                    "CasADi's C with the parameters as an input (as ours: fields of the system).",
+                ),
+                (
+                    &folded,
+                    &folded_symbol,
+                    "Folded",
+                    "CasADi's C with the default parameters folded in as constants.",
+                ),
+            ];
+            for (m, sym, variant, doc) in variants {
                 let code = m
                     .function
                     .codegen(&format!("{sym}.c"))
@@ -90,7 +112,7 @@ mod race {
                         .n_instructions()
                         .unwrap_or_else(|e| fail(e.to_string())),
                 );
-                raw_fns.push_str(&raw_call(sym, n, k, ws));
+                raw_fns.push_str(&generated(variant, doc, sym, n, k, ws));
             }
             let names: Vec<String> = model.params.iter().map(|(n, _)| format!("{n:?}")).collect();
             let values: Vec<String> = params.iter().map(|v| format!("{v:?}")).collect();
@@ -116,20 +138,18 @@ pub mod {module} {{
     /// CasADi's instruction count (with `cse`), parameters folded in as constants.
     pub const CASADI_FOLDED_INSTRUCTIONS: usize = {folded_instructions};
 {raw_fns}
-    /// Every term at one state with the parameters `p`, computed by CasADi's generated C.
-    #[inline]
+    /// Every term at one state with the parameters `p`, computed by CasADi's generated C
+    /// (a fresh [`crate::Evaluator`] per call: for tests, not for speed).
     pub fn terms_with(p: &[f64; {k}], q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
-        raw_{symbol}(p, q1, q2, q1dot, q2dot)
+        crate::Evaluator::<Input, N>::new(p).expect("sizes fixed at build time").terms(q1, q2, q1dot, q2dot)
     }}
     /// Every term at one state with the default parameters (passed as an input).
-    #[inline]
     pub fn terms(q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
-        raw_{symbol}(&DEFAULT_PARAMS, q1, q2, q1dot, q2dot)
+        terms_with(&DEFAULT_PARAMS, q1, q2, q1dot, q2dot)
     }}
     /// Every term at one state, from C in which CasADi folded the default parameters.
-    #[inline]
     pub fn terms_folded(q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
-        raw_{folded_symbol}(&DEFAULT_PARAMS, q1, q2, q1dot, q2dot)
+        crate::Evaluator::<Folded, N>::new(&DEFAULT_PARAMS).expect("sizes fixed at build time").terms(q1, q2, q1dot, q2dot)
     }}
     fn check(q1: &[f64], q1dot: &[f64]) -> Result<(Vector<N>, Vector<N>), crate::RaceError> {{
         if q1.len() != N {{ return Err(crate::RaceError::Size {{ what: "q1", expected: N, got: q1.len() }}); }}
@@ -169,47 +189,70 @@ macro_rules! for_each_system {{
 {list}    }};
 }}
 
+const GENERATED_ISA: &str = {isa:?};
+const GENERATED_CFLAGS: &str = {cflags:?};
+
 /// Every system, in file order.
 pub static SYSTEMS: &[RaceSystem] = &[
-{table}];"#
+{table}];"#,
+            cflags = std::iter::once("-O3")
+                .chain(cflags.iter().copied())
+                .collect::<Vec<_>>()
+                .join(" "),
         )
         .unwrap();
         write_if_changed(&out.join("systems.rs"), &rust);
         build.compile("casadi_race_generated");
     }
 
-    /// A Rust function `raw_<symbol>` calling the generated C function `symbol`.
-    fn raw_call(symbol: &str, n: usize, k: usize, ws: WorkSizes) -> String {
-        let sz_arg = ws.arg.max(5);
-        let sz_res = ws.res.max(OUTPUT_NAMES.len());
-        let (sz_iw, sz_w) = (ws.iw, ws.w);
+    /// A type `variant` implementing `crate::Generated<n>` by calling the C function `symbol`.
+    fn generated(
+        variant: &str,
+        doc: &str,
+        symbol: &str,
+        n: usize,
+        k: usize,
+        ws: WorkSizes,
+    ) -> String {
+        let (arg, res, iw, w) = (ws.arg.max(5), ws.res.max(OUTPUT_NAMES.len()), ws.iw, ws.w);
         format!(
             r#"
     extern "C" {{
         fn {symbol}(arg: *const *const f64, res: *const *mut f64, iw: *mut i64, w: *mut f64, mem: i32) -> i32;
     }}
-    #[inline]
-    fn raw_{symbol}(p: &[f64; {k}], q1: &Vector<{n}>, q2: f64, q1dot: &Vector<{n}>, q2dot: f64) -> Terms<{n}> {{
-        let mut t = Terms::<{n}> {{
-            m11: Default::default(), m12: Default::default(), m22: 0.0, h1: Default::default(), h2: 0.0,
-            b: Default::default(), a: Default::default(), potential: 0.0, energy: 0.0,
-        }};
-        let mut arg = [std::ptr::null::<f64>(); {sz_arg}];
-        arg[0] = q1.as_ptr(); arg[1] = &q2; arg[2] = q1dot.as_ptr(); arg[3] = &q2dot; arg[4] = p.as_ptr();
-        let mut res = [std::ptr::null_mut::<f64>(); {sz_res}];
-        res[0] = t.m11.as_mut_ptr(); res[1] = t.m12.as_mut_ptr(); res[2] = &mut t.m22;
-        res[3] = t.h1.as_mut_ptr(); res[4] = &mut t.h2; res[5] = t.b.as_mut_ptr();
-        res[6] = t.a.as_mut_ptr(); res[7] = &mut t.potential; res[8] = &mut t.energy;
-        let mut iw = [0i64; {sz_iw}];
-        let mut w = [0f64; {sz_w}];
-        // SAFETY: inputs and outputs are dense column-major buffers of exactly the sizes of the
-        // function's inputs and outputs; the work arrays have the sizes CasADi reported.
-        let rc = unsafe {{ {symbol}(arg.as_ptr(), res.as_ptr(), iw.as_mut_ptr(), w.as_mut_ptr(), 0) }};
-        debug_assert_eq!(rc, 0);
-        t
+    /// {doc}
+    pub struct {variant};
+    impl crate::Generated<{n}> for {variant} {{
+        const SYMBOL: &'static str = "{symbol}";
+        const WORK: crate::Work = crate::Work {{ arg: {arg}, res: {res}, iw: {iw}, w: {w} }};
+        const PARAMS: usize = {k};
+        #[inline(always)]
+        unsafe fn call(arg: *const *const f64, res: *const *mut f64, iw: *mut i64, w: *mut f64) -> i32 {{
+            // SAFETY: the caller's contract (see `Generated::call`).
+            unsafe {{ {symbol}(arg, res, iw, w, 0) }}
+        }}
     }}
 "#
         )
+    }
+
+    /// `-march=native` when the crate is built with `-C target-cpu=native`, so that a race
+    /// binary compares like with like; otherwise the compiler's default for the target.
+    fn isa() -> (&'static str, Vec<&'static str>) {
+        println!("cargo:rerun-if-env-changed=CARGO_ENCODED_RUSTFLAGS");
+        let flags = std::env::var("CARGO_ENCODED_RUSTFLAGS").unwrap_or_default();
+        let words: Vec<&str> = flags.split('\x1f').collect();
+        let native = words
+            .iter()
+            .any(|w| *w == "target-cpu=native" || *w == "-Ctarget-cpu=native")
+            || words
+                .windows(2)
+                .any(|p| p[0] == "-C" && p[1] == "target-cpu=native");
+        if native {
+            ("native", vec!["-march=native"])
+        } else {
+            ("baseline", vec![])
+        }
     }
 
     fn write_if_changed(path: &Path, text: &str) {

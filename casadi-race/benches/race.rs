@@ -4,24 +4,27 @@
 //! default parameters folded in as constants. Also prints the instruction counts after CSE
 //! and the generation times of both.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use dynamics_api::{System, Terms, Vector};
+use casadi_race::{Evaluator, Generated, State};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{
+    black_box, criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput,
+};
+use dynamics_api::{System, Vector};
 use dynamics_gen::casadi::CasadiModel;
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 use std::time::{Duration, Instant};
 
-const STATES: usize = 64;
+/// Inputs are cycled from this many random states, the same for both sides.
+const STATES: usize = 1024;
 
-fn states<const N: usize>() -> Vec<(Vector<N>, f64, Vector<N>, f64)> {
+fn states<const N: usize>() -> Vec<State<N>> {
     let mut rng = SmallRng::seed_from_u64(7);
     (0..STATES)
-        .map(|_| {
-            (
-                Vector::<N>::from_fn(|_, _| rng.gen_range(-3.2..3.2)),
-                rng.gen_range(-3.2..3.2),
-                Vector::<N>::from_fn(|_, _| rng.gen_range(-3.0..3.0)),
-                rng.gen_range(-3.0..3.0),
-            )
+        .map(|_| State {
+            q1: Vector::<N>::from_fn(|_, _| rng.gen_range(-3.2..3.2)),
+            q2: rng.gen_range(-3.2..3.2),
+            q1dot: Vector::<N>::from_fn(|_, _| rng.gen_range(-3.0..3.0)),
+            q2dot: rng.gen_range(-3.0..3.0),
         })
         .collect()
 }
@@ -87,64 +90,138 @@ fn report(file: &str) {
     );
 }
 
-fn race<const N: usize, S: System<N>>(
-    c: &mut Criterion,
+fn race<const N: usize, S: System<N>, I: Generated<N>, F: Generated<N>>(
+    c: &mut Criterion<ThreadCpu>,
     file: &str,
     ours: &S,
-    casadi: fn(&Vector<N>, f64, &Vector<N>, f64) -> Terms<N>,
-    casadi_folded: fn(&Vector<N>, f64, &Vector<N>, f64) -> Terms<N>,
+    params: &[f64],
 ) {
     report(file);
     let xs = states::<N>();
     let mut group = c.benchmark_group(format!("race/{file}"));
-    let mut i = 0;
     group.bench_function("ours", |b| {
-        b.iter(|| {
-            let (q1, q2, q1dot, q2dot) = &xs[i % STATES];
-            i += 1;
-            ours.terms(
-                black_box(q1),
-                black_box(*q2),
-                black_box(q1dot),
-                black_box(*q2dot),
-            )
+        b.iter_custom(|iters| {
+            let start = ThreadCpu::now();
+            for j in 0..iters as usize {
+                let x = black_box(&xs[j % STATES]);
+                black_box(&ours.terms(&x.q1, x.q2, &x.q1dot, x.q2dot));
+            }
+            ThreadCpu::now() - start
         })
     });
-    for (name, f) in [("casadi_c", casadi), ("casadi_c_folded", casadi_folded)] {
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                let (q1, q2, q1dot, q2dot) = &xs[i % STATES];
-                i += 1;
-                f(
-                    black_box(q1),
-                    black_box(*q2),
-                    black_box(q1dot),
-                    black_box(*q2dot),
-                )
-            })
-        });
-    }
+    casadi_side::<N, I>(&mut group, "casadi_c", params, &xs);
+    casadi_side::<N, F>(&mut group, "casadi_c_folded", params, &xs);
     group.finish();
 }
 
-fn all(c: &mut Criterion) {
+/// CasADi's generated C as its users call it: one evaluator (work arrays, pointer tables and
+/// output buffers allocated once) and one argument table per state, prepared before timing.
+fn casadi_side<const N: usize, G: Generated<N>>(
+    group: &mut BenchmarkGroup<ThreadCpu>,
+    name: &str,
+    params: &[f64],
+    xs: &[State<N>],
+) {
+    let mut ev = Evaluator::<G, N>::new(params).unwrap();
+    let tables = ev.arg_tables(xs);
+    let stride = ev.stride();
+    group.bench_function(name, |b| {
+        b.iter_custom(|iters| {
+            let start = ThreadCpu::now();
+            for j in 0..iters as usize {
+                let arg = black_box(&tables[(j % STATES) * stride]);
+                // SAFETY: `arg` starts a table of `ev` built from `xs`, which outlives the loop.
+                unsafe { ev.call(arg) };
+                black_box(ev.output());
+            }
+            ThreadCpu::now() - start
+        })
+    });
+}
+
+fn all(c: &mut Criterion<ThreadCpu>) {
+    println!(
+        "race: instruction set {} (CasADi's C: cc {}); times are thread CPU time",
+        casadi_race::ISA,
+        casadi_race::CFLAGS
+    );
     macro_rules! one {
         ($module:ident, $ty:ident, $n:literal, $file:literal) => {
-            race::<$n, _>(
+            race::<$n, _, casadi_race::$module::Input, casadi_race::$module::Folded>(
                 c,
                 $file,
                 &systems::$ty::default(),
-                casadi_race::$module::terms,
-                casadi_race::$module::terms_folded,
+                &casadi_race::$module::DEFAULT_PARAMS,
             );
         };
     }
     casadi_race::for_each_system!(one);
 }
 
+/// Criterion measurement by this thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), so that time
+/// the scheduler gives to other processes on a loaded machine is not counted.
+struct ThreadCpu;
+
+impl ThreadCpu {
+    fn now() -> Duration {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid out-pointer; the clock id is a constant Linux supports.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+        Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+    }
+}
+
+impl Measurement for ThreadCpu {
+    type Intermediate = Duration;
+    type Value = Duration;
+    fn start(&self) -> Duration {
+        ThreadCpu::now()
+    }
+    fn end(&self, start: Duration) -> Duration {
+        ThreadCpu::now() - start
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &Nanoseconds
+    }
+}
+
+/// Formats CPU times in ns, as criterion's wall-time formatter does.
+struct Nanoseconds;
+
+impl ValueFormatter for Nanoseconds {
+    fn scale_values(&self, _typical: f64, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _throughput: &Throughput,
+        _values: &mut [f64],
+    ) -> &'static str {
+        "ns"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
+        .with_measurement(ThreadCpu)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
     targets = all

@@ -2,11 +2,19 @@
 //! at build time and wrapped in safe Rust (feature `casadi`; without it the crate is empty).
 //!
 //! Each system gets a module named after its type (`rotary_pendulum`, `tiptoebot`, ...) with
-//! `terms(q1, q2, q1dot, q2dot) -> Terms<N>` at the default parameters, and [`SYSTEMS`]
-//! lists them all for callers that pick a system by name.
+//! `terms(q1, q2, q1dot, q2dot) -> Terms<N>` at the default parameters, the two generated C
+//! functions as types implementing [`Generated`] (`Input`: parameters as an input; `Folded`:
+//! the default parameters folded in), and [`SYSTEMS`] lists them all for callers that pick a
+//! system by name.
+//!
+//! [`Evaluator`] calls a generated function the way CasADi's users do: its work arrays and
+//! pointer tables are allocated once, never zeroed between calls, and the outputs are written
+//! straight into one buffer. The race (`benches/race.rs`) uses it with one argument table per
+//! input state, prepared before the clock starts.
 #![cfg(feature = "casadi")]
 
-use dynamics_api::Terms;
+use dynamics_api::{Matrix, Terms, Vector};
+use std::marker::PhantomData;
 
 /// Wrong input sizes for a system picked at run time.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -37,6 +45,191 @@ pub fn flatten<const N: usize>(t: &Terms<N>) -> FlatTerms {
         a: t.a.as_slice().to_vec(),
         potential: t.potential,
         energy: t.energy,
+    }
+}
+
+/// The instruction set the C in this build was compiled for: `"native"` (`-march=native`,
+/// chosen when the crate is built with `-C target-cpu=native` in `RUSTFLAGS`) or `"baseline"`
+/// (the compiler's default for the target). Both with `-O3`.
+pub const ISA: &str = GENERATED_ISA;
+
+/// The C compiler flags the generated C was compiled with, as passed to `cc`.
+pub const CFLAGS: &str = GENERATED_CFLAGS;
+
+/// Work-array sizes of a generated function (`casadi_<name>_work`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Work {
+    /// Entries of the argument pointer table.
+    pub arg: usize,
+    /// Entries of the result pointer table.
+    pub res: usize,
+    /// Integer work entries.
+    pub iw: usize,
+    /// Real work entries.
+    pub w: usize,
+}
+
+/// One function of CasADi's generated C for a system with `N` active coordinates. Its inputs
+/// are `q1, q2, q1dot, q2dot, p` and its outputs `M11 M12 M22 h1 h2 B A F E` (dense,
+/// column-major).
+pub trait Generated<const N: usize> {
+    /// The C symbol.
+    const SYMBOL: &'static str;
+    /// Its work-array sizes.
+    const WORK: Work;
+    /// Number of parameters in the input `p` (the folded variant ignores the values).
+    const PARAMS: usize;
+    /// Calls the C function with `mem = 0`.
+    ///
+    /// # Safety
+    /// `arg` and `res` must point at tables of at least `WORK.arg` and `WORK.res` entries whose
+    /// first 5 and 9 entries point at buffers of the inputs' and outputs' sizes; `iw` and `w`
+    /// at `WORK.iw` and `WORK.w` writable entries.
+    unsafe fn call(arg: *const *const f64, res: *const *mut f64, iw: *mut i64, w: *mut f64) -> i32;
+}
+
+/// One state, laid out as the generated functions' first four inputs.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State<const N: usize> {
+    /// Active coordinates.
+    pub q1: Vector<N>,
+    /// Passive coordinate.
+    pub q2: f64,
+    /// Active velocities.
+    pub q1dot: Vector<N>,
+    /// Passive velocity.
+    pub q2dot: f64,
+}
+
+fn zero_terms<const N: usize>() -> Terms<N> {
+    Terms {
+        m11: Matrix::zeros(),
+        m12: Vector::zeros(),
+        m22: 0.0,
+        h1: Vector::zeros(),
+        h2: 0.0,
+        b: Matrix::zeros(),
+        a: Vector::zeros(),
+        potential: 0.0,
+        energy: 0.0,
+    }
+}
+
+/// A generated function with its parameters, work arrays, pointer tables and output buffer,
+/// all allocated once.
+pub struct Evaluator<F, const N: usize> {
+    arg: Vec<*const f64>,
+    res: Vec<*mut f64>,
+    iw: Vec<i64>,
+    w: Vec<f64>,
+    params: Box<[f64]>,
+    out: Box<Terms<N>>,
+    function: PhantomData<F>,
+}
+
+impl<F: Generated<N>, const N: usize> Evaluator<F, N> {
+    /// An evaluator with the parameters `p` (in input order).
+    pub fn new(p: &[f64]) -> Result<Self, RaceError> {
+        if p.len() != F::PARAMS {
+            return Err(RaceError::Size {
+                what: "p",
+                expected: F::PARAMS,
+                got: p.len(),
+            });
+        }
+        let work = F::WORK;
+        let params: Box<[f64]> = p.into();
+        let mut out = Box::new(zero_terms::<N>());
+        let mut arg = vec![std::ptr::null::<f64>(); work.arg.max(5)];
+        arg[4] = params.as_ptr();
+        let mut res = vec![std::ptr::null_mut::<f64>(); work.res.max(9)];
+        let t = &mut *out;
+        res[..9].copy_from_slice(&[
+            t.m11.as_mut_ptr(),
+            t.m12.as_mut_ptr(),
+            &mut t.m22,
+            t.h1.as_mut_ptr(),
+            &mut t.h2,
+            t.b.as_mut_ptr(),
+            t.a.as_mut_ptr(),
+            &mut t.potential,
+            &mut t.energy,
+        ]);
+        Ok(Evaluator {
+            arg,
+            res,
+            iw: vec![0; work.iw],
+            w: vec![0.0; work.w],
+            params,
+            out,
+            function: PhantomData,
+        })
+    }
+
+    /// Every term at `x`; the result stays in the evaluator's output buffer.
+    pub fn eval(&mut self, x: &State<N>) -> &Terms<N> {
+        self.arg[..4].copy_from_slice(&[x.q1.as_ptr(), &x.q2, x.q1dot.as_ptr(), &x.q2dot]);
+        // SAFETY: the tables have the sizes CasADi reported, their first entries point at the
+        // inputs (alive for this call) and at the boxed outputs, of exactly the right sizes.
+        let rc = unsafe { self.call(self.arg.as_ptr()) };
+        debug_assert_eq!(rc, 0);
+        &self.out
+    }
+
+    /// Every term at one state (a copy of the output buffer).
+    pub fn terms(&mut self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {
+        *self.eval(&State {
+            q1: *q1,
+            q2,
+            q1dot: *q1dot,
+            q2dot,
+        })
+    }
+
+    /// One argument table per state of `xs`, each `stride()` entries, for [`Self::call`].
+    pub fn arg_tables(&self, xs: &[State<N>]) -> Vec<*const f64> {
+        let mut tables = Vec::with_capacity(xs.len() * self.arg.len());
+        for x in xs {
+            let start = tables.len();
+            tables.extend_from_slice(&self.arg);
+            tables[start..start + 4].copy_from_slice(&[
+                x.q1.as_ptr(),
+                &x.q2,
+                x.q1dot.as_ptr(),
+                &x.q2dot,
+            ]);
+        }
+        tables
+    }
+
+    /// Entries per argument table.
+    pub fn stride(&self) -> usize {
+        self.arg.len()
+    }
+
+    /// Calls the function with the argument table `arg`, writing into the output buffer.
+    ///
+    /// # Safety
+    /// `arg` must be a table from [`Self::arg_tables`] of this evaluator whose states are alive.
+    #[inline(always)]
+    pub unsafe fn call(&mut self, arg: *const *const f64) -> i32 {
+        F::call(
+            arg,
+            self.res.as_ptr(),
+            self.iw.as_mut_ptr(),
+            self.w.as_mut_ptr(),
+        )
+    }
+
+    /// The output buffer: the terms of the last call.
+    pub fn output(&self) -> &Terms<N> {
+        &self.out
+    }
+
+    /// The parameters this evaluator passes.
+    pub fn params(&self) -> &[f64] {
+        &self.params
     }
 }
 

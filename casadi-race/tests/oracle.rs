@@ -101,3 +101,47 @@ fn wrong_sizes_are_errors() {
         Err(RaceError::UnknownSystem(_))
     ));
 }
+
+/// An evaluator called over and over (work arrays never zeroed, outputs overwritten in place,
+/// pointer tables prepared once) gives, bit for bit, what a fresh evaluator gives per state.
+#[test]
+fn a_reused_evaluator_equals_a_fresh_one() {
+    use casadi_race::{Evaluator, Generated, State};
+    use dynamics_api::Vector;
+    fn check<const N: usize, G: Generated<N>>(file: &str, p: &[f64]) -> usize {
+        let mut rng = SmallRng::seed_from_u64(3);
+        let xs: Vec<State<N>> = (0..20)
+            .map(|_| State {
+                q1: Vector::<N>::from_fn(|_, _| rng.gen_range(-3.0..3.0)),
+                q2: rng.gen_range(-3.0..3.0),
+                q1dot: Vector::<N>::from_fn(|_, _| rng.gen_range(-3.0..3.0)),
+                q2dot: rng.gen_range(-3.0..3.0),
+            })
+            .collect();
+        let mut reused = Evaluator::<G, N>::new(p).unwrap();
+        let tables = reused.arg_tables(&xs);
+        for (i, x) in xs.iter().enumerate() {
+            let fresh = *Evaluator::<G, N>::new(p).unwrap().eval(x);
+            assert_eq!(*reused.eval(x), fresh, "{file}: eval at state {i}");
+            // SAFETY: the table belongs to `reused` and `xs` is alive.
+            let rc = unsafe { reused.call(&tables[i * reused.stride()]) };
+            assert_eq!(rc, 0);
+            assert_eq!(*reused.output(), fresh, "{file}: prepared table {i}");
+        }
+        assert!(matches!(
+            Evaluator::<G, N>::new(&p[1..]),
+            Err(RaceError::Size { what: "p", .. })
+        ));
+        1
+    }
+    let mut seen = 0;
+    macro_rules! one {
+        ($module:ident, $ty:ident, $n:literal, $file:literal) => {
+            let p = &casadi_race::$module::DEFAULT_PARAMS;
+            seen += check::<$n, casadi_race::$module::Input>($file, p);
+            seen += check::<$n, casadi_race::$module::Folded>($file, p);
+        };
+    }
+    casadi_race::for_each_system!(one);
+    assert_eq!(seen, 2 * SYSTEMS.len());
+}
