@@ -25,12 +25,22 @@ pub enum ControllerArg {
 /// Linear laws at the top.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CatchArg {
-    /// The paper's linear law where it has one (the rotary pendulum's tau_s), else LQR.
-    Paper,
-    /// LQR with Q = I, R = 2I (Sect. 5.4).
+    /// LQR with --lqr-q/--lqr-r, by default Bryson's rule from the switching region and the
+    /// torque limit (controller::switch::default_catch).
     Lqr,
+    /// The paper's linear law: the rotary pendulum's tau_s, else LQR with Q = I, R = 2I (Sect. 5.4).
+    Paper,
     /// No catching.
     None,
+}
+
+/// Switching rules.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchArg {
+    /// |E - Edes| <= eps_E (Edes - min F), passive angle and q1 within their tolerances.
+    ScaleFree,
+    /// The paper's V <= 0.05 and passive angle within 0.05 rad (depends on the gains' scale).
+    Paper,
 }
 
 /// Options shared by `simulate`, `compare` and `check-gains`.
@@ -72,8 +82,26 @@ pub struct SimArgs {
     #[arg(long)]
     pub torque_limit: Option<f64>,
     /// Linear law at the top.
-    #[arg(long, value_enum, default_value = "paper")]
+    #[arg(long, value_enum, default_value = "lqr")]
     pub catch: CatchArg,
+    /// Diagonal of the LQR weight Q (2N + 2 entries, state order q1.., q2, q1dot.., q2dot).
+    #[arg(long, value_delimiter = ',')]
+    pub lqr_q: Option<Vec<f64>>,
+    /// Diagonal of the LQR weight R (N entries).
+    #[arg(long, value_delimiter = ',')]
+    pub lqr_r: Option<Vec<f64>>,
+    /// Switching rule.
+    #[arg(long, value_enum, default_value = "scale-free")]
+    pub switch: SwitchArg,
+    /// Scale-free rule: largest |E - Edes| as a fraction of Edes - min F.
+    #[arg(long, default_value_t = 0.02)]
+    pub switch_energy: f64,
+    /// Scale-free rule: largest wrapped passive-angle error (rad).
+    #[arg(long, default_value_t = 0.05)]
+    pub switch_angle: f64,
+    /// Scale-free rule: largest |q1_i - q1_up,i|.
+    #[arg(long, default_value_t = 0.05)]
+    pub switch_q1: f64,
     /// Directory for the time series, event list, summary and figures.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -98,7 +126,13 @@ impl SimArgs {
             kdelta: None,
             rate: None,
             torque_limit: None,
-            catch: CatchArg::Paper,
+            catch: CatchArg::Lqr,
+            lqr_q: None,
+            lqr_r: None,
+            switch: SwitchArg::ScaleFree,
+            switch_energy: 0.02,
+            switch_angle: 0.05,
+            switch_q1: 0.05,
             out: Some(PathBuf::from("out/tiptoebot")),
             json: false,
         }

@@ -1,7 +1,7 @@
 //! A run's set-up: the controller, initial state and configuration, from the description's
 //! `[control]` defaults and the command line; and the run itself, with a progress bar.
 
-use crate::options::{BrakeArg, CatchArg, ControllerArg, SimArgs};
+use crate::options::{BrakeArg, CatchArg, ControllerArg, SimArgs, SwitchArg};
 use anyhow::{bail, Context, Result};
 use controller::*;
 use dynamics_api::{System, Vector};
@@ -23,8 +23,10 @@ pub struct Setup<const N: usize> {
     pub ls: LevelSet<N>,
     pub x0: State<N>,
     pub cfg: Config<N>,
-    pub rule: SwitchRule,
+    pub rule: SwitchRule<N>,
     pub catch_name: String,
+    /// The LQR weights, when the linear law is an LQR.
+    pub weights: Option<Weights>,
     pub upright: State<N>,
 }
 
@@ -124,28 +126,72 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
     };
     cfg.rate = a.rate;
     cfg.torque_limit = a.torque_limit;
-    let rule = SwitchRule::paper(up_q2);
-    let lqr = || -> Result<LinearLaw<N>> {
-        let n = 2 * N + 2;
-        LinearLaw::lqr(
-            s,
-            up_q1,
-            up_q2,
-            &DMatrix::identity(n, n),
-            &(DMatrix::identity(N, N) * 2.0),
-        )
-        .context("LQR about the upright")
+    let rule = match a.switch {
+        SwitchArg::Paper => SwitchRule::paper(up_q2),
+        SwitchArg::ScaleFree => {
+            let tol = Tolerances {
+                energy: a.switch_energy,
+                angle: a.switch_angle,
+                q1: a.switch_q1,
+            };
+            SwitchRule::for_system(s, up_q1, up_q2, e_des, &tol).context(
+                "the scale-free switching rule (--switch-energy, --switch-angle, --switch-q1)",
+            )?
+        }
     };
-    let (law, catch_name) = match (a.catch, paper_linear_gain(name)) {
-        (CatchArg::None, _) => (None, "none".to_string()),
+    cfg.level = rule.v_level(&ls);
+    let given = |w: &Weights| -> Result<LinearLaw<N>> {
+        LinearLaw::lqr(s, up_q1, up_q2, &w.q_matrix(), &w.r_matrix())
+            .context("LQR about the upright")
+    };
+    let lqr = || -> Result<(Weights, LinearLaw<N>)> {
+        match (&a.lqr_q, &a.lqr_r) {
+            (None, None) => {
+                let r = if rule.energy.is_some() {
+                    rule
+                } else {
+                    let tol = Tolerances {
+                        energy: a.switch_energy,
+                        angle: a.switch_angle,
+                        q1: a.switch_q1,
+                    };
+                    SwitchRule::for_system(s, up_q1, up_q2, e_des, &tol)?
+                };
+                Ok(controller::switch::default_catch(s, &r, a.torque_limit)
+                    .context("the default LQR weights (Bryson's rule)")?)
+            }
+            (q, r) => {
+                let qd = q.clone().unwrap_or_else(|| vec![1.0; 2 * N + 2]);
+                let rd = r.clone().unwrap_or_else(|| vec![2.0; N]);
+                let w = Weights::new::<N>(&qd, &rd).context("--lqr-q / --lqr-r")?;
+                let law = given(&w)?;
+                Ok((w, law))
+            }
+        }
+    };
+    let (law, catch_name, weights) = match (a.catch, paper_linear_gain(name)) {
+        (CatchArg::None, _) => (None, "none".to_string(), None),
         (CatchArg::Paper, Some(k)) => {
             let k = DMatrix::from_row_slice(N, 2 * N + 2, &k);
             (
                 Some(LinearLaw::from_gain(s, up_q1, up_q2, k)?),
                 "paper's linear law".to_string(),
+                None,
             )
         }
-        _ => (Some(lqr()?), "LQR, Q = I, R = 2I".to_string()),
+        (CatchArg::Paper, None) => {
+            let w = Weights::paper::<N>();
+            (Some(given(&w)?), "LQR, Q = I, R = 2I".to_string(), Some(w))
+        }
+        (CatchArg::Lqr, _) => {
+            let (w, law) = lqr()?;
+            let how = if a.lqr_q.is_none() && a.lqr_r.is_none() {
+                "Bryson's rule"
+            } else {
+                "given"
+            };
+            (Some(law), format!("LQR ({how} weights)"), Some(w))
+        }
     };
     cfg.catch = law.map(|law| Catch { law, rule });
     let upright = State::new(up_q1, up_q2, Vector::zeros(), 0.0);
@@ -155,6 +201,7 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
         cfg,
         rule,
         catch_name,
+        weights,
         upright,
     })
 }

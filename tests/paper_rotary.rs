@@ -8,7 +8,15 @@ use nalgebra::DMatrix;
 use std::f64::consts::PI;
 use systems::RotaryPendulum;
 
-fn setup(brake: Brake) -> (RotaryPendulum, LevelSet<1>, State<1>, Config<1>, SwitchRule) {
+fn setup(
+    brake: Brake,
+) -> (
+    RotaryPendulum,
+    LevelSet<1>,
+    State<1>,
+    Config<1>,
+    SwitchRule<1>,
+) {
     let s = RotaryPendulum::default();
     let d = s.defaults().unwrap();
     let ls = LevelSet::new(Gains::from_defaults(&d).unwrap(), d.energy_target).unwrap();

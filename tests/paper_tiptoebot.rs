@@ -9,7 +9,7 @@ use nalgebra::DMatrix;
 use std::f64::consts::PI;
 use systems::Tiptoebot;
 
-fn setup() -> (Tiptoebot, LevelSet<2>, State<2>, Config<2>, SwitchRule) {
+fn setup() -> (Tiptoebot, LevelSet<2>, State<2>, Config<2>, SwitchRule<2>) {
     let s = Tiptoebot::default();
     let d = s.defaults().expect("tiptoebot has the paper's defaults");
     let ls = LevelSet::new(Gains::from_defaults(&d).unwrap(), d.energy_target).unwrap();

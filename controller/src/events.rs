@@ -108,7 +108,7 @@ pub struct Constants<const N: usize> {
     /// (the braking function's cheap form holds only then).
     pub unsaturated: bool,
     /// The switching rule, if any.
-    pub rule: Option<SwitchRule>,
+    pub rule: Option<SwitchRule<N>>,
 }
 
 /// The interpolant of one step in the power basis, with the energy's Hermite interpolant.
@@ -232,7 +232,7 @@ impl<const N: usize> Constants<N> {
             EventFn::Switch => self
                 .rule
                 .as_ref()
-                .map_or(-1.0, |r| r.margin(self.v(x, p.e), x)),
+                .map_or(-1.0, |r| r.margin(p.e, self.v(x, p.e), x)),
         }
     }
 
@@ -256,7 +256,7 @@ impl<const N: usize> Constants<N> {
             EventFn::Release => tell(self.mu.unwrap_or(0.0) - x0.q1dot.norm(), r.q1dot.norm()),
             EventFn::Switch => {
                 let rule = self.rule.as_ref()?;
-                // The margin is at most the angle part, which the bound can show negative.
+                // The margin is negative when the angle criterion fails, which the bound can show.
                 let ang = rule.angle_tol - wrap_angle(x0.q2 - rule.upright_q2).abs();
                 (ang + r.q2 < 0.0).then_some(true)
             }

@@ -25,7 +25,7 @@ pub use sim::{
     Sample, Stats, Summary, SwingLaw,
 };
 pub use state::{wrap_angle, State};
-pub use switch::{LinearLaw, SwitchRule};
+pub use switch::{LinearLaw, Outcome, SwitchRule, Tolerances, Weights};
 
 /// Everything that can go wrong in this crate, with where and why.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]

@@ -65,7 +65,7 @@ pub struct Catch<const N: usize> {
     /// The linear law.
     pub law: LinearLaw<N>,
     /// The switching rule.
-    pub rule: SwitchRule,
+    pub rule: SwitchRule<N>,
 }
 
 /// Measurement noise on the state the controller sees (sampled-data control only): at the
@@ -376,13 +376,13 @@ pub struct Summary {
 
 impl<const N: usize> Run<N> {
     /// True when the run ends caught with `rule` holding at the last sample.
-    pub fn caught(&self, rule: Option<&SwitchRule>) -> bool {
+    pub fn caught(&self, rule: Option<&SwitchRule<N>>) -> bool {
         let last = &self.stats.last;
-        last.mode == Mode::Caught && rule.is_some_and(|r| r.holds(last.v, &last.x))
+        last.mode == Mode::Caught && rule.is_some_and(|r| r.holds(last.energy, last.v, &last.x))
     }
 
     /// Summary numbers; `rule` decides whether the end counts as caught.
-    pub fn summary(&self, rule: Option<&SwitchRule>) -> Summary {
+    pub fn summary(&self, rule: Option<&SwitchRule<N>>) -> Summary {
         let st = &self.stats;
         Summary {
             brakings: st.brakings,
@@ -646,7 +646,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                     self.cfg
                         .catch
                         .as_ref()
-                        .map_or(-1.0, |c| c.rule.margin(v, x))
+                        .map_or(-1.0, |c| c.rule.margin(terms.energy, v, x))
                 }
             }
         })
@@ -817,7 +817,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             if let Some(c) = &self.cfg.catch {
                 let y = seen.copied().unwrap_or(x);
                 let terms = y.terms(self.model);
-                if c.rule.holds(self.ls().v(&terms, &y), &y) {
+                if c.rule.holds(terms.energy, self.ls().v(&terms, &y), &y) {
                     self.mode = Mode::Caught;
                     self.pending_brake = None;
                     self.run.t_switch = Some(t);
@@ -850,7 +850,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         match self.mode {
             Mode::Swing => {
                 if let Some(c) = &self.cfg.catch {
-                    if c.rule.holds(self.ls().v(&terms, &y), &y) {
+                    if c.rule.holds(terms.energy, self.ls().v(&terms, &y), &y) {
                         fired.push(EventFn::Switch);
                     }
                 }
@@ -978,7 +978,7 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     let starts_caught = cfg
         .catch
         .as_ref()
-        .is_some_and(|c| c.rule.holds(sim.ls().v(&terms0, x0), x0));
+        .is_some_and(|c| c.rule.holds(terms0.energy, sim.ls().v(&terms0, x0), x0));
     let inside = Q2_LOW < x0.q2 && x0.q2 < Q2_HIGH;
     if !(starts_caught || inside) {
         return Err(Error::OutsideDomain {

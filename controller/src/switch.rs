@@ -1,45 +1,434 @@
 //! Catching at the top: a linear law about the upright equilibrium (LQR from the
-//! linearization of (9a)-(9b), or given gains such as the paper's `tau_s`) and the switching
-//! rule of Sect. 5.4.
+//! linearization of (9a)-(9b), or given gains such as the paper's `tau_s`), the rule that
+//! decides when to switch to it, the default LQR weights, and what a run's catch came to.
+//!
+//! **Scale-free switching.** The law (23a) is homogeneous of degree zero in the gains: it
+//! is unchanged when `Kp, Kd, Kc, Ke` are all multiplied by one factor, and so are the
+//! brakings (the sign of (23b) does not change), while `V` (15) is multiplied by that
+//! factor. The paper's rule `V <= 0.05` therefore changes with the gains' scale. The
+//! scale-free rule ([`SwitchRule::scale_free`]) looks at the state only:
+//! `|E - Edes| <= eps_E E_swing`, `|wrap(q2 - q2_up)| <= angle_tol` and
+//! `max_i |q1_i - q1_up,i| <= q1_tol`, where `E_swing = Edes - min_q F(q)` is the energy the
+//! swing-up must inject from the bottom (the size of the task, independent of where the
+//! potential has its zero). Near the upright the energy window also bounds the
+//! velocities: `1/2 qd' M qd = E - F(q) <= eps_E E_swing + (F_up - F(q))`.
 
-use crate::levelset::LevelSet;
+use crate::levelset::{b_inverse, LevelSet};
 use crate::lqr;
-use crate::state::{wrap_angle, State};
+use crate::sim::{Mode, Run};
+use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
 use nalgebra::{DMatrix, DVector};
+use std::f64::consts::{FRAC_PI_4, PI};
 
-/// The rule of Sect. 5.4: switch when `V <= v_max` and `|q2 - upright| <= angle_tol`, the
-/// angle error wrapped into `(-pi, pi]` (so `-3 pi/2` and `pi/2` are the same upright).
+/// The relative tolerances of the scale-free switching rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SwitchRule {
-    /// Largest `V` at the switch (0.05 in the paper).
-    pub v_max: f64,
-    /// Largest wrapped passive-angle error at the switch (0.05 in the paper).
-    pub angle_tol: f64,
-    /// The upright passive angle.
-    pub upright_q2: f64,
+pub struct Tolerances {
+    /// `eps_E`: largest `|E - Edes|` as a fraction of `E_swing = Edes - min F`.
+    pub energy: f64,
+    /// Largest wrapped passive-angle error (rad).
+    pub angle: f64,
+    /// Largest `|q1_i - q1_up,i|` (rad, or the unit of the active coordinate).
+    pub q1: f64,
 }
 
-impl SwitchRule {
-    /// The paper's rule about `upright_q2`.
+impl Default for Tolerances {
+    /// `eps_E = 0.02`, 0.05 rad and 0.05. The paper's runs switch when the passive angle comes
+    /// within 0.05 rad (its own angle tolerance) of the upright: at that instant the tiptoebot
+    /// with (38) has `|E - Edes| = 4.4e-3 J = 6e-4 E_swing` and `|q1| ~ 2e-6`, the rotary
+    /// pendulum with (48) `|E - Edes| = 1.1e-4 J = 5e-4 E_swing` and `|phi| = 1e-4`, so with
+    /// these defaults both still switch by the angle, at the same instant as under `V <= 0.05`.
+    fn default() -> Self {
+        Self {
+            energy: 0.02,
+            angle: 0.05,
+            q1: 0.05,
+        }
+    }
+}
+
+impl Tolerances {
+    /// Checks that every tolerance is finite and positive.
+    pub fn validate(&self) -> Result<(), Error> {
+        crate::positive("switch energy tolerance", self.energy)?;
+        crate::positive("switch angle tolerance", self.angle)?;
+        crate::positive("switch q1 tolerance", self.q1)
+    }
+}
+
+/// The energy criterion of the scale-free rule: `|E - Edes| <= tol`, `tol = eps_E E_swing`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergyWindow {
+    /// `Edes`.
+    pub e_des: f64,
+    /// `E_swing = Edes - min F`.
+    pub e_swing: f64,
+    /// Largest `|E - Edes|` (J).
+    pub tol: f64,
+}
+
+/// When to switch to the linear law: every criterion that is set must hold. A criterion
+/// set to `f64::INFINITY` (or `None`) is not checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwitchRule<const N: usize> {
+    /// The upright active coordinates.
+    pub upright_q1: Vector<N>,
+    /// The upright passive angle.
+    pub upright_q2: f64,
+    /// Largest wrapped passive-angle error at the switch.
+    pub angle_tol: f64,
+    /// Largest `max_i |q1_i - q1_up,i|` at the switch.
+    pub q1_tol: f64,
+    /// The energy window at the switch.
+    pub energy: Option<EnergyWindow>,
+    /// Largest `V` at the switch (the paper's rule; depends on the gains' scale).
+    pub v_max: Option<f64>,
+}
+
+impl<const N: usize> SwitchRule<N> {
+    /// The rule of Sect. 5.4 about `upright_q2`: `V <= 0.05` and `|q2 - q2_up| <= 0.05`, the
+    /// angle error wrapped into `(-pi, pi]` (so `-3 pi/2` and `pi/2` are the same upright).
     pub fn paper(upright_q2: f64) -> Self {
         Self {
-            v_max: 0.05,
-            angle_tol: 0.05,
+            upright_q1: Vector::zeros(),
             upright_q2,
+            angle_tol: 0.05,
+            q1_tol: f64::INFINITY,
+            energy: None,
+            v_max: Some(0.05),
         }
     }
 
-    /// A function that is `>= 0` exactly when the rule holds (continuous in the state).
-    pub fn margin<const N: usize>(&self, v: f64, x: &State<N>) -> f64 {
-        -(v - self.v_max).max(wrap_angle(x.q2 - self.upright_q2).abs() - self.angle_tol)
+    /// The scale-free rule (see the module documentation) with `E_swing` given.
+    pub fn scale_free(
+        upright_q1: Vector<N>,
+        upright_q2: f64,
+        e_des: f64,
+        e_swing: f64,
+        tol: &Tolerances,
+    ) -> Result<Self, Error> {
+        tol.validate()?;
+        crate::positive("E_swing = Edes - min F", e_swing)?;
+        if !(e_des.is_finite()
+            && upright_q2.is_finite()
+            && upright_q1.iter().all(|v| v.is_finite()))
+        {
+            return Err(Error::BadParameter {
+                name: "upright or Edes",
+                value: e_des,
+                why: "must be finite",
+            });
+        }
+        Ok(Self {
+            upright_q1,
+            upright_q2,
+            angle_tol: tol.angle,
+            q1_tol: tol.q1,
+            energy: Some(EnergyWindow {
+                e_des,
+                e_swing,
+                tol: tol.energy * e_swing,
+            }),
+            v_max: None,
+        })
+    }
+
+    /// The scale-free rule for a system: `E_swing` from [`energy_swing`] on a grid.
+    pub fn for_system<S: System<N>>(
+        system: &S,
+        upright_q1: Vector<N>,
+        upright_q2: f64,
+        e_des: f64,
+        tol: &Tolerances,
+    ) -> Result<Self, Error> {
+        let e_swing = energy_swing(system, e_des);
+        Self::scale_free(upright_q1, upright_q2, e_des, e_swing, tol)
+    }
+
+    /// The largest of the criteria's ratios `measure / tolerance` (the rule holds when it is
+    /// at most 1).
+    pub fn ratio(&self, energy: f64, v: f64, x: &State<N>) -> f64 {
+        let mut r = wrap_angle(x.q2 - self.upright_q2).abs() / self.angle_tol;
+        if self.q1_tol.is_finite() {
+            r = r.max((x.q1 - self.upright_q1).amax() / self.q1_tol);
+        }
+        if let Some(w) = self.energy {
+            r = r.max((energy - w.e_des).abs() / w.tol);
+        }
+        if let Some(v_max) = self.v_max {
+            r = r.max(v / v_max);
+        }
+        r
+    }
+
+    /// A function that is `>= 0` exactly when the rule holds (continuous in the state):
+    /// `1 - ratio`.
+    pub fn margin(&self, energy: f64, v: f64, x: &State<N>) -> f64 {
+        1.0 - self.ratio(energy, v, x)
     }
 
     /// True when the rule holds.
-    pub fn holds<const N: usize>(&self, v: f64, x: &State<N>) -> bool {
-        self.margin(v, x) >= 0.0
+    pub fn holds(&self, energy: f64, v: f64, x: &State<N>) -> bool {
+        self.margin(energy, v, x) >= 0.0
     }
+
+    /// The energy tolerance (J), if the rule has one.
+    pub fn energy_tol(&self) -> Option<f64> {
+        self.energy.map(|w| w.tol)
+    }
+
+    /// The level of `V` that corresponds to the energy tolerance alone,
+    /// `1/2 Ke (energy tolerance)^2`: multiplied by the same factor as `V` when the gains are,
+    /// so `V <= level` is a scale-free "on the level set" for reports. The paper's `v_max`
+    /// when the rule has no energy window.
+    pub fn v_level(&self, ls: &LevelSet<N>) -> f64 {
+        match (self.energy, self.v_max) {
+            (Some(w), _) => 0.5 * ls.gains.ke * w.tol * w.tol,
+            (None, Some(v)) => v,
+            (None, None) => 0.05,
+        }
+    }
+
+    /// True when `x` is within the rule's tolerances of the level set `E = Edes`,
+    /// `q1 = q1_up`, `q1dot = 0`: `|E - Edes|` and the active joints' kinetic energy
+    /// `1/2 q1dot' B^-1 q1dot` (the energy a braking would take out, Lemma 1) at most the
+    /// energy tolerance, and `q1` within `q1_tol`. `None` when the rule has no energy window.
+    pub fn near_level_set(&self, terms: &Terms<N>, x: &State<N>) -> Option<bool> {
+        let w = self.energy?;
+        let kinetic = 0.5 * x.q1dot.dot(&(b_inverse(terms) * x.q1dot));
+        Some(
+            (terms.energy - w.e_des).abs() <= w.tol
+                && kinetic <= w.tol
+                && (!self.q1_tol.is_finite() || (x.q1 - self.upright_q1).amax() <= self.q1_tol),
+        )
+    }
+}
+
+/// `E_swing = Edes - min_q F(q)`, `min F` over a grid of 41 points per axis (fewer for many
+/// active joints, at most 200 000 points) on `q1 in [-pi, pi]^N`, `q2 in [-3pi/2, pi/2]`.
+pub fn energy_swing<const N: usize, S: System<N>>(system: &S, e_des: f64) -> f64 {
+    let m = crate::conditions::points_for::<N>(41, 200_000);
+    let mut fmin = f64::INFINITY;
+    let total = m.pow(N as u32);
+    let step = |k: usize, lo: f64, hi: f64| lo + (hi - lo) * k as f64 / (m - 1) as f64;
+    for idx in 0..total {
+        let mut q1 = Vector::<N>::zeros();
+        let mut r = idx;
+        for j in 0..N {
+            q1[j] = step(r % m, -PI, PI);
+            r /= m;
+        }
+        for k in 0..m {
+            fmin = fmin.min(system.potential(&q1, step(k, Q2_LOW, Q2_HIGH)));
+        }
+    }
+    e_des - fmin
+}
+
+/// Diagonal LQR weights `Q = diag(q)`, `R = diag(r)`, in the state order of (18).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weights {
+    /// Diagonal of `Q` (`2N + 2` entries).
+    pub q: Vec<f64>,
+    /// Diagonal of `R` (`N` entries).
+    pub r: Vec<f64>,
+}
+
+impl Weights {
+    /// The weights from their diagonals; every entry must be finite and positive.
+    pub fn new<const N: usize>(q: &[f64], r: &[f64]) -> Result<Self, Error> {
+        if q.len() != 2 * N + 2 || r.len() != N {
+            return Err(Error::Linear(format!(
+                "LQR weights: Q needs {} diagonal entries and R {N}, got {} and {}",
+                2 * N + 2,
+                q.len(),
+                r.len()
+            )));
+        }
+        for &v in q.iter().chain(r) {
+            crate::positive("LQR weight", v)?;
+        }
+        Ok(Self {
+            q: q.to_vec(),
+            r: r.to_vec(),
+        })
+    }
+
+    /// The paper's `Q = I`, `R = 2 I` (Sect. 5.4).
+    pub fn paper<const N: usize>() -> Self {
+        Self {
+            q: vec![1.0; 2 * N + 2],
+            r: vec![2.0; N],
+        }
+    }
+
+    /// `Q` as a matrix.
+    pub fn q_matrix(&self) -> DMatrix<f64> {
+        DMatrix::from_diagonal(&DVector::from_column_slice(&self.q))
+    }
+
+    /// `R` as a matrix.
+    pub fn r_matrix(&self) -> DMatrix<f64> {
+        DMatrix::from_diagonal(&DVector::from_column_slice(&self.r))
+    }
+}
+
+/// The open-loop rate of the upright: the largest real part of the eigenvalues of the
+/// linearization at rest there (how fast the system falls, in 1/s).
+pub fn upright_rate<const N: usize, S: System<N>>(
+    system: &S,
+    upright_q1: Vector<N>,
+    upright_q2: f64,
+) -> Result<f64, Error> {
+    let x = State::new(upright_q1, upright_q2, Vector::zeros(), 0.0);
+    let (a, _) = linear_model(system, &x, &holding_input(system, &x));
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(Error::SingularDynamics {
+            t: 0.0,
+            state: x.to_string(),
+        });
+    }
+    let rate = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| c.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if rate > 0.0 && rate.is_finite() {
+        Ok(rate)
+    } else {
+        Err(Error::Linear(format!(
+            "the upright is not unstable open loop (largest real part of the poles {rate}): no rate to scale the catch by"
+        )))
+    }
+}
+
+/// The size of the switching region, as the half-widths of a box about the upright at rest
+/// in the order of (18): the angle tolerances for the coordinates (the passive angle's for
+/// `q1` when the rule does not bound `q1`), and for each velocity the tolerance of its
+/// coordinate times the upright's open-loop rate ([`upright_rate`]): the speed at which the
+/// system leaves the window when it falls.
+pub fn region_size<const N: usize, S: System<N>>(
+    system: &S,
+    rule: &SwitchRule<N>,
+) -> Result<Vec<f64>, Error> {
+    let rate = upright_rate(system, rule.upright_q1, rule.upright_q2)?;
+    let q1_tol = if rule.q1_tol.is_finite() {
+        rule.q1_tol
+    } else {
+        rule.angle_tol
+    };
+    let mut x = vec![q1_tol; N];
+    x.push(rule.angle_tol);
+    for i in 0..=N {
+        x.push(rate * x[i]);
+    }
+    Ok(x)
+}
+
+/// The torque scale of a system when no limit is given: `E_swing` per radian (per unit of the
+/// active coordinate), the torque whose work over one radian is the energy of the swing-up.
+pub fn torque_scale<const N: usize>(rule: &SwitchRule<N>) -> Option<f64> {
+    rule.energy.map(|w| w.e_swing)
+}
+
+/// The default catch: LQR weights by Bryson's rule, then `R` raised until the linear law's
+/// torque over the switching region stays within the torque scale.
+///
+/// Bryson: `Q_ii = 1 / x_i,max^2` with `x_max` = [`region_size`], `R_jj = 1 / u_max^2`, where
+/// `u_max` is the torque limit when there is one, else [`torque_scale`]. The LQR gain of these
+/// weights can still ask for far more than `u_max` at the edge of the region (on the tiptoebot,
+/// about 200 N m and a pole at -1250 for `u_max` = 7 N m), because the passive joint is
+/// reached only through the coupling. So `R` is multiplied by the smallest factor `rho >= 1`
+/// (decades, then bisection in `log rho`) for which the law's torque over the ellipsoid
+/// inscribed in the region's box ([`ellipsoid_torque`]) is at most `u_max`. When no `rho` up
+/// to `1e10` achieves that (the tiptoebot needs about 9.9 N m however large `R` is, against
+/// its torque scale of 7.06 N m), the target is 1.5 times that least torque instead: the
+/// least-torque laws barely move the unstable poles and do not hold a real catch. The reports
+/// print the poles and the catch's peak torque.
+pub fn default_catch<const N: usize, S: System<N>>(
+    system: &S,
+    rule: &SwitchRule<N>,
+    torque_limit: Option<f64>,
+) -> Result<(Weights, LinearLaw<N>), Error> {
+    let x = region_size(system, rule)?;
+    let u_max = match torque_limit {
+        Some(l) => {
+            crate::positive("torque limit", l)?;
+            l
+        }
+        None => torque_scale(rule).ok_or_else(|| {
+            Error::Linear(
+                "the default LQR weights need a switching rule with an energy window".into(),
+            )
+        })?,
+    };
+    let q: Vec<f64> = x.iter().map(|v| 1.0 / (v * v)).collect();
+    let r0 = 1.0 / (u_max * u_max);
+    // The Riccati equation is solved in the units of the box, z = x / x_max and v = u / u_max,
+    // where Q = I and R = rho I are well conditioned whatever the system's units.
+    let up = State::new(rule.upright_q1, rule.upright_q2, Vector::zeros(), 0.0);
+    let (a, b) = linear_model(system, &up, &holding_input(system, &up));
+    let n = 2 * N + 2;
+    let az = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * x[j] / x[i]);
+    let bz = DMatrix::from_fn(n, N, |i, j| b[(i, j)] * u_max / x[i]);
+    let law_for = |rho: f64| -> Result<(Weights, LinearLaw<N>), Error> {
+        let w = Weights::new::<N>(&q, &vec![r0 * rho; N])?;
+        let (kz, _) = lqr::lqr(
+            &az,
+            &bz,
+            &DMatrix::identity(n, n),
+            &(DMatrix::identity(N, N) * rho),
+        )?;
+        let k = DMatrix::from_fn(N, n, |i, j| kz[(i, j)] * u_max / x[j]);
+        let law = LinearLaw::from_gain(system, rule.upright_q1, rule.upright_q2, k)?;
+        Ok((w, law))
+    };
+    let peak = |law: &LinearLaw<N>| ellipsoid_torque(law, &x).into_iter().fold(0.0, f64::max);
+    // rho in decades up to 1e10 (beyond, the weights are so lopsided that the Riccati
+    // residual test fails), then bisection in log10(rho) in the first decade that fits.
+    let mut tried: Vec<(f64, f64)> = Vec::new();
+    for d in 0..=10 {
+        if let Ok(c) = law_for(10f64.powi(d)) {
+            tried.push((d as f64, peak(&c.1)));
+        }
+    }
+    let floor = tried.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
+    if !floor.is_finite() {
+        return Err(Error::Linear(
+            "LQR about the upright failed for every weight tried".into(),
+        ));
+    }
+    let target = if floor <= u_max { u_max } else { 1.5 * floor };
+    let first = tried
+        .iter()
+        .position(|t| t.1 <= target)
+        .expect("the floor is below the target");
+    if first == 0 {
+        return law_for(10f64.powf(tried[0].0));
+    }
+    let (mut lo, mut hi) = (tried[first - 1].0, tried[first].0);
+    for _ in 0..20 {
+        let mid = 0.5 * (lo + hi);
+        match law_for(10f64.powf(mid)) {
+            Ok(c) if peak(&c.1) <= target => hi = mid,
+            _ => lo = mid,
+        }
+    }
+    law_for(10f64.powf(hi))
+}
+
+/// The largest torque of a linear law, per active joint, over the ellipsoid inscribed in the
+/// box of half-widths `x_max` about its equilibrium: `sqrt(sum_k (K_jk x_max,k)^2)`.
+pub fn ellipsoid_torque<const N: usize>(law: &LinearLaw<N>, x_max: &[f64]) -> Vec<f64> {
+    (0..N)
+        .map(|j| {
+            (0..x_max.len())
+                .map(|k| (law.k[(j, k)] * x_max[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect()
 }
 
 /// `u = u_eq - K (x - x_eq)`, the passive-angle error wrapped.
@@ -177,4 +566,93 @@ pub fn v_at<const N: usize, S: System<N>>(
     let t = x.terms(system);
     let v = ls.v(&t, x);
     (t, v)
+}
+
+/// What a run's swing-up and catch came to, by the scale-free measures of a [`SwitchRule`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// First time the state is near the level set ([`SwitchRule::near_level_set`]); for a
+    /// rule without an energy window, the run's first `V <= level`.
+    pub t_level_set: Option<f64>,
+    /// Time of the switch to the linear law.
+    pub t_switch: Option<f64>,
+    /// The switch time, when the catch succeeded and held: the run went on for `hold` seconds
+    /// after the switch, the passive angle stayed within `pi/4` of the upright (it did not fall;
+    /// a catch from the edge of the window can overshoot by 0.5 rad, as the paper's LQR does on
+    /// the tiptoebot), and the last sample satisfies the rule.
+    pub t_caught: Option<f64>,
+    /// The largest wrapped passive-angle error after the switch (rad).
+    pub max_angle_caught: f64,
+    /// Brakings (ideal jumps or brake engagements).
+    pub brakings: usize,
+    /// Peak `|u_i|` before the switch, per active joint.
+    pub peak_swing: Vec<f64>,
+    /// Peak `|u_i|` after the switch (the catch), per active joint.
+    pub peak_catch: Vec<f64>,
+    /// Last time of the run.
+    pub t_final: f64,
+}
+
+impl Outcome {
+    /// The outcome of `run` under `rule`; `hold` is the time the run was meant to go on after
+    /// the switch. Needs a recorded run ([`crate::Config::record`]) for the times and peaks.
+    pub fn of<const N: usize, S: System<N>>(
+        system: &S,
+        run: &Run<N>,
+        rule: &SwitchRule<N>,
+        hold: f64,
+    ) -> Self {
+        let mut peak_swing = vec![0.0f64; N];
+        let mut peak_catch = vec![0.0f64; N];
+        let mut t_level_set = if rule.energy.is_none() {
+            run.t_level_set
+        } else {
+            None
+        };
+        let mut max_angle = 0.0f64;
+        let mut last_ratio = f64::INFINITY;
+        for s in &run.samples {
+            let caught = s.mode == Mode::Caught;
+            let peak = if caught {
+                &mut peak_catch
+            } else {
+                &mut peak_swing
+            };
+            for (p, u) in peak.iter_mut().zip(s.u.iter()) {
+                *p = p.max(u.abs());
+            }
+            if t_level_set.is_none() {
+                let t = s.x.terms(system);
+                if rule.near_level_set(&t, &s.x) == Some(true) {
+                    t_level_set = Some(s.t);
+                }
+            }
+            if caught {
+                last_ratio = rule.ratio(s.energy, s.v, &s.x);
+                max_angle = max_angle.max(wrap_angle(s.x.q2 - rule.upright_q2).abs());
+            }
+        }
+        let t_final = run.stats.last.t;
+        let t_caught = run.t_switch.filter(|&ts| {
+            t_final >= ts + hold * (1.0 - 1e-12) && max_angle <= FRAC_PI_4 && last_ratio <= 1.0
+        });
+        Self {
+            t_level_set,
+            t_switch: run.t_switch,
+            t_caught,
+            max_angle_caught: max_angle,
+            brakings: run.stats.brakings,
+            peak_swing,
+            peak_catch,
+            t_final,
+        }
+    }
+
+    /// The largest of the peak torques, swing and catch.
+    pub fn peak(&self) -> f64 {
+        self.peak_swing
+            .iter()
+            .chain(&self.peak_catch)
+            .fold(0.0, |m, v| m.max(*v))
+    }
 }

@@ -23,7 +23,13 @@ impl Visitor for CompareV {
             let st = setup(s, &a)?;
             let run = run_with_progress(s, &st, &format!("{c:?}"))?;
             let sum = run.summary(Some(&st.rule));
-            rows.push(report::json::summary_json(s.info().name, &st, &run, &sum));
+            rows.push(report::json::summary_json(
+                s,
+                s.info().name,
+                &st,
+                &run,
+                &sum,
+            ));
             runs.push((format!("{c:?}"), st, run, sum));
         }
         if a.json {

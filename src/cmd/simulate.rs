@@ -19,7 +19,7 @@ impl Visitor for SimulateV {
         let st = setup(s, &a)?;
         let run = run_with_progress(s, &st, s.info().name)?;
         let sum = run.summary(Some(&st.rule));
-        let js = report::json::summary_json(s.info().name, &st, &run, &sum);
+        let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
         if a.json {
             println!("{js}");
         } else {

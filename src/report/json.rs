@@ -1,7 +1,8 @@
 //! The JSON summary of a run.
 
 use crate::setup::Setup;
-use controller::{Run, Summary, SwingLaw};
+use controller::{Outcome, Run, Summary, SwingLaw};
+use dynamics_api::System;
 use serde_json::{json, Value};
 
 /// A JSON number, or null when the value is absent.
@@ -10,7 +11,8 @@ pub fn opt(v: Option<f64>) -> Value {
 }
 
 /// The JSON summary of a run.
-pub fn summary_json<const N: usize>(
+pub fn summary_json<const N: usize, S: System<N>>(
+    s: &S,
     name: &str,
     st: &Setup<N>,
     run: &Run<N>,
@@ -20,8 +22,34 @@ pub fn summary_json<const N: usize>(
         SwingLaw::LevelSet(_) => "level-set",
         SwingLaw::FantoniLozano(_) => "fantoni-lozano",
     };
+    let out = Outcome::of(s, run, &st.rule, st.cfg.hold);
+    let poles: Vec<[f64; 2]> = st
+        .cfg
+        .catch
+        .as_ref()
+        .map(|c| {
+            c.law
+                .closed_loop_poles(s)
+                .iter()
+                .map(|p| [p.0, p.1])
+                .collect()
+        })
+        .unwrap_or_default();
     json!({
         "system": name,
+        "t_near_level_set": opt(out.t_level_set),
+        "t_caught": opt(out.t_caught),
+        "peak_torque_swing": out.peak_swing,
+        "peak_torque_catch": out.peak_catch,
+        "max_angle_after_switch": out.max_angle_caught,
+        "closed_loop_poles": poles,
+        "lqr_weights": st.weights.as_ref().map(|w| json!({"q": w.q, "r": w.r})),
+        "switch_rule": {
+            "angle_tol": st.rule.angle_tol,
+            "q1_tol": if st.rule.q1_tol.is_finite() { json!(st.rule.q1_tol) } else { Value::Null },
+            "energy_tol": opt(st.rule.energy_tol()),
+            "v_max": opt(st.rule.v_max),
+        },
         "controller": ctrl,
         "brake": format!("{:?}", st.cfg.brake),
         "catch": st.catch_name,

@@ -2,7 +2,7 @@
 
 use crate::setup::Setup;
 use controller::levelset::lemma1_de;
-use controller::{wrap_angle, Event, EventKind, Run, Summary};
+use controller::{wrap_angle, Event, EventKind, Outcome, Run, Summary, SwitchRule};
 use dynamics_api::System;
 use std::fmt::Write as _;
 
@@ -20,12 +20,69 @@ pub fn summary_text<const N: usize, S: System<N>>(
     let fmt_t = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{t:.4} s"));
     let _ = writeln!(
         o,
-        "  first V <= {}: {}",
+        "  first V <= {:.4e}: {}",
         st.cfg.level,
         fmt_t(sum.t_level_set)
     );
+    let out = Outcome::of(s, run, &st.rule, st.cfg.hold);
+    if st.rule.energy.is_some() {
+        let _ = writeln!(
+            o,
+            "  near the level set (|E - Edes|, 1/2 q1dot' B^-1 q1dot <= {:.4e} J, |q1| <= {}): {}",
+            st.rule.energy_tol().unwrap_or(f64::NAN),
+            st.rule.q1_tol,
+            fmt_t(out.t_level_set)
+        );
+    }
     let _ = writeln!(o, "  switch to {}: {}", st.catch_name, fmt_t(sum.t_switch));
+    let _ = writeln!(o, "  switching rule: {}", rule_text(&st.rule));
+    if let Some(c) = &st.cfg.catch {
+        if let Some(w) = &st.weights {
+            let f = |v: &[f64]| {
+                v.iter()
+                    .map(|x| format!("{x:.4e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let _ = writeln!(
+                o,
+                "  LQR weights: Q = diag({}), R = diag({})",
+                f(&w.q),
+                f(&w.r)
+            );
+        }
+        let poles: Vec<String> = c
+            .law
+            .closed_loop_poles(s)
+            .iter()
+            .map(|(re, im)| {
+                if *im == 0.0 {
+                    format!("{re:.4}")
+                } else {
+                    format!("{re:.4}{im:+.4}i")
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            o,
+            "  closed-loop poles of the linear law: {}",
+            poles.join(", ")
+        );
+    }
     let _ = writeln!(o, "  caught and held at the end: {}", sum.caught);
+    let _ = writeln!(
+        o,
+        "  caught and held {} s (passive angle within pi/4 throughout): {}",
+        st.cfg.hold,
+        fmt_t(out.t_caught)
+    );
+    if out.t_switch.is_some() {
+        let _ = writeln!(
+            o,
+            "  peak |u| of the catch (N m): {:.4?}; largest passive-angle error after the switch {:.4} rad",
+            out.peak_catch, out.max_angle_caught
+        );
+    }
     let names = info.active;
     let peaks: Vec<String> = sum
         .peak_torque
@@ -118,4 +175,24 @@ pub fn compare_table(rows: &[(String, &Summary)]) -> String {
         );
     }
     o
+}
+
+/// One line describing a switching rule.
+pub fn rule_text<const N: usize>(r: &SwitchRule<N>) -> String {
+    let mut parts = vec![format!("|q2 - q2_up| <= {}", r.angle_tol)];
+    if r.q1_tol.is_finite() {
+        parts.push(format!("|q1 - q1_up| <= {}", r.q1_tol));
+    }
+    if let Some(w) = r.energy {
+        parts.push(format!(
+            "|E - Edes| <= {:.4e} J ({:.3}% of Edes - min F = {:.4} J)",
+            w.tol,
+            100.0 * w.tol / w.e_swing,
+            w.e_swing
+        ));
+    }
+    if let Some(v) = r.v_max {
+        parts.push(format!("V <= {v}"));
+    }
+    parts.join(", ")
 }
