@@ -100,6 +100,17 @@ fn cli_check_gains_reports_the_conditions() {
 }
 
 #[test]
+fn cli_check_gains_rejects_a_start_outside_the_domain_or_not_finite() {
+    for x0 in ["0,10,0,0", "0,NaN,0,0", "0,-1.42,inf,0"] {
+        let err = run_err(&["check-gains", "rotary-pendulum", "--t-end", "1", "--x0", x0]);
+        assert!(
+            err.contains("outside the domain") || err.contains("non-finite"),
+            "{x0}: {err}"
+        );
+    }
+}
+
+#[test]
 fn cli_systems_lists_every_system() {
     let out = run_ok(&["systems"]);
     for n in ["rotary-pendulum", "tiptoebot", "chain-2", "chain-8"] {

@@ -272,6 +272,24 @@ pub fn condition_ii<const N: usize, S: System<N>>(
     }
 }
 
+/// Checks that `x0` is a start state condition (iii) can speak of: every component finite and
+/// the passive angle inside the domain `D`, `-3 pi/2 < q2 < pi/2` (22), as `simulate` requires.
+pub fn validate_x0<const N: usize>(x0: &State<N>) -> Result<(), crate::Error> {
+    if let Some(index) = x0.to_vec().iter().position(|v| !v.is_finite()) {
+        return Err(crate::Error::NonFiniteState {
+            state: x0.to_string(),
+            index,
+        });
+    }
+    if !(Q2_LOW < x0.q2 && x0.q2 < Q2_HIGH) {
+        return Err(crate::Error::OutsideDomain {
+            state: x0.to_string(),
+            q2: x0.q2,
+        });
+    }
+    Ok(())
+}
+
 /// All three conditions for `x0`; `grid` points per axis (capped so the grid has at most
 /// 200 000 points), `trajectory` the smallest eigenvalue seen along a run and its time.
 pub fn check<const N: usize, S: System<N>>(

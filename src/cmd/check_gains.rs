@@ -2,7 +2,7 @@
 
 use crate::options::SimArgs;
 use crate::setup::{run_with_progress, setup};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use controller::conditions;
 use dynamics_api::{System, Visitor};
 
@@ -25,6 +25,7 @@ impl Visitor for CheckV {
         s: &S,
     ) -> Result<()> {
         let st = setup(s, &self.0)?;
+        conditions::validate_x0(&st.x0).context("--x0 for check-gains")?;
         let (traj, failure) = match run_with_progress(s, &st, "trajectory") {
             Ok(run) => {
                 let sum = run.summary(Some(&st.rule));
