@@ -37,6 +37,11 @@ enum Command {
     Compare(options::SimArgs),
     /// List the generated systems with coordinates, parameters and the paper's gains.
     Systems,
+    /// Run many simulations over initial states, parameters and imperfections (region of
+    /// attraction, robustness, Remark 6 as statistics), in parallel, resumable, shardable.
+    Sweep(cmd::sweep::Args),
+    /// Join the shard directories of a sweep into the files of one unsharded run.
+    Merge(cmd::sweep::MergeArgs),
 }
 
 fn main() {
@@ -48,6 +53,8 @@ fn main() {
         Some(Command::CheckGains(args)) => cmd::check_gains::run(args),
         Some(Command::Compare(args)) => cmd::compare::run(args),
         Some(Command::Systems) => cmd::systems::run(),
+        Some(Command::Sweep(args)) => cmd::sweep::run(args),
+        Some(Command::Merge(args)) => cmd::merge::run(args),
         None => cmd::simulate::default_run(),
     };
     if let Err(e) = result {

@@ -4,7 +4,9 @@ pub mod check_gains;
 pub mod compare;
 pub mod eval;
 pub mod generate;
+pub mod merge;
 pub mod simulate;
+pub mod sweep;
 pub mod systems;
 
 /// The error for a system name that is not generated.

@@ -5,4 +5,5 @@ pub mod csv;
 pub mod figures;
 pub mod json;
 pub mod plot;
+pub mod sweep;
 pub mod text;

@@ -10,7 +10,7 @@ use std::sync::Once;
 static FONT: Once = Once::new();
 
 /// Registers the bundled DejaVu Sans as the font for every figure.
-fn font() {
+pub fn font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
         // A broken font file is a build defect; the figures then lack text but still draw.

@@ -1,0 +1,224 @@
+//! `sweep SYSTEM`: many runs over initial states, plant parameters and imperfections, in
+//! parallel, resumable and shardable; writes `runs.csv`, `summary.json`, `timing.csv` and
+//! the figures into `--out`.
+
+use crate::options::{ControllerArg, SimArgs};
+use crate::report;
+use crate::setup::setup;
+use anyhow::{bail, Context, Result};
+use controller::{Brake, FantoniLozano, State, SwingLaw};
+use dynamics_api::{System, Visitor};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::path::PathBuf;
+use sweep::spec::{self, Design};
+use sweep::{Plan, RunOptions};
+
+/// Options of `sweep`: every option of `simulate`, plus what varies and how to run.
+#[derive(clap::Args, Clone, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// Axes over state components (`theta`, `theta_dot`) and plant parameters (`m3`, as
+    /// values or relative `-20%`), e.g. "theta=-3.0:0.0:61 theta_dot=-2:2:41"
+    /// (from:to:points; with --samples, from:to).
+    #[arg(long, allow_hyphen_values = true)]
+    pub over: String,
+    /// Latin hypercube samples over the axes' ranges (seeded) instead of the full grid.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Fixed plant parameters that differ from the controller's model, e.g. "m3=+10%".
+    #[arg(long, allow_hyphen_values = true)]
+    pub mismatch: Option<String>,
+    /// Measurement noise (standard deviations) on the state the controller sees at each
+    /// sample instant, e.g. "theta=0.01 theta_dot=0.05" (needs --rate).
+    #[arg(long)]
+    pub noise: Option<String>,
+    /// Seconds from the braking decision to the brake acting.
+    #[arg(long, default_value_t = 0.0)]
+    pub brake_delay: f64,
+    /// Time constant of the high-gain or friction brake (s); default 10 ms and 1 ms.
+    #[arg(long)]
+    pub brake_time: Option<f64>,
+    /// Run every start with both laws of Remark 6 (level set with braking, Fantoni-Lozano).
+    #[arg(long)]
+    pub compare: bool,
+    /// Worker threads; default all cores.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Seed of every random draw (samples, noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run the K-th of N disjoint parts ("K/N", K from 0), e.g. "$SLURM_ARRAY_TASK_ID/4".
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Continue an interrupted sweep in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Runs per chunk appended to runs.csv.
+    #[arg(long, default_value_t = 256)]
+    pub chunk: usize,
+}
+
+struct SweepV(Args);
+
+impl Visitor for SweepV {
+    type Output = Result<()>;
+    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(
+        self,
+        s: &S,
+    ) -> Result<()> {
+        let a = self.0;
+        let info = s.info();
+        let out = a.sim.out.clone().context("sweep needs --out DIR")?;
+        let mut sim = a.sim.clone();
+        sim.t_end = Some(sim.t_end.unwrap_or(60.0));
+        let st = setup(s, &sim)?;
+        let axes = spec::parse_axes(info, &a.over, a.samples.is_some())?;
+        let design = match a.samples {
+            Some(0) => bail!("--samples: at least 1"),
+            Some(n) => Design::LatinHypercube { n },
+            None => Design::Grid,
+        };
+        let starts = spec::points(&axes, design, a.seed);
+        if starts.len() > 100_000_000 {
+            bail!("{} runs: more than 10^8 in one sweep", starts.len());
+        }
+        let ls = st.ls;
+        let kdelta = a
+            .sim
+            .kdelta
+            .clone()
+            .unwrap_or_else(|| ls.gains.kc.iter().copied().collect());
+        let fl = SwingLaw::FantoniLozano(FantoniLozano::new(ls, &kdelta).context("--kdelta")?);
+        let laws = if a.compare {
+            vec![
+                ("level-set".to_string(), SwingLaw::LevelSet(ls)),
+                ("fantoni-lozano".to_string(), fl),
+            ]
+        } else {
+            let name = match a.sim.controller {
+                ControllerArg::LevelSet => "level-set",
+                ControllerArg::FantoniLozano => "fantoni-lozano",
+            };
+            vec![(name.to_string(), st.cfg.swing)]
+        };
+        let mut cfg = st.cfg.clone();
+        cfg.brake_delay = a.brake_delay;
+        if let Some(tc) = a.brake_time {
+            cfg.brake = match cfg.brake {
+                Brake::HighGain { mu, .. } => Brake::HighGain {
+                    time_constant: tc,
+                    mu,
+                },
+                Brake::Friction { limit, mu, .. } => Brake::Friction {
+                    time_constant: tc,
+                    limit,
+                    mu,
+                },
+                Brake::Ideal => bail!("--brake-time needs --brake high-gain or friction"),
+            };
+        }
+        let noise = match &a.noise {
+            Some(t) => {
+                let std = spec::parse_noise(info, t)?;
+                if a.sim.rate.is_none() {
+                    bail!(
+                        "--noise needs --rate: the controller sees a noisy sample at each instant"
+                    );
+                }
+                Some(State::from_slice(&std).context("noise size")?)
+            }
+            None => None,
+        };
+        let mismatch = match &a.mismatch {
+            Some(t) => spec::parse_mismatch(info, t)?,
+            None => vec![],
+        };
+        let plan = Plan {
+            axes: axes.clone(),
+            starts,
+            laws,
+            x0: st.x0,
+            cfg,
+            rule: Some(st.rule),
+            mismatch,
+            noise,
+            seed: a.seed,
+        };
+        let shard = match &a.shard {
+            Some(t) => sweep::parse_shard(t)?,
+            None => (0, 1),
+        };
+        let mut key = a.clone();
+        key.sim.out = None;
+        key.sim.json = false;
+        key.threads = 0;
+        key.shard = None;
+        key.resume = false;
+        key.chunk = 0;
+        let manifest = json!({
+            "system": info.name,
+            "runs": plan.total(),
+            "shard": [shard.0, shard.1],
+            "axes": axes.iter().map(|x| json!([x.name, x.points])).collect::<Vec<_>>(),
+            "design": if a.samples.is_some() { "latin-hypercube" } else { "grid" },
+            "options": format!("{key:?}"),
+        });
+        let mine = (0..plan.total()).filter(|i| i % shard.1 == shard.0).count();
+        let bar = ProgressBar::new(mine as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs [{elapsed_precise}, ETA {eta}]",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let progress = |done: usize, _: usize| bar.set_position(done as u64);
+        let opts = RunOptions {
+            threads: a.threads,
+            shard,
+            resume: a.resume,
+            chunk: a.chunk,
+            progress: &progress,
+        };
+        let t0 = std::time::Instant::now();
+        let n = sweep::run(&plan, s, &manifest, &out, &opts)?;
+        bar.finish_and_clear();
+        let wall = t0.elapsed().as_secs_f64();
+        if shard.1 == 1 {
+            report::sweep::write_figures(&out)?;
+        }
+        println!(
+            "{}: {n} runs in {wall:.1} s ({:.0} runs/s); {} in {}",
+            info.name,
+            n as f64 / wall.max(1e-9),
+            if shard.1 == 1 {
+                "runs.csv, summary.json, figures"
+            } else {
+                "runs.csv (merge the shards)"
+            },
+            out.display()
+        );
+        if shard.1 == 1 {
+            print!("{}", report::sweep::summary_text(&out)?);
+        }
+        Ok(())
+    }
+}
+
+/// Runs the sweep.
+pub fn run(a: Args) -> Result<()> {
+    let name = a.sim.system.clone();
+    systems::visit(&name, SweepV(a)).ok_or_else(|| super::unknown(&name))?
+}
+
+/// Options of `merge`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct MergeArgs {
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shard directories (all N of them).
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+}
