@@ -6,7 +6,7 @@
 //! The region is the one the other checks sample: every coordinate in `[-pi, pi]`, the
 //! default parameters.
 
-use crate::desc::{DescError, Description, ErrorKind, Func, Inertia, Span};
+use crate::desc::{DescError, Description, ErrorKind, Func, Span};
 use crate::expr::{Graph, Id, Node, Sym};
 use crate::hash::{FastMap, FastSet};
 use crate::model::{Model, Rng};
@@ -42,35 +42,20 @@ pub fn check_size(desc: &Description) -> Result<(), DescError> {
     Ok(())
 }
 
-/// The span of entry `(i, j)` of `M` in the description (the first point mass for point masses).
-pub fn entry_span(desc: &Description, i: usize, j: usize) -> Span {
-    match &desc.inertia {
-        Inertia::Blocks {
-            m11,
-            m11_full,
-            m12,
-            m22,
-            span,
-        } => {
-            let na = m12.len();
-            let (i, j) = (i.min(j), i.max(j));
-            if i == na {
-                m22.span()
-            } else if j == na {
-                m12.get(i).map_or(*span, |a| a.span())
-            } else {
-                let k = if *m11_full { j } else { j - i };
-                m11.get(i)
-                    .and_then(|r| r.get(k))
-                    .map_or(*span, |a| a.span())
-            }
-        }
-        Inertia::PointMasses(ms) => ms.first().map_or(Span::default(), |p| p.span),
-    }
-}
-
 fn err(desc: &Description, kind: ErrorKind, span: Span, msg: String, hint: &str) -> DescError {
     DescError::new(kind, &desc.path, &desc.text, span, msg, hint)
+}
+
+/// Where the parts of a model come from in its description.
+pub struct Spans<'a> {
+    /// Span of each entry of the full `M`.
+    pub m: &'a [Vec<Span>],
+    /// The parts of `F` (explicit potential, gravity) with their spans.
+    pub f: &'a [(Id, Span)],
+}
+
+fn located(model: &Model, kind: ErrorKind, span: Span, msg: String, hint: &str) -> DescError {
+    DescError::new(kind, &model.path, &model.text, span, msg, hint)
 }
 
 /// The first non-finite constant (number, coefficient or exponent) reachable from `roots`.
@@ -85,19 +70,21 @@ pub fn non_finite_constant(g: &Graph, roots: &[Id]) -> Option<f64> {
 }
 
 /// The source expressions of a model: `(root, span, what)`, the entries of `M` then `F`.
-fn sources(model: &Model, desc: &Description) -> Vec<(Id, Span, String)> {
+fn sources(model: &Model, spans: &Spans) -> Vec<(Id, Span, String)> {
     let n = model.m.len();
     let mut out = Vec::new();
     for i in 0..n {
         for j in i..n {
             out.push((
                 model.m[i][j],
-                entry_span(desc, i, j),
+                spans.m[i][j],
                 format!("M[{}][{}]", i + 1, j + 1),
             ));
         }
     }
-    out.push((model.f, desc.potential.span(), "F".into()));
+    for &(f, span) in spans.f {
+        out.push((f, span, "F".into()));
+    }
     out
 }
 
@@ -117,26 +104,20 @@ fn second_derivatives_overflow(model: &Model, root: Id) -> Option<f64> {
     non_finite_constant(&g, &roots)
 }
 
-/// Finds which source expression has a non-finite constant in itself or in its first or
-/// second derivatives (what `h` and the linearization are built from) and reports it there;
-/// `None` when none does.
-pub fn locate_non_finite(model: &Model, desc: &Description) -> Option<DescError> {
-    for (root, span, what) in sources(model, desc) {
-        if let Some(v) = second_derivatives_overflow(model, root) {
-            return Some(err(
-                desc,
+/// The checks of this module, run on a derived model.
+pub fn check_model(model: &Model, spans: &Spans) -> Result<(), DescError> {
+    let srcs = sources(model, spans);
+    for (root, span, what) in &srcs {
+        if let Some(v) = second_derivatives_overflow(model, *root) {
+            return Err(located(
+                model,
                 ErrorKind::InvalidValue,
-                span,
+                *span,
                 format!("a constant of {what} or of its derivatives overflows to {v}"),
                 "scale the constants and exponents down (the derivation multiplies them)",
             ));
         }
     }
-    None
-}
-
-/// The checks of this module, run on a derived model.
-pub fn check_model(model: &Model, desc: &Description) -> Result<(), DescError> {
     let derived: Vec<Id> = model
         .h
         .iter()
@@ -146,55 +127,24 @@ pub fn check_model(model: &Model, desc: &Description) -> Result<(), DescError> {
         .chain([&model.e])
         .copied()
         .collect();
-    let srcs = sources(model, desc);
-    let src_roots: Vec<Id> = srcs.iter().map(|s| s.0).collect();
-    if let Some(v) = second_derivatives_overflow(model, model.f) {
-        return Err(err(
-            desc,
+    if let Some(v) = non_finite_constant(&model.graph, &derived) {
+        return Err(located(
+            model,
             ErrorKind::InvalidValue,
-            desc.potential.span(),
-            format!("a constant of F or of its derivatives overflows to {v}"),
-            "scale the constants and exponents down (the derivation multiplies them)",
-        ));
-    }
-    if non_finite_constant(&model.graph, &src_roots).is_some()
-        || non_finite_constant(&model.graph, &derived).is_some()
-    {
-        if let Some(e) = locate_non_finite(model, desc) {
-            return Err(e);
-        }
-        return Err(err(
-            desc,
-            ErrorKind::InvalidValue,
-            entry_span(desc, 0, 0),
-            "a constant derived from the mass matrix overflows".into(),
+            spans.m[0][0],
+            format!("a constant derived from the mass matrix overflows to {v}"),
             "scale the constants down",
         ));
     }
-    if let Some(c) = &desc.control {
-        let v = model.graph.eval(
-            model.control.as_ref().map_or(model.f, |c| c.energy_target),
-            &model.default_values(),
-        );
-        if !v.is_finite() {
-            return Err(err(
-                desc,
-                ErrorKind::InvalidValue,
-                c.energy_target.span(),
-                format!("the energy target is {v} with the default parameters"),
-                "write an expression with a finite value",
-            ));
-        }
-    }
-    check_denominators(model, desc, &srcs)?;
-    check_sampled(model, desc, &srcs)
+    check_denominators(model, &srcs)?;
+    check_sampled(model, &srcs, spans)
 }
 
 /// Evaluates `M`, `F` and every derived term at sampled states.
 fn check_sampled(
     model: &Model,
-    desc: &Description,
     srcs: &[(Id, Span, String)],
+    spans: &Spans,
 ) -> Result<(), DescError> {
     let g = &model.graph;
     let mut rng = Rng::new(0xF1_417E);
@@ -234,8 +184,8 @@ fn check_sampled(
         };
         for (k, (_, span, what)) in srcs.iter().enumerate() {
             if !vals[k].is_finite() {
-                return Err(err(
-                    desc,
+                return Err(located(
+                    model,
                     ErrorKind::InvalidValue,
                     *span,
                     format!(
@@ -252,17 +202,17 @@ fn check_sampled(
             if !x.is_finite() {
                 let (span, hint) = if *what == "B" || *what == "A" {
                     (
-                        entry_span(desc, 0, 0),
+                        spans.m[0][0],
                         "the Schur complement M11 - M12 M12'/M22 must be invertible: check the mass matrix",
                     )
                 } else {
                     (
-                        desc.potential.span(),
+                        spans.f.first().map_or(spans.m[0][0], |f| f.1),
                         "the derivatives of M and F must be finite at every configuration",
                     )
                 };
-                return Err(err(
-                    desc,
+                return Err(located(
+                    model,
                     ErrorKind::InvalidValue,
                     span,
                     format!(
@@ -523,11 +473,7 @@ fn short(text: String) -> String {
 }
 
 /// Reports a denominator of `M` or `F` that vanishes in the checked region.
-fn check_denominators(
-    model: &Model,
-    desc: &Description,
-    srcs: &[(Id, Span, String)],
-) -> Result<(), DescError> {
+fn check_denominators(model: &Model, srcs: &[(Id, Span, String)]) -> Result<(), DescError> {
     let mut g = model.graph.clone();
     let coords: FastSet<Sym> = model.coords().into_iter().collect();
     let base = model.default_values();
@@ -542,8 +488,8 @@ fn check_denominators(
                     .iter()
                     .map(|(s, x)| format!("{} = {x:.6}", g.name(*s)))
                     .collect();
-                return Err(err(
-                    desc,
+                return Err(located(
+                    model,
                     ErrorKind::InvalidValue,
                     *span,
                     format!(

@@ -7,6 +7,7 @@
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod body;
 #[cfg(feature = "casadi")]
 pub mod casadi;
 pub mod check;
@@ -85,16 +86,14 @@ pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
     let t2 = Instant::now();
     let Emitted { code, stats } = emit::emit(&model);
     if stats.non_finite {
-        return Err(check::locate_non_finite(&model, &desc).unwrap_or_else(|| {
-            DescError::new(
-                ErrorKind::InvalidValue,
-                &desc.path,
-                &desc.text,
-                desc.potential.span(),
-                "a constant of the generated code overflows",
-                "scale the constants and exponents down (the derivation multiplies them)",
-            )
-        }));
+        return Err(DescError::new(
+            ErrorKind::InvalidValue,
+            &desc.path,
+            &desc.text,
+            desc.potential.span,
+            "a constant of the generated linearization overflows (F or M has constants or exponents too large for their second derivatives)",
+            "scale the constants and exponents down (the derivation multiplies them)",
+        ));
     }
     let t3 = Instant::now();
     Ok(Generated {
