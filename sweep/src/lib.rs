@@ -54,7 +54,7 @@ pub struct Plan<const N: usize> {
     /// The run configuration (the swing law is replaced by each of `laws`).
     pub cfg: Config<N>,
     /// The switching rule (decides "caught" at the end).
-    pub rule: Option<SwitchRule>,
+    pub rule: Option<SwitchRule<N>>,
     /// Fixed plant parameters (index, value) on top of which the axes act.
     pub mismatch: Vec<(usize, f64)>,
     /// Measurement noise standard deviations per state component (needs a rate).
