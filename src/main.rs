@@ -35,6 +35,8 @@ enum Command {
     CheckGains(cmd::check_gains::Args),
     /// Compare the level-set law with braking and the Fantoni-Lozano law (Remark 6).
     Compare(options::SimArgs),
+    /// Print the description a URDF file becomes, with [[body]] entries, to read and edit.
+    Import(cmd::import::Args),
     /// List the generated systems with coordinates, parameters and the paper's gains.
     Systems,
     /// Run many simulations over initial states, parameters and imperfections (region of
@@ -52,6 +54,7 @@ fn main() {
         Some(Command::Simulate(args)) => cmd::simulate::run(args),
         Some(Command::CheckGains(args)) => cmd::check_gains::run(args),
         Some(Command::Compare(args)) => cmd::compare::run(args),
+        Some(Command::Import(args)) => cmd::import::run(&args),
         Some(Command::Systems) => cmd::systems::run(),
         Some(Command::Sweep(args)) => cmd::sweep::run(args),
         Some(Command::Merge(args)) => cmd::merge::run(args),

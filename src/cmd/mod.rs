@@ -4,6 +4,7 @@ pub mod check_gains;
 pub mod compare;
 pub mod eval;
 pub mod generate;
+pub mod import;
 pub mod merge;
 pub mod simulate;
 pub mod sweep;

@@ -102,6 +102,25 @@ fn camel(name: &str) -> String {
     out
 }
 
+/// `text` without one pair of parentheses around all of it.
+fn unwrap_parens(text: String) -> String {
+    let Some(inner) = text.strip_prefix('(').and_then(|t| t.strip_suffix(')')) else {
+        return text;
+    };
+    let mut depth = 0i32;
+    for c in inner.chars() {
+        depth += match c {
+            '(' => 1,
+            ')' => -1,
+            _ => 0,
+        };
+        if depth < 0 {
+            return text;
+        }
+    }
+    inner.to_string()
+}
+
 fn quoted(s: &str) -> String {
     format!("{s:?}")
 }
@@ -179,7 +198,11 @@ pub fn description(tree: &Tree, gravity: [f64; 3], file: &str, command: &str) ->
         let Some(body) = bodies.iter().find(|b| b.link == k) else {
             continue;
         };
-        let com: Vec<String> = body.com.iter().map(|&c| g.display(c)).collect();
+        let com: Vec<String> = body
+            .com
+            .iter()
+            .map(|&c| unwrap_parens(g.display(c)))
+            .collect();
         let mut list = lists[k].clone();
         list.extend(rpy_rotations(inertial.rpy));
         if list.is_empty() {

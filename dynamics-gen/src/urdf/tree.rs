@@ -470,9 +470,9 @@ impl Tree {
             .collect();
         let list = || {
             if moving_names.is_empty() {
-                "it has none".to_string()
+                "it has no moving joints".to_string()
             } else {
-                format!("they are {}", moving_names.join(", "))
+                format!("its moving joints are {}", moving_names.join(", "))
             }
         };
         let lookup = |name: &str, w: Where| {
@@ -488,10 +488,7 @@ impl Tree {
                 UrdfError::new(
                     ErrorKind::UnknownIdentifier,
                     w,
-                    format!(
-                        "the URDF has no joint `{name}`; of its moving joints, {}",
-                        list()
-                    ),
+                    format!("the URDF has no joint `{name}`; {}", list()),
                     hint,
                 )
             })

@@ -1,0 +1,65 @@
+//! `import FILE.urdf --passive J --active J1,J2`: the description a URDF file becomes, with
+//! `[[body]]` entries, printed so that it can be read and edited.
+
+use anyhow::{bail, Context};
+use dynamics_gen::urdf::{import, Tree, Where};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Arguments of `import`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The URDF file.
+    pub file: PathBuf,
+    /// The passive joint (revolute or continuous): q2.
+    #[arg(long)]
+    pub passive: String,
+    /// Every other moving joint, comma-separated, in order: q1.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub active: Vec<String>,
+    /// Gravity in the world frame (the URDF's root link frame), m/s^2.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "0,0,-9.81"
+    )]
+    pub gravity: Vec<f64>,
+}
+
+/// Prints the equivalent description of a URDF file.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let [gx, gy, gz] = args.gravity[..] else {
+        bail!("--gravity needs 3 comma-separated numbers, as in 0,0,-9.81");
+    };
+    if !(gx.is_finite() && gy.is_finite() && gz.is_finite()) {
+        bail!("--gravity must be finite");
+    }
+    let path = args.file.display().to_string();
+    let text = std::fs::read_to_string(&args.file).with_context(|| format!("reading {path}"))?;
+    let active: Vec<&str> = args.active.iter().map(String::as_str).collect();
+    let tree = Tree::parse(&text, &args.passive, &active).map_err(|e| match e.at {
+        Where::Urdf(_) => anyhow::anyhow!("{}", e.locate(&path, &text, None)),
+        Where::Passive => anyhow::anyhow!("--passive {}: {} ({})", args.passive, e, e.hint),
+        Where::Active(i) => anyhow::anyhow!(
+            "--active {}: {} ({})",
+            args.active.get(i).map_or("", String::as_str),
+            e,
+            e.hint
+        ),
+    })?;
+    let command = format!(
+        "underactuated import {path} --passive {} --active {}",
+        args.passive,
+        args.active.join(",")
+    );
+    let file = args
+        .file
+        .file_name()
+        .map_or(path.clone(), |f| f.to_string_lossy().into_owned());
+    let out = import::description(&tree, [gx, gy, gz], &file, &command);
+    match std::io::stdout().lock().write_all(out.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
