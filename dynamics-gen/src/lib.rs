@@ -71,10 +71,13 @@ pub struct Generated {
     pub code: String,
     pub stats: Stats,
     pub timings: Timings,
+    /// Files read besides the description itself (a `[urdf]` table's URDF file).
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Parses, derives and emits one description given as text (`path` is for messages and
-/// names the command-line system after its file stem).
+/// names the command-line system after its file stem; a `[urdf]` table's file is read
+/// relative to its folder).
 #[allow(clippy::result_large_err)]
 pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
     let t0 = Instant::now();
@@ -88,6 +91,7 @@ pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
         model,
         code,
         stats,
+        inputs: desc.urdf.iter().map(|u| u.path.clone()).collect(),
         timings: Timings {
             parse: t1 - t0,
             derive: t2 - t1,
@@ -166,6 +170,11 @@ impl Config {
                 println!("cargo:rerun-if-changed={}", f.display());
             }
             let g = generate_file(f)?;
+            if self.rerun {
+                for input in &g.inputs {
+                    println!("cargo:rerun-if-changed={}", input.display());
+                }
+            }
             if all
                 .iter()
                 .any(|o: &Generated| o.model.type_name == g.model.type_name)

@@ -309,18 +309,25 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
     let q2dot = lw.graph.symbol(&format!("{}_dot", desc.passive.value)).0;
     let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
 
-    let (blocks, bodies) = match &desc.inertia {
+    let (blocks, mut bodies) = match &desc.inertia {
         Inertia::Blocks { .. } => (Some(lower_blocks(&mut lw, desc, &q)?), Vec::new()),
         Inertia::Bodies {
             point_masses,
             bodies,
         } => (None, lower_bodies(&mut lw, point_masses, bodies)?),
     };
+    // A URDF's links, through its symbolic forward kinematics (crate::urdf).
+    let urdf_gravity = desc.urdf.as_ref().map(|u| {
+        let q_ids: Vec<Id> = q.iter().map(|&s| lw.graph.sym(s)).collect();
+        bodies.extend(u.bodies(&mut lw.graph, &q_ids, &lw.names));
+        (u.gravity(&mut lw.graph), u.span)
+    });
     let potential = match &desc.potential.f {
         Some(f) => Some((lw.lower(f)?, f.span())),
         None => None,
     };
     let gravity = match &desc.potential.gravity {
+        None if urdf_gravity.is_some() => urdf_gravity,
         Some(g) => Some((
             g.value
                 .iter()

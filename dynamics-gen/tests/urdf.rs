@@ -4,6 +4,7 @@
 
 use dynamics_gen::desc::ErrorKind;
 use dynamics_gen::expr::Graph;
+use dynamics_gen::model::{self, Model};
 use dynamics_gen::urdf::numeric::Dynamics;
 use dynamics_gen::urdf::{symbolic, Tree, UrdfError, Where};
 use nalgebra::{DMatrix, DVector};
@@ -312,4 +313,230 @@ fn import_prints_every_body() {
     let text = dynamics_gen::urdf::import::description(&tree, G, "spatial-tree.urdf", "test");
     println!("{text}");
     assert_eq!(text.matches("\n[[body]]").count(), 5);
+}
+
+fn description(name: &str) -> (String, String) {
+    let path = format!("{}/tests/urdf/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    (path, text)
+}
+
+/// M, h and F of a model at a state, `[q1.., q2]` order.
+fn terms(model: &Model, q: &[f64], qd: &[f64]) -> (DMatrix<f64>, DVector<f64>, f64) {
+    let n = q.len();
+    let e = model
+        .evaluate(&q[..n - 1], q[n - 1], &qd[..n - 1], qd[n - 1])
+        .expect("sizes match");
+    let mut m = DMatrix::zeros(n, n);
+    for i in 0..n - 1 {
+        for j in 0..n - 1 {
+            m[(i, j)] = e.m11[i][j];
+        }
+        m[(i, n - 1)] = e.m12[i];
+        m[(n - 1, i)] = e.m12[i];
+    }
+    m[(n - 1, n - 1)] = e.m22;
+    let mut h = e.h1.clone();
+    h.push(e.h2);
+    (m, DVector::from_vec(h), e.f)
+}
+
+fn close(what: &str, a: f64, b: f64, scale: f64, tol: f64) {
+    assert!(
+        (a - b).abs() <= tol * scale.max(1.0),
+        "{what}: {a} vs {b} (scale {scale})"
+    );
+}
+
+/// The symbolic model of a `[urdf]` description against CRBA, RNEA and F of its tree.
+fn check_against_numeric(desc: &str, urdf: &str, passive: &str, active: &[&str], g: [f64; 3]) {
+    let (path, text) = description(desc);
+    let model = model::load(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    let tree = Tree::parse(&fixture(urdf), passive, active).expect("parses");
+    let dynamics = Dynamics::new(&tree, g);
+    let n = tree.n_coords();
+    let mut rng = Rng(0xACE);
+    for _ in 0..30 {
+        let q = rng.vector(n, 3.0);
+        let qd = rng.vector(n, 2.0);
+        let (m, h, f) = terms(&model, &q, &qd);
+        let (mn, hn, fn_) = (
+            dynamics.mass_matrix(&q),
+            dynamics.bias(&q, &qd),
+            dynamics.potential(&q),
+        );
+        for i in 0..n {
+            for j in 0..n {
+                close("M", m[(i, j)], mn[(i, j)], mn.norm(), 1e-12);
+            }
+            close("h", h[i], hn[i], hn.norm(), 1e-12);
+        }
+        close("F", f, fn_, fn_.abs(), 1e-12);
+    }
+}
+
+#[test]
+fn urdf_descriptions_match_crba_and_rnea() {
+    check_against_numeric(
+        "acrobot-test.toml",
+        "acrobot-test.urdf",
+        "shoulder",
+        &["elbow"],
+        G,
+    );
+    check_against_numeric("tilted.toml", "tilted.urdf", "tilt", &["yaw"], G);
+    check_against_numeric(
+        "spatial-tree.toml",
+        "spatial-tree.urdf",
+        "tilt",
+        &["base_yaw", "slide", "wrist"],
+        [0.5, -1.0, -9.81],
+    );
+}
+
+fn systems_description(name: &str) -> Model {
+    let path = format!(
+        "{}/../systems/descriptions/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    model::load(&path, &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Two models with the same coordinates give the same M, h and F at random states.
+fn same_terms(a: &Model, b: &Model, n: usize, tol: f64) {
+    let mut rng = Rng(0xB0D7);
+    for _ in 0..30 {
+        let q = rng.vector(n, 3.0);
+        let qd = rng.vector(n, 2.0);
+        let (ma, ha, fa) = terms(a, &q, &qd);
+        let (mb, hb, fb) = terms(b, &q, &qd);
+        for i in 0..n {
+            for j in 0..n {
+                close("M", ma[(i, j)], mb[(i, j)], mb.norm(), tol);
+            }
+            close("h", ha[i], hb[i], hb.norm(), tol);
+        }
+        close("F", fa, fb, fb.abs(), tol);
+    }
+}
+
+#[test]
+fn the_urdf_acrobot_equals_the_body_acrobot() {
+    let urdf = systems_description("acrobot-urdf.toml");
+    let bodies = systems_description("acrobot.toml");
+    assert_eq!(urdf.graph.name(urdf.q2), "shoulder");
+    assert_eq!(urdf.graph.name(urdf.q1[0]), "elbow");
+    same_terms(&urdf, &bodies, 2, 1e-12);
+}
+
+#[test]
+fn the_imported_description_generates_the_same_terms() {
+    for (desc, urdf, passive, active, g) in [
+        (
+            "acrobot-test.toml",
+            "acrobot-test.urdf",
+            "shoulder",
+            vec!["elbow"],
+            G,
+        ),
+        ("tilted.toml", "tilted.urdf", "tilt", vec!["yaw"], G),
+    ] {
+        let (path, text) = description(desc);
+        let from_urdf = model::load(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+        let tree = Tree::parse(&fixture(urdf), passive, &active).expect("parses");
+        let printed = dynamics_gen::urdf::import::description(&tree, g, urdf, "test");
+        let imported =
+            model::load("imported.toml", &printed).unwrap_or_else(|e| panic!("{e}\n{printed}"));
+        same_terms(&imported, &from_urdf, tree.n_coords(), 1e-12);
+    }
+}
+
+/// A `[urdf]` description beside the fixtures, with the table's body given.
+fn urdf_desc(table: &str) -> Result<Model, dynamics_gen::DescError> {
+    let path = format!("{}/tests/urdf/inline.toml", env!("CARGO_MANIFEST_DIR"));
+    let text =
+        format!("[system]\nname = \"Inline\"\ndoc = \"d\"\nsource = \"s\"\n\n[urdf]\n{table}\n");
+    model::load(&path, &text)
+}
+
+#[test]
+fn urdf_table_errors_point_into_the_description() {
+    let e = urdf_desc(
+        "file = \"acrobot-test.urdf\"\npassive = \"shoulder\"\nactive = [\"elbw\"]\ngravity = [0.0, 0.0, -9.81]",
+    )
+    .expect_err("unknown joint");
+    assert_eq!(e.kind, ErrorKind::UnknownIdentifier);
+    assert_eq!(
+        (e.line, e.column, e.snippet.as_str()),
+        (9, 12, "elbw"),
+        "{e}"
+    );
+    assert!(e.path.ends_with("inline.toml"));
+
+    let e = urdf_desc(
+        "file = \"acrobot-test.urdf\"\npassive = \"shoulder\"\nactive = [\"elbow\"]\ngravity = [0.0, -9.81]",
+    )
+    .expect_err("gravity of the wrong size");
+    assert_eq!((e.kind, e.line), (ErrorKind::WrongSize, 10), "{e}");
+
+    let e = urdf_desc(
+        "file = \"missing.urdf\"\npassive = \"shoulder\"\nactive = [\"elbow\"]\ngravity = [0.0, 0.0, -9.81]",
+    )
+    .expect_err("no such file");
+    assert_eq!((e.line, e.snippet.as_str()), (7, "missing.urdf"), "{e}");
+
+    let e = urdf_desc(
+        "file = \"spatial-tree.urdf\"\npassive = \"tilt\"\nactive = [\"base_yaw\", \"wrist\"]\ngravity = [0.0, 0.0, -9.81]",
+    )
+    .expect_err("a moving joint left out");
+    assert!(e.path.ends_with("spatial-tree.urdf"), "{e}");
+    assert_eq!(e.line, 49, "{e}");
+
+    let e = urdf_desc(
+        "file = \"acrobot-test.urdf\"\npassive = \"shoulder\"\nactive = [\"elbow\"]\ngravity = [0.0, 0.0, -9.81]\n\n[coordinates]\nactive = [\"a\"]\npassive = \"b\"",
+    )
+    .expect_err("coordinates beside [urdf]");
+    assert_eq!((e.kind, e.line), (ErrorKind::InvalidValue, 12), "{e}");
+}
+
+#[test]
+fn link_parameters_are_parameters() {
+    let (path, text) = description("acrobot-test.toml");
+    let model = model::load(&path, &text).expect("loads");
+    let names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        &names[..10],
+        [
+            "upper_mass",
+            "upper_com_x",
+            "upper_com_y",
+            "upper_com_z",
+            "upper_ixx",
+            "upper_ixy",
+            "upper_ixz",
+            "upper_iyy",
+            "upper_iyz",
+            "upper_izz"
+        ]
+    );
+    // A heavier lower link, as a parameter, against CRBA on the URDF edited the same way.
+    let mut values: Vec<f64> = model.params.iter().map(|p| p.value).collect();
+    let k = names.iter().position(|&n| n == "lower_mass").unwrap();
+    values[k] = 2.5;
+    let heavier = fixture("acrobot-test.urdf").replacen(
+        "<mass value=\"1\"/>\n      <inertia ixx=\"0.3\"",
+        "<mass value=\"2.5\"/>\n      <inertia ixx=\"0.3\"",
+        1,
+    );
+    let tree = Tree::parse(&heavier, "shoulder", &["elbow"]).expect("parses");
+    let dynamics = Dynamics::new(&tree, G);
+    let (q, qd) = ([0.3, -1.1], [0.7, 0.2]);
+    let e = model
+        .evaluate_with(&values, &q[..1], q[1], &qd[..1], qd[1])
+        .expect("sizes");
+    let m = dynamics.mass_matrix(&q);
+    close("M22", e.m22, m[(1, 1)], m.norm(), 1e-12);
+    close("F", e.f, dynamics.potential(&q), 10.0, 1e-12);
+    assert!((e.m22 - terms(&model, &q, &qd).0[(1, 1)]).abs() > 0.1);
 }

@@ -204,6 +204,13 @@ impl CasadiModel {
         name: &str,
         fixed: Option<&[f64]>,
     ) -> Result<CasadiModel, CasadiError> {
+        if let Some(u) = &desc.urdf {
+            // CasADi takes a URDF through its equivalent [[body]] description.
+            let text = u.equivalent(desc);
+            let equivalent = crate::desc::parse(&desc.path, &text)
+                .map_err(|e| CasadiError::Model(format!("{}: {e}", desc.path)))?;
+            return CasadiModel::build(&equivalent, name, fixed);
+        }
         let n = desc.active.len();
         let t0 = Instant::now();
         let q1 = Sx::sym("q1", n, 1)?;

@@ -230,6 +230,9 @@ pub struct Description {
     pub potential: Potential,
     /// The paper's control choices for this system, when the description gives them.
     pub control: Option<Control>,
+    /// The `[urdf]` table, resolved: the coordinates and parameters above come from it, and
+    /// its links become the bodies (`inertia` then lists none of its own).
+    pub urdf: Option<Box<crate::urdf::Source>>,
 }
 
 /// Optional `[control]` table: the level set, the upright equilibrium, an initial state and gains.

@@ -17,6 +17,8 @@ type RawPointMasses = toml::Spanned<Vec<toml::Spanned<RawPointMass>>>;
 type RawBodies = toml::Spanned<Vec<toml::Spanned<RawBody>>>;
 type Result<T> = std::result::Result<T, DescError>;
 
+mod urdf;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFile {
@@ -29,6 +31,7 @@ struct RawFile {
     body: Option<RawBodies>,
     potential: Option<toml::Spanned<RawPotential>>,
     control: Option<toml::Spanned<RawControl>>,
+    urdf: Option<toml::Spanned<urdf::RawUrdf>>,
 }
 
 #[derive(Deserialize)]
@@ -404,7 +407,10 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn description(&self, raw: RawFile) -> Result<Description> {
+    fn description(&self, mut raw: RawFile) -> Result<Description> {
+        if let Some(u) = raw.urdf.take() {
+            return self.urdf_description(raw, u);
+        }
         let system = self.require_table(
             raw.system,
             "[system]",
@@ -451,6 +457,7 @@ impl<'a> Cx<'a> {
             inertia,
             potential,
             control,
+            urdf: None,
         })
     }
 

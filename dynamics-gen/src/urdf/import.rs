@@ -61,16 +61,48 @@ fn joint_rotations(tree: &Tree, j: usize) -> Vec<(Axis, Angle)> {
             return vec![(axis, coord(a[i] < 0.0))];
         }
     }
-    // R0 = Rz(alpha) Ry(beta) takes z to a.
-    let beta = a.z.clamp(-1.0, 1.0).acos();
-    let alpha = a.y.atan2(a.x);
-    vec![
-        (Axis::Z, Angle::Const(alpha)),
-        (Axis::Y, Angle::Const(beta)),
-        (Axis::Z, coord(false)),
-        (Axis::Y, Angle::Const(-beta)),
-        (Axis::Z, Angle::Const(-alpha)),
-    ]
+    // R0 takes z to a: one rotation about x or y when a lies in the y-z or x-z plane, else
+    // R0 = Rz(alpha) Ry(beta).
+    let (r0, r0_inverse) = if a.x == 0.0 {
+        let t = -a.y.atan2(a.z);
+        (vec![(Axis::X, t)], vec![(Axis::X, -t)])
+    } else if a.y == 0.0 {
+        let t = a.x.atan2(a.z);
+        (vec![(Axis::Y, t)], vec![(Axis::Y, -t)])
+    } else {
+        let beta = a.z.clamp(-1.0, 1.0).acos();
+        let alpha = a.y.atan2(a.x);
+        (
+            vec![(Axis::Z, alpha), (Axis::Y, beta)],
+            vec![(Axis::Y, -beta), (Axis::Z, -alpha)],
+        )
+    };
+    let constant = |v: Vec<(Axis, f64)>| v.into_iter().map(|(x, t)| (x, Angle::Const(t)));
+    constant(r0)
+        .chain([(Axis::Z, coord(false))])
+        .chain(constant(r0_inverse))
+        .collect()
+}
+
+/// `list` with consecutive constant rotations about the same axis merged, and zero ones
+/// dropped.
+fn merged(list: &[(Axis, Angle)]) -> Vec<(Axis, Angle)> {
+    let mut out: Vec<(Axis, Angle)> = Vec::new();
+    for &(axis, a) in list {
+        if let (Some((last_axis, Angle::Const(t))), Angle::Const(u)) = (out.last_mut(), a) {
+            if *last_axis == axis {
+                *t += u;
+                if *t == 0.0 {
+                    out.pop();
+                }
+                continue;
+            }
+        }
+        if a != Angle::Const(0.0) {
+            out.push((axis, a));
+        }
+    }
+    out
 }
 
 fn angle_text(tree: &Tree, a: Angle) -> String {
@@ -85,6 +117,11 @@ fn angle_text(tree: &Tree, a: Angle) -> String {
             }
         }
     }
+}
+
+/// The type name a robot's name becomes: `double_pendulum` -> `DoublePendulum`.
+pub fn type_name(tree: &Tree) -> String {
+    camel(&tree.name)
 }
 
 fn camel(name: &str) -> String {
@@ -125,9 +162,30 @@ fn quoted(s: &str) -> String {
     format!("{s:?}")
 }
 
+/// What a `[urdf]` description adds to its URDF, carried into the printed description as
+/// written: parameters beyond the links' (`name = { value, unit }`), lumped parameters
+/// (`name`, expression) and a potential `F` beside gravity.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Extra {
+    pub params: Vec<(String, f64, String)>,
+    pub lumped: Vec<(String, String)>,
+    pub f: Option<String>,
+}
+
 /// The description of `tree` with `[[body]]` entries, for gravity `gravity` (world frame);
 /// `file` and `command` say where it came from (in the header and `source`).
 pub fn description(tree: &Tree, gravity: [f64; 3], file: &str, command: &str) -> String {
+    description_with(tree, gravity, file, command, &Extra::default())
+}
+
+/// [`description`] with `extra` added.
+pub fn description_with(
+    tree: &Tree,
+    gravity: [f64; 3],
+    file: &str,
+    command: &str,
+    extra: &Extra,
+) -> String {
     let mut g = Graph::new();
     let q: Vec<Id> = tree.coord_names().iter().map(|n| g.symbol(n).1).collect();
     let params = tree.params();
@@ -190,6 +248,19 @@ pub fn description(tree: &Tree, gravity: [f64; 3], file: &str, command: &str) ->
             quoted(unit)
         );
     }
+    for (name, value, unit) in &extra.params {
+        out += &format!(
+            "{name} = {{ value = {}, unit = {} }}\n",
+            number(*value),
+            quoted(unit)
+        );
+    }
+    if !extra.lumped.is_empty() {
+        out += "\n[lumped]\n";
+        for (name, text) in &extra.lumped {
+            out += &format!("{name} = {}\n", quoted(text));
+        }
+    }
     for (k, link) in tree.links.iter().enumerate() {
         let Some(inertial) = &link.inertial else {
             continue;
@@ -205,6 +276,7 @@ pub fn description(tree: &Tree, gravity: [f64; 3], file: &str, command: &str) ->
             .collect();
         let mut list = lists[k].clone();
         list.extend(rpy_rotations(inertial.rpy));
+        let mut list = merged(&list);
         if list.is_empty() {
             list.push((Axis::Z, Angle::Const(0.0)));
         }
@@ -232,6 +304,9 @@ pub fn description(tree: &Tree, gravity: [f64; 3], file: &str, command: &str) ->
         );
     }
     out += "\n[potential]\n";
+    if let Some(f) = &extra.f {
+        out += &format!("F = {}\n", quoted(f));
+    }
     out += &format!(
         "gravity = [{}]\n",
         gravity

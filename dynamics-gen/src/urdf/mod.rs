@@ -13,8 +13,10 @@
 mod error;
 pub mod import;
 pub mod numeric;
+mod source;
 pub mod symbolic;
 mod tree;
 
 pub use error::{UrdfError, Where};
+pub use source::Source;
 pub use tree::{identifier, Inertial, Joint, JointKind, Link, LinkParams, Tree, INERTIA_KEYS};
