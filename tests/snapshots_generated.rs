@@ -14,7 +14,8 @@ fn generated_source_of_every_system() {
     for f in files {
         let stem = f.file_stem().unwrap().to_str().unwrap().to_string();
         let text = std::fs::read_to_string(&f).unwrap();
-        let g = dynamics_gen::generate(&format!("{stem}.toml"), &text).unwrap();
+        // The real path: a `[urdf]` description reads its URDF file relative to it.
+        let g = dynamics_gen::generate(&f.display().to_string(), &text).unwrap();
         insta::assert_snapshot!(stem, g.code);
     }
 }
