@@ -540,3 +540,12 @@ fn link_parameters_are_parameters() {
     close("F", e.f, dynamics.potential(&q), 10.0, 1e-12);
     assert!((e.m22 - terms(&model, &q, &qd).0[(1, 1)]).abs() > 0.1);
 }
+
+#[test]
+fn the_urdf_file_is_an_input_of_the_generation() {
+    let (path, text) = description("acrobot-test.toml");
+    let g = dynamics_gen::generate(&path, &text).expect("generates");
+    assert_eq!(g.inputs.len(), 1);
+    assert!(g.inputs[0].ends_with("acrobot-test.urdf"), "{:?}", g.inputs);
+    assert!(g.inputs[0].exists());
+}
