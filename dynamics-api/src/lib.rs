@@ -18,6 +18,9 @@ use nalgebra::{SMatrix, SVector};
 pub type Vector<const N: usize> = SVector<f64, N>;
 /// An `N x N` real matrix.
 pub type Matrix<const N: usize> = SMatrix<f64, N, N>;
+/// A point of a system's drawing, in the description's world frame (metres); planar systems
+/// have `z = 0`.
+pub type Point = nalgebra::Point3<f64>;
 
 /// Every dynamics term of (7)-(11) at one state, computed together.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,6 +148,45 @@ pub struct Defaults<const N: usize> {
     pub ke: f64,
 }
 
+/// What a point of a drawing stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointKind {
+    /// The fixed base (the world origin for point masses and bodies).
+    Base,
+    /// A joint: where a coordinate turns the links after it.
+    Joint,
+    /// A point mass, or a body's centre of mass.
+    Mass,
+    /// Any other point of a `[drawing]` table.
+    Marker,
+}
+
+/// One named point of a drawing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PointInfo {
+    /// Name, from the description (`base`, the mass parameter, or the `[drawing]` name).
+    pub name: &'static str,
+    pub kind: PointKind,
+}
+
+/// How to draw a mechanism: named points that are functions of `q` (computed by
+/// [`System::points_into`]) and straight segments between them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drawing {
+    /// 2 for a planar mechanism (x, y; `z = 0`), 3 for a spatial one.
+    pub dim: usize,
+    pub points: &'static [PointInfo],
+    /// Pairs of indices into `points`.
+    pub segments: &'static [[usize; 2]],
+    /// For each coordinate, in the order `q1.., q2`, the index of the point where its joint
+    /// sits (`None` when the drawing does not say).
+    pub joints: &'static [Option<usize>],
+    /// The upward direction of the world frame (unit vector), for the view.
+    pub up: [f64; 3],
+    /// Where the drawing comes from, and the rule that found its segments and joints.
+    pub origin: &'static str,
+}
+
 /// A mechanical system with `N` active coordinates and one passive revolute coordinate.
 ///
 /// Implemented by the generated code; all methods are allocation-free.
@@ -176,6 +218,19 @@ pub trait System<const N: usize> {
     {
         let _ = values;
         None
+    }
+
+    /// How to draw the mechanism, if the description says (see [`Drawing`]).
+    fn drawing(&self) -> Option<&'static Drawing> {
+        None
+    }
+
+    /// Writes the drawing's points at the configuration `(q1, q2)` into `out`, in the order of
+    /// [`Drawing::points`], and returns how many the drawing has (0 without a drawing). Writes
+    /// no more than `out.len()`. Generated systems also have a fixed-size inherent `points`.
+    fn points_into(&self, q1: &Vector<N>, q2: f64, out: &mut [Point]) -> usize {
+        let _ = (q1, q2, out);
+        0
     }
 
     /// Jacobians of the open-loop accelerations with respect to state and input.

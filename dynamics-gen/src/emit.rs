@@ -13,6 +13,8 @@ use crate::trig::TrigLowering;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
+mod points;
+
 /// Operation counts of one generated function.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FnStats {
@@ -852,7 +854,9 @@ pub fn emit(model: &Model) -> Emitted {
         });
     }
 
-    let code = assemble(&em, &ty, &nlit, methods);
+    let drawing = points::emit(&mut em, &nlit);
+    methods.extend(drawing.methods.iter().cloned());
+    let code = assemble(&em, &ty, &nlit, methods, &drawing);
     Emitted { code, stats }
 }
 
@@ -913,7 +917,9 @@ fn assemble(
     ty: &proc_macro2::Ident,
     n: &proc_macro2::Literal,
     methods: Vec<TokenStream>,
+    drawing: &points::Items,
 ) -> String {
+    let (drawing_static, drawing_impl) = (&drawing.statics, &drawing.trait_items);
     let model = em.model;
     let params_ty = format_ident!("{}Params", model.type_name);
     let pnames: Vec<_> = model
@@ -1079,6 +1085,8 @@ fn assemble(
             params: &[#(ParamInfo { name: #pstr, default: #pvals, unit: #units }),*],
         };
 
+        #drawing_static
+
         impl Default for #ty {
             fn default() -> Self {
                 Self::new(#params_ty::default())
@@ -1133,6 +1141,8 @@ fn assemble(
             fn linearize(&self, q1: &Vector<#n>, q2: f64, q1dot: &Vector<#n>, q2dot: f64, u: &Vector<#n>) -> Linearization<#n> {
                 #ty::linearize(self, q1, q2, q1dot, q2dot, u)
             }
+
+            #drawing_impl
         }
     };
     let parsed: syn::File = match syn::parse2(file.clone()) {

@@ -13,6 +13,7 @@ pub mod casadi;
 pub mod cse;
 pub mod desc;
 pub mod diff;
+pub mod drawing;
 pub mod emit;
 pub mod eval;
 pub mod expand;

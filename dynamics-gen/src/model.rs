@@ -84,6 +84,8 @@ pub struct Model {
     /// The point masses and bodies `M` was built from (empty when it was given as blocks).
     pub bodies: Vec<RigidBody>,
     pub control: Option<ControlDef>,
+    /// How to draw the mechanism, when the description says (see [`crate::drawing`]).
+    pub drawing: Option<crate::drawing::DrawingDef>,
 }
 
 /// A deterministic generator for sampled checks (splitmix64).
@@ -376,7 +378,9 @@ impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        Model::derive(lower(desc)?)
+        let mut model = Model::derive(lower(desc)?)?;
+        model.drawing = crate::drawing::derive(&mut model, desc)?;
+        Ok(model)
     }
 
     /// Derives the dynamics of a lowered system and checks it: masses nonnegative, body
@@ -553,10 +557,31 @@ impl Model {
             a,
             bodies,
             control,
+            drawing: None,
         };
         model.check_periodic(&m_spans, &f_spans)?;
         model.check_positive_definite(&m_spans)?;
         Ok(model)
+    }
+
+    /// Lowers an expression of `desc` (already checked by the parser) into this model's
+    /// graph, with errors located in the description.
+    pub(crate) fn lower_in(&mut self, desc: &Description, ast: &Ast) -> Result<Id, DescError> {
+        let names: HashMap<String, Id> = (0..self.graph.n_symbols() as u32)
+            .map(|i| {
+                let s = Sym(i);
+                (self.graph.name(s).to_string(), self.graph.sym(s))
+            })
+            .collect();
+        let mut lw = Lowerer {
+            path: &desc.path,
+            text: &desc.text,
+            graph: std::mem::take(&mut self.graph),
+            names,
+        };
+        let r = lw.lower(ast);
+        self.graph = lw.graph;
+        r
     }
 
     /// Parses `text` in the description language and lowers it into this model's graph,

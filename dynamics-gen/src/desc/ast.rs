@@ -233,6 +233,34 @@ pub struct Description {
     /// The `[urdf]` table, resolved: the coordinates and parameters above come from it, and
     /// its links become the bodies (`inertia` then lists none of its own).
     pub urdf: Option<Box<crate::urdf::Source>>,
+    /// The optional `[drawing]` table.
+    pub drawing: Option<DrawingDesc>,
+}
+
+/// One named point of a `[drawing]` table: its position as expressions of the coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawPoint {
+    pub name: Spanned<String>,
+    /// 2 (planar) or 3 (spatial) expressions.
+    pub at: Vec<Ast>,
+}
+
+/// The optional `[drawing]` table: how to draw a mechanism whose description does not say
+/// where its masses are (M blocks), or a replacement for the drawing derived from the masses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawingDesc {
+    pub points: Vec<DrawPoint>,
+    /// Pairs of indices into `points`.
+    pub segments: Vec<[usize; 2]>,
+    /// `(coordinate, point)`: the coordinate's index in `[q1.., q2]` and the point where its
+    /// joint sits.
+    pub joints: Vec<(usize, usize)>,
+    /// Points drawn as masses.
+    pub masses: Vec<usize>,
+    /// The upward direction, when given (not necessarily of unit length).
+    pub up: Option<[f64; 3]>,
+    /// Span of the `[drawing]` header.
+    pub span: Span,
 }
 
 /// Optional `[control]` table: the level set, the upright equilibrium, an initial state and gains.

@@ -10,6 +10,8 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;
 
+mod drawing;
+
 type TStr = toml::Spanned<String>;
 type Table<V> = toml::Spanned<BTreeMap<TStr, toml::Spanned<V>>>;
 type Numbers = toml::Spanned<Vec<toml::Spanned<f64>>>;
@@ -32,6 +34,7 @@ struct RawFile {
     potential: Option<toml::Spanned<RawPotential>>,
     control: Option<toml::Spanned<RawControl>>,
     urdf: Option<toml::Spanned<urdf::RawUrdf>>,
+    drawing: Option<toml::Spanned<drawing::RawDrawing>>,
 }
 
 #[derive(Deserialize)]
@@ -444,6 +447,10 @@ impl<'a> Cx<'a> {
             .control
             .map(|c| self.control(c, active.len(), &names))
             .transpose()?;
+        let drawing = raw
+            .drawing
+            .map(|d| self.drawing(d, &active, &passive, &names))
+            .transpose()?;
         Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
@@ -458,6 +465,7 @@ impl<'a> Cx<'a> {
             potential,
             control,
             urdf: None,
+            drawing,
         })
     }
 

@@ -187,6 +187,7 @@ impl Cx<'_> {
             },
             potential,
             control,
+            drawing: None,
             urdf: Some(Box::new(Source {
                 path,
                 text,

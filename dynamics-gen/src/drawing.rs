@@ -1,0 +1,303 @@
+//! Drawing data: the points of a mechanism as expressions of `q`, and the segments between
+//! them, so that the command line can animate any system with no hand-written code.
+//!
+//! Where the points come from, in this order:
+//!
+//! 1. a `[drawing]` table, when the description has one: its points, segments and joints as
+//!    written (it replaces anything derived from the masses);
+//! 2. point masses: the world origin (`base`), then every point mass in description order;
+//! 3. otherwise (`M` given as blocks) there is no drawing.
+//!
+//! For point masses the segments and joints follow one rule, from the kinematics alone:
+//!
+//! - a point *moves with* a coordinate when its position depends on it (symbolically, after
+//!   expansion);
+//! - the *parent* of a point is the latest earlier point (the base counts, and moves with
+//!   nothing) whose coordinates are a subset of the point's own: for a serial chain, the
+//!   point before it;
+//! - a point is joined to its parent by a segment when their distance is the same at every
+//!   sampled configuration (a rigid link); a cart that slides away from the base is not;
+//! - the joint of a coordinate is at the parent of the first point that moves with it when
+//!   that link is rigid (the coordinate turns the link about its parent: a revolute joint),
+//!   and at the point itself otherwise (the point slides along the coordinate).
+
+use crate::desc::{DescError, Description, ErrorKind, Inertia};
+use crate::expr::{Id, Node, Sym};
+use crate::model::{Model, Rng};
+use std::collections::BTreeSet;
+
+/// What a point of a drawing stands for (mirrors `dynamics_api::PointKind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointKind {
+    Base,
+    Joint,
+    Mass,
+    Marker,
+}
+
+/// One point: its name, what it is, and its position (`dim` expressions of the coordinates).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointDef {
+    pub name: String,
+    pub kind: PointKind,
+    pub pos: Vec<Id>,
+}
+
+/// A mechanism's drawing, lowered into the model's graph.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawingDef {
+    /// 2 (planar) or 3 (spatial).
+    pub dim: usize,
+    pub points: Vec<PointDef>,
+    /// Pairs of indices into `points`.
+    pub segments: Vec<[usize; 2]>,
+    /// For each coordinate `[q1.., q2]`, the point where its joint sits.
+    pub joints: Vec<Option<usize>>,
+    /// Upward unit vector.
+    pub up: [f64; 3],
+    /// Where the drawing comes from and which rule found its segments, for reports.
+    pub origin: String,
+}
+
+/// Configurations sampled for the rigid-link test.
+const SAMPLES: usize = 16;
+
+/// The default upward direction: `y` for planar drawings, `z` for spatial ones.
+fn default_up(dim: usize) -> [f64; 3] {
+    if dim == 2 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+/// Derives the drawing of `model` from its description (see the module docs); `None` when
+/// the description gives neither point masses nor a `[drawing]` table.
+pub fn derive(model: &mut Model, desc: &Description) -> Result<Option<DrawingDef>, DescError> {
+    if let Some(table) = &desc.drawing {
+        let mut points = Vec::with_capacity(table.points.len());
+        for p in &table.points {
+            let pos =
+                p.at.iter()
+                    .map(|a| model.lower_in(desc, a))
+                    .collect::<Result<Vec<_>, _>>()?;
+            points.push(PointDef {
+                name: p.name.value.clone(),
+                kind: PointKind::Marker,
+                pos,
+            });
+        }
+        let mut joints = vec![None; model.coords().len()];
+        for &p in &table.masses {
+            points[p].kind = PointKind::Mass;
+        }
+        for &(c, p) in &table.joints {
+            joints[c] = Some(p);
+            points[p].kind = PointKind::Joint;
+        }
+        let dim = points[0].pos.len();
+        let d = DrawingDef {
+            dim,
+            points,
+            segments: table.segments.clone(),
+            joints,
+            up: normalize(table.up.unwrap_or_else(|| default_up(dim))),
+            origin: "the description's [drawing] table".into(),
+        };
+        check_finite(model, desc, &d)?;
+        return Ok(Some(d));
+    }
+    let Inertia::Bodies {
+        point_masses,
+        bodies,
+    } = &desc.inertia
+    else {
+        return Ok(None);
+    };
+    // Point masses and bodies' centres of mass, in the order they appear in the file.
+    let mut masses: Vec<(usize, &crate::desc::Ast, &Vec<crate::desc::Ast>)> = point_masses
+        .iter()
+        .map(|p| (p.span.start, &p.mass, &p.position))
+        .chain(bodies.iter().map(|b| (b.span.start, &b.mass, &b.com)))
+        .collect();
+    masses.sort_by_key(|m| m.0);
+    let zero = model.graph.int(0);
+    if masses.is_empty() && !model.bodies.is_empty() {
+        // Bodies added after parsing (a URDF's links): their centres of mass, in order.
+        let dim = model.bodies[0].com.len();
+        let mut points = vec![PointDef {
+            name: "base".into(),
+            kind: PointKind::Base,
+            pos: vec![zero; dim],
+        }];
+        for b in model.bodies.clone() {
+            let pos = b.com.iter().map(|&id| model.graph.expand(id)).collect();
+            points.push(PointDef {
+                name: b.name.clone(),
+                kind: PointKind::Mass,
+                pos,
+            });
+        }
+        let (segments, joints) = chain_rule(model, &points);
+        return Ok(Some(DrawingDef {
+            dim,
+            points,
+            segments,
+            joints,
+            up: default_up(dim),
+            origin: "the bodies' centres of mass: base, then the bodies in order; each joined to \
+                     the latest earlier point whose coordinates it shares when their distance is \
+                     constant"
+                .into(),
+        }));
+    }
+    let dim = masses.first().map_or(2, |m| m.2.len());
+    let mut points = vec![PointDef {
+        name: "base".into(),
+        kind: PointKind::Base,
+        pos: vec![zero; dim],
+    }];
+    for (i, &(_, mass, position)) in masses.iter().enumerate() {
+        let pos = position
+            .iter()
+            .map(|a| {
+                let id = model.lower_in(desc, a)?;
+                Ok(model.graph.expand(id))
+            })
+            .collect::<Result<Vec<_>, DescError>>()?;
+        let base = match mass {
+            crate::desc::Ast::Ident { name, .. } => name.clone(),
+            _ => format!("mass{}", i + 1),
+        };
+        let mut name = base.clone();
+        let mut k = 2;
+        while points.iter().any(|p| p.name == name) {
+            name = format!("{base}_{k}");
+            k += 1;
+        }
+        points.push(PointDef {
+            name,
+            kind: PointKind::Mass,
+            pos,
+        });
+    }
+    let (segments, joints) = chain_rule(model, &points);
+    Ok(Some(DrawingDef {
+        dim,
+        points,
+        segments,
+        joints,
+        up: default_up(dim),
+        origin: "the point masses: base, then the masses in description order; each joined to \
+                 the latest earlier point whose coordinates it shares when their distance is \
+                 constant"
+            .into(),
+    }))
+}
+
+/// The coordinates (indices into `[q1.., q2]`) that `pos` depends on.
+fn moves_with(model: &Model, pos: &[Id]) -> BTreeSet<usize> {
+    let coords: Vec<Sym> = model.coords();
+    model
+        .graph
+        .topo(pos)
+        .into_iter()
+        .filter_map(|id| match model.graph.node(id) {
+            Node::Sym(s) => coords.iter().position(|c| c == s),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Segments and joints of points listed base first (see the module docs).
+fn chain_rule(model: &Model, points: &[PointDef]) -> (Vec<[usize; 2]>, Vec<Option<usize>>) {
+    let deps: Vec<BTreeSet<usize>> = points.iter().map(|p| moves_with(model, &p.pos)).collect();
+    let n = model.coords().len();
+    let mut segments = Vec::new();
+    let mut rigid_parent = vec![None; points.len()];
+    for i in 1..points.len() {
+        let parent = (0..i)
+            .rev()
+            .find(|&j| deps[j].is_subset(&deps[i]))
+            .unwrap_or(0);
+        if rigid(model, &points[parent].pos, &points[i].pos) {
+            segments.push([parent, i]);
+            rigid_parent[i] = Some(parent);
+        }
+    }
+    let joints = (0..n)
+        .map(|c| {
+            let first = (0..points.len()).find(|&i| deps[i].contains(&c))?;
+            Some(rigid_parent[first].unwrap_or(first))
+        })
+        .collect();
+    (segments, joints)
+}
+
+/// Whether the distance between two points is the same at every sampled configuration.
+fn rigid(model: &Model, a: &[Id], b: &[Id]) -> bool {
+    let mut rng = Rng::new(0xD2A7);
+    let mut v = model.default_values();
+    let coords = model.coords();
+    let mut first = None;
+    for _ in 0..SAMPLES {
+        for s in &coords {
+            v[s.0 as usize] = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        }
+        let d2: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(&x, &y)| (model.graph.eval(x, &v) - model.graph.eval(y, &v)).powi(2))
+            .sum();
+        if !d2.is_finite() {
+            return false;
+        }
+        let d = d2.sqrt();
+        match first {
+            None => first = Some(d),
+            Some(f) if (d - f).abs() > 1e-9 * (1.0 + f) => return false,
+            _ => {}
+        }
+    }
+    true
+}
+
+/// A `[drawing]` point that is not finite at a sampled configuration is an error at the table.
+fn check_finite(model: &Model, desc: &Description, d: &DrawingDef) -> Result<(), DescError> {
+    let mut rng = Rng::new(0xF1A7);
+    let mut v = model.default_values();
+    let coords = model.coords();
+    for _ in 0..SAMPLES {
+        for s in &coords {
+            v[s.0 as usize] = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        }
+        for (p, src) in d
+            .points
+            .iter()
+            .zip(desc.drawing.iter().flat_map(|t| &t.points))
+        {
+            for (&id, ast) in p.pos.iter().zip(&src.at) {
+                let x = model.graph.eval(id, &v);
+                if !x.is_finite() {
+                    return Err(DescError::new(
+                        ErrorKind::InvalidValue,
+                        &desc.path,
+                        &desc.text,
+                        ast.span(),
+                        format!(
+                            "this coordinate of the point `{}` evaluates to {x} at a sampled configuration",
+                            p.name
+                        ),
+                        "a drawing point must be finite at every configuration",
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn normalize(u: [f64; 3]) -> [f64; 3] {
+    let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    [u[0] / n, u[1] / n, u[2] / n]
+}
