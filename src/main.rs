@@ -30,7 +30,7 @@ enum Command {
     /// Evaluate M11 M12 M22 h1 h2 B A F E at one state and print them as JSON.
     Eval(cmd::eval::Args),
     /// Simulate a system under the level-set controller (or the baseline) and print a summary.
-    Simulate(options::SimArgs),
+    Simulate(cmd::simulate::Args),
     /// Report the conditions of Theorem 2 for a system's gains and initial state.
     CheckGains(cmd::check_gains::Args),
     /// Compare the level-set law with braking and the Fantoni-Lozano law (Remark 6).

@@ -3,6 +3,8 @@
 
 pub mod csv;
 pub mod figures;
+pub mod gif;
+pub mod html;
 pub mod json;
 pub mod plot;
 pub mod sweep;
