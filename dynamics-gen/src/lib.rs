@@ -14,6 +14,7 @@ pub mod check;
 pub mod cse;
 pub mod desc;
 pub mod diff;
+pub mod drawing;
 pub mod emit;
 pub mod eval;
 pub mod expand;
@@ -72,10 +73,13 @@ pub struct Generated {
     pub code: String,
     pub stats: Stats,
     pub timings: Timings,
+    /// Files read besides the description itself (a `[urdf]` table's URDF file).
+    pub inputs: Vec<PathBuf>,
 }
 
 /// Parses, derives and emits one description given as text (`path` is for messages and
-/// names the command-line system after its file stem).
+/// names the command-line system after its file stem; a `[urdf]` table's file is read
+/// relative to its folder).
 #[allow(clippy::result_large_err)]
 pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
     let t0 = Instant::now();
@@ -100,6 +104,7 @@ pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
         model,
         code,
         stats,
+        inputs: desc.urdf.iter().map(|u| u.path.clone()).collect(),
         timings: Timings {
             parse: t1 - t0,
             derive: t2 - t1,
@@ -246,6 +251,11 @@ impl Config {
                 println!("cargo:rerun-if-changed={}", f.display());
             }
             let g = generate_file(f)?;
+            if self.rerun {
+                for input in &g.inputs {
+                    println!("cargo:rerun-if-changed={}", input.display());
+                }
+            }
             if all
                 .iter()
                 .any(|o: &Generated| o.model.type_name == g.model.type_name)

@@ -84,6 +84,8 @@ pub struct Model {
     /// The point masses and bodies `M` was built from (empty when it was given as blocks).
     pub bodies: Vec<RigidBody>,
     pub control: Option<ControlDef>,
+    /// How to draw the mechanism, when the description says (see [`crate::drawing`]).
+    pub drawing: Option<crate::drawing::DrawingDef>,
 }
 
 /// A deterministic generator for sampled checks (splitmix64).
@@ -310,18 +312,25 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
     let q2dot = lw.graph.symbol(&format!("{}_dot", desc.passive.value)).0;
     let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
 
-    let (blocks, bodies) = match &desc.inertia {
+    let (blocks, mut bodies) = match &desc.inertia {
         Inertia::Blocks { .. } => (Some(lower_blocks(&mut lw, desc, &q)?), Vec::new()),
         Inertia::Bodies {
             point_masses,
             bodies,
         } => (None, lower_bodies(&mut lw, point_masses, bodies)?),
     };
+    // A URDF's links, through its symbolic forward kinematics (crate::urdf).
+    let urdf_gravity = desc.urdf.as_ref().map(|u| {
+        let q_ids: Vec<Id> = q.iter().map(|&s| lw.graph.sym(s)).collect();
+        bodies.extend(u.bodies(&mut lw.graph, &q_ids, &lw.names));
+        (u.gravity(&mut lw.graph), u.span)
+    });
     let potential = match &desc.potential.f {
         Some(f) => Some((lw.lower(f)?, f.span())),
         None => None,
     };
     let gravity = match &desc.potential.gravity {
+        None if urdf_gravity.is_some() => urdf_gravity,
         Some(g) => Some((
             g.value
                 .iter()
@@ -370,7 +379,9 @@ impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        Model::derive(lower(desc)?)
+        let mut model = Model::derive(lower(desc)?)?;
+        model.drawing = crate::drawing::derive(&mut model, desc)?;
+        Ok(model)
     }
 
     /// Derives the dynamics of a lowered system and checks it: masses nonnegative, body
@@ -547,6 +558,7 @@ impl Model {
             a,
             bodies,
             control,
+            drawing: None,
         };
         model.check_periodic(&m_spans, &f_spans)?;
         model.check_positive_definite(&m_spans)?;
@@ -558,6 +570,26 @@ impl Model {
             },
         )?;
         Ok(model)
+    }
+
+    /// Lowers an expression of `desc` (already checked by the parser) into this model's
+    /// graph, with errors located in the description.
+    pub(crate) fn lower_in(&mut self, desc: &Description, ast: &Ast) -> Result<Id, DescError> {
+        let names: HashMap<String, Id> = (0..self.graph.n_symbols() as u32)
+            .map(|i| {
+                let s = Sym(i);
+                (self.graph.name(s).to_string(), self.graph.sym(s))
+            })
+            .collect();
+        let mut lw = Lowerer {
+            path: &desc.path,
+            text: &desc.text,
+            graph: std::mem::take(&mut self.graph),
+            names,
+        };
+        let r = lw.lower(ast);
+        self.graph = lw.graph;
+        r
     }
 
     /// Parses `text` in the description language and lowers it into this model's graph,

@@ -10,12 +10,16 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::ops::Range;
 
+mod drawing;
+
 type TStr = toml::Spanned<String>;
 type Table<V> = toml::Spanned<BTreeMap<TStr, toml::Spanned<V>>>;
 type Numbers = toml::Spanned<Vec<toml::Spanned<f64>>>;
 type RawPointMasses = toml::Spanned<Vec<toml::Spanned<RawPointMass>>>;
 type RawBodies = toml::Spanned<Vec<toml::Spanned<RawBody>>>;
 type Result<T> = std::result::Result<T, DescError>;
+
+mod urdf;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -29,6 +33,8 @@ struct RawFile {
     body: Option<RawBodies>,
     potential: Option<toml::Spanned<RawPotential>>,
     control: Option<toml::Spanned<RawControl>>,
+    urdf: Option<toml::Spanned<urdf::RawUrdf>>,
+    drawing: Option<toml::Spanned<drawing::RawDrawing>>,
 }
 
 #[derive(Deserialize)]
@@ -404,7 +410,10 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn description(&self, raw: RawFile) -> Result<Description> {
+    fn description(&self, mut raw: RawFile) -> Result<Description> {
+        if let Some(u) = raw.urdf.take() {
+            return self.urdf_description(raw, u);
+        }
         let system = self.require_table(
             raw.system,
             "[system]",
@@ -438,6 +447,10 @@ impl<'a> Cx<'a> {
             .control
             .map(|c| self.control(c, active.len(), &names))
             .transpose()?;
+        let drawing = raw
+            .drawing
+            .map(|d| self.drawing(d, &active, &passive, &names))
+            .transpose()?;
         Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
@@ -451,6 +464,8 @@ impl<'a> Cx<'a> {
             inertia,
             potential,
             control,
+            urdf: None,
+            drawing,
         })
     }
 
