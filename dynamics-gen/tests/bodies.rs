@@ -93,7 +93,7 @@ fn cart_pole_is_the_textbook_cart_pole() {
 /// to link 1): D = [[t1 + t2 + 2 t3 cos e, t2 + t3 cos e], [., t2]], P = t4 g sin s +
 /// t5 g sin(s + e). Ours: s = shoulder + pi/2, e = link2 - shoulder - pi/2.
 #[test]
-fn pendubot_is_spongs_theta_form_with_the_quoted_thetas() {
+fn pendubot_is_spongs_theta_form() {
     let mut m = description("pendubot");
     assert_entries(
         &mut m,
@@ -105,18 +105,10 @@ fn pendubot_is_spongs_theta_form_with_the_quoted_thetas() {
     );
     assert_potential(&mut m, "g*(theta4*cos(shoulder) + theta5*sin(link2))");
 
-    let quoted = [0.0308, 0.0106, 0.0095, 0.2087, 0.0630];
     let th: Vec<f64> = (1..=5)
         .map(|i| lumped_value(&m, &format!("theta{i}")))
         .collect();
-    for (i, (&got, &want)) in th.iter().zip(&quoted).enumerate() {
-        assert!(
-            (got - want).abs() <= 0.5e-4,
-            "theta{}: the physical split gives {got}, the source {want}",
-            i + 1
-        );
-    }
-    let g = 9.81;
+    let g = 9.82;
     assert_numerically(&m, 30, 1e-13, |q| {
         let s = q[0] + FRAC_PI_2;
         let e = q[1] - q[0] - FRAC_PI_2;
@@ -129,6 +121,83 @@ fn pendubot_is_spongs_theta_form_with_the_quoted_thetas() {
         let p = th[3] * g * s.sin() + th[4] * g * (s + e).sin();
         (congruence(d, t), p)
     });
+}
+
+/// The source's own equations: Deisenroth (2010), App. C, as printed in PILCO's
+/// `dynamics_pendubot.m` (UCL-SML/pilco-matlab): two uniform rods, absolute angles th1, th2
+/// from the upward vertical, `A [th1dd; th2dd] = b` with the torque `f` on the inner link,
+/// and the total energy. Ours: th1 = shoulder, th2 = link2 - pi/2, so the velocities agree
+/// and `M` must equal `A`, `F` the energy's potential part, and the accelerations `A^-1 b`.
+#[test]
+fn pendubot_matches_deisenroths_equations() {
+    let m = description("pendubot");
+    let (m1, m2, l1, l2, g) = (0.5, 0.5, 0.5, 0.5, 9.82);
+    let (i1, i2) = (m1 * l1 * l1 / 12.0, m2 * l2 * l2 / 12.0);
+    let mut rng = Rng::new(2010);
+    for _ in 0..30 {
+        let (s, l) = (rng.uniform(-3.2, 3.2), rng.uniform(-3.2, 3.2));
+        let (sd, ld) = (rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0));
+        let f = rng.uniform(-2.0, 2.0);
+        let (th1, th2) = (s, l - FRAC_PI_2);
+        let c = (th1 - th2).cos();
+        let sn = (th1 - th2).sin();
+        let a = [
+            [l1 * l1 * (0.25 * m1 + m2) + i1, 0.5 * m2 * l1 * l2 * c],
+            [0.5 * m2 * l1 * l2 * c, l2 * l2 * 0.25 * m2 + i2],
+        ];
+        let b = [
+            g * l1 * th1.sin() * (0.5 * m1 + m2) - 0.5 * m2 * l1 * l2 * ld * ld * sn + f,
+            0.5 * m2 * l2 * (l1 * sd * sd * sn + g * th2.sin()),
+        ];
+        let potential =
+            m1 * g * l1 * th1.cos() / 2.0 + m2 * g * (l1 * th1.cos() + l2 * th2.cos() / 2.0);
+        let kinetic = m1 * l1 * l1 * sd * sd / 8.0
+            + i1 * sd * sd / 2.0
+            + m2 / 2.0 * (l1 * l1 * sd * sd + l2 * l2 * ld * ld / 4.0 + l1 * l2 * sd * ld * c)
+            + i2 * ld * ld / 2.0;
+
+        let e = m.evaluate(&[s], l, &[sd], ld).unwrap();
+        let ours = [[e.m11[0][0], e.m12[0]], [e.m12[0], e.m22]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!(
+                    close(ours[i][j], a[i][j], 1e-13),
+                    "M[{i}][{j}] at {s}, {l}: ours {}, source {}",
+                    ours[i][j],
+                    a[i][j]
+                );
+            }
+        }
+        assert!(
+            close(e.f, potential, 1e-13),
+            "F: ours {}, source {potential}",
+            e.f
+        );
+        assert!(
+            close(e.e, kinetic + potential, 1e-13),
+            "E: ours {}, source {}",
+            e.e,
+            kinetic + potential
+        );
+        // Accelerations from M qdd + h = [f; 0] against A^-1 b.
+        let solve = |mm: [[f64; 2]; 2], r: [f64; 2]| {
+            let det = mm[0][0] * mm[1][1] - mm[0][1] * mm[1][0];
+            [
+                (mm[1][1] * r[0] - mm[0][1] * r[1]) / det,
+                (mm[0][0] * r[1] - mm[1][0] * r[0]) / det,
+            ]
+        };
+        let got = solve(ours, [f - e.h1[0], -e.h2]);
+        let want = solve(a, b);
+        for k in 0..2 {
+            assert!(
+                close(got[k], want[k], 1e-12),
+                "acceleration {k} at ({s}, {l}, {sd}, {ld}), torque {f}: ours {}, source {}",
+                got[k],
+                want[k]
+            );
+        }
+    }
 }
 
 /// The rotary pendulum from its arm and pendulum: symbolically (41)-(42) with the gammas of
