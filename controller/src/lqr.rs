@@ -27,6 +27,23 @@ pub fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<DMatrix<f64>, Erro
     Ok((&x + x.transpose()) * 0.5)
 }
 
+/// Checks that `A - GX` is Hurwitz, as the stabilizing solution of the CARE makes it.
+fn stabilizing(a: &DMatrix<f64>, g: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<(), Error> {
+    let worst = (a - g * x)
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| c.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if worst.is_nan() || worst >= 0.0 {
+        return Err(Error::Linear(format!(
+            "the Riccati solution found is not stabilizing (a closed-loop eigenvalue has real \
+             part {worst:.4e}): the weights are too lopsided for the solver, or (A, B) is \
+             close to losing stabilizability"
+        )));
+    }
+    Ok(())
+}
+
 /// Residual `A'X + XA - XGX + Q` of a candidate solution.
 pub fn care_residual(
     a: &DMatrix<f64>,
@@ -99,25 +116,40 @@ pub fn care(
         Error::Linear("CARE has no stabilizing solution (sign function is degenerate)".into())
     })?;
     let mut x = (&x + x.transpose()) * 0.5;
-    // Newton-Kleinman refinement: (A - GX)'X+ + X+(A - GX) + XGX + Q = 0.
+    // Residual relative to the size of the terms of the equation.
+    let residual = |x: &DMatrix<f64>| {
+        let scale = 2.0 * a.norm() * x.norm() + g.norm() * x.norm().powi(2) + q.norm();
+        care_residual(a, &g, q, x).norm() / scale.max(f64::MIN_POSITIVE)
+    };
+    // The sign function loses accuracy when the weights are lopsided (R much larger than Q in
+    // the box's units): its X can then be a non-stabilizing solution, and Newton-Kleinman
+    // from it converges to a non-stabilizing solution with a small residual (chain-8 with
+    // rho >= 1e7 in `switch::default_catch` gave a closed-loop pole at +1.29). Newton-Kleinman
+    // keeps A - GX stable only when it starts stable, so both ends are checked.
+    stabilizing(a, &g, &x)?;
+    // Newton-Kleinman refinement, (A - GX)'X+ + X+(A - GX) + XGX + Q = 0, until the residual
+    // is at rounding level (each step is a Lyapunov solve of size n^2).
+    let mut res = residual(&x);
     for _ in 0..20 {
+        if res <= 1e-13 {
+            break;
+        }
         let ak = a - &g * &x;
         let c = &x * &g * &x + q;
         let xn = lyapunov(&ak, &c)?;
-        let done = (&xn - &x).norm() <= 1e-14 * xn.norm().max(1.0);
-        x = xn;
-        if done {
+        let rn = residual(&xn);
+        if rn.is_nan() || rn >= res {
             break;
         }
+        x = xn;
+        res = rn;
     }
-    // Residual relative to the size of the terms of the equation.
-    let scale = 2.0 * a.norm() * x.norm() + g.norm() * x.norm().powi(2) + q.norm();
-    let res = care_residual(a, &g, q, &x).norm() / scale.max(f64::MIN_POSITIVE);
     if res.is_nan() || res >= 1e-8 {
         return Err(Error::Linear(format!(
             "CARE residual too large ({res:e} relative)"
         )));
     }
+    stabilizing(a, &g, &x)?;
     Ok(x)
 }
 
