@@ -38,9 +38,13 @@ impl Visitor for ListV {
                     Some(x) => {
                         let _ = writeln!(o, "    x0 = {}", State::from(x));
                     }
-                    None => o.push_str(
-                        "    no initial state: pass --x0 (default: hanging, 0.1 rad off)\n",
-                    ),
+                    None => {
+                        let x = crate::setup::hanging_start(d.upright_q1, d.upright_q2);
+                        let _ = writeln!(
+                            o,
+                            "    x0 = {x} (the default hanging start: q2 half a turn from the upright, 0.1 rad off, at rest; --x0 overrides)"
+                        );
+                    }
                 }
                 match d.gains {
                     Some(g) => {
