@@ -172,12 +172,10 @@ fn err_norm<const N: usize>(e: &State<N>, y0: &State<N>, y1: &State<N>, o: &Opti
 impl<const N: usize> Dopri5<N> {
     /// A stepper at `(t, y)`; `f` evaluates the right-hand side (a non-finite result marks
     /// a state the dynamics cannot handle).
-    pub fn new(
-        t: f64,
-        y: State<N>,
-        opts: Options,
-        f: &mut dyn FnMut(f64, &State<N>) -> Result<State<N>, Error>,
-    ) -> Result<Self, Error> {
+    pub fn new<F>(t: f64, y: State<N>, opts: Options, f: &mut F) -> Result<Self, Error>
+    where
+        F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
+    {
         let f0 = f(t, &y)?;
         if !f0.is_finite() {
             return Err(Error::BlowUp {
@@ -207,11 +205,12 @@ impl<const N: usize> Dopri5<N> {
     /// Takes one accepted step, not beyond `t_limit`. The last call of `f` is always at the
     /// returned step's end `(t1, y1)` (the first stage of the next step), so a caller can keep
     /// what `f` computed there.
-    pub fn step(
-        &mut self,
-        t_limit: f64,
-        f: &mut dyn FnMut(f64, &State<N>) -> Result<State<N>, Error>,
-    ) -> Result<Step<N>, Error> {
+    ///
+    /// Generic over `f` (no dynamic dispatch), so the right-hand side is inlined into the stages.
+    pub fn step<F>(&mut self, t_limit: f64, f: &mut F) -> Result<Step<N>, Error>
+    where
+        F: FnMut(f64, &State<N>) -> Result<State<N>, Error>,
+    {
         let o = self.opts;
         let mut h = self.h.min(o.h_max);
         let mut last_rejected = false;

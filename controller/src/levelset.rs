@@ -94,9 +94,16 @@ impl<const N: usize> LevelSet<N> {
     /// `[(Kd + Kc) B + Ke (E - Edes) I] u = -[Kp q1 + (Kd + Kc) A]`.
     pub fn law(&self, terms: &Terms<N>, x: &State<N>) -> Option<Vector<N>> {
         let g = &self.gains;
-        let kdc = Matrix::<N>::from_diagonal(&(g.kd + g.kc));
-        let m = kdc * terms.b + Matrix::<N>::identity() * (g.ke * (terms.energy - self.e_des));
-        let rhs = -(g.kp.component_mul(&x.q1) + kdc * terms.a);
+        let kdc = g.kd + g.kc;
+        // diag(kdc) B + Ke (E - Edes) I, by scaling rows (no N x N products).
+        let mut m = terms.b;
+        for i in 0..N {
+            for j in 0..N {
+                m[(i, j)] *= kdc[i];
+            }
+            m[(i, i)] += g.ke * (terms.energy - self.e_des);
+        }
+        let rhs = -(g.kp.component_mul(&x.q1) + kdc.component_mul(&terms.a));
         crate::linalg::solve(&m, &rhs)
     }
 

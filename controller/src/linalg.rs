@@ -6,28 +6,43 @@ use nalgebra::DMatrix;
 
 /// Solves `m x = b` by Gaussian elimination with partial pivoting; `None` when `m` is
 /// singular to working precision or the result is not finite.
+///
+/// On plain arrays with the loops bounded by the constant `N`, so the compiler unrolls them
+/// (no bounds checks, no iterator adaptors in the right-hand side's hot path); the
+/// arithmetic is that of the textbook algorithm, in the same order.
 pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
-    let mut a = *m;
-    let mut x = *b;
-    let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let mut a = [[0.0f64; N]; N];
+    let mut x = [0.0f64; N];
+    let mut scale = 0.0f64;
+    for i in 0..N {
+        for j in 0..N {
+            a[i][j] = m[(i, j)];
+            scale = scale.max(a[i][j].abs());
+        }
+        x[i] = b[i];
+    }
     if !(scale.is_finite() && scale > 0.0) {
         return None;
     }
     for k in 0..N {
-        let (p, piv) = (k..N)
-            .map(|i| (i, a[(i, k)].abs()))
-            .fold((k, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
+        let (mut p, mut piv) = (k, -1.0);
+        for (i, row) in a.iter().enumerate().skip(k) {
+            if row[k].abs() > piv {
+                (p, piv) = (i, row[k].abs());
+            }
+        }
         if piv <= scale * 1e-14 {
             return None;
         }
         if p != k {
-            a.swap_rows(k, p);
-            x.swap_rows(k, p);
+            a.swap(k, p);
+            x.swap(k, p);
         }
+        let pivot_row = a[k];
         for i in k + 1..N {
-            let f = a[(i, k)] / a[(k, k)];
+            let f = a[i][k] / pivot_row[k];
             for j in k..N {
-                a[(i, j)] -= f * a[(k, j)];
+                a[i][j] -= f * pivot_row[j];
             }
             x[i] -= f * x[k];
         }
@@ -35,11 +50,13 @@ pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> 
     for k in (0..N).rev() {
         let mut s = x[k];
         for j in k + 1..N {
-            s -= a[(k, j)] * x[j];
+            s -= a[k][j] * x[j];
         }
-        x[k] = s / a[(k, k)];
+        x[k] = s / a[k][k];
     }
-    x.iter().all(|v| v.is_finite()).then_some(x)
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| Vector::<N>::from_column_slice(&x))
 }
 
 /// The smallest eigenvalue of the symmetric part of `m`; closed form (no allocation) for

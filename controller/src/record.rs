@@ -92,7 +92,7 @@ pub struct Sample<const N: usize> {
 /// Running numbers of a run, kept whether or not samples are recorded.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats<const N: usize> {
-    /// The last sample.
+    /// The last sample (its `vdot` is NaN unless samples are recorded).
     pub last: Sample<N>,
     /// Brakings (ideal jumps or brake engagements) and resets.
     pub brakings: usize,

@@ -369,7 +369,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             brake: a.b,
             energy: a.energy,
             v: ls.v(&a.terms, x),
-            vdot: ls.vdot(&a.terms, x, &w),
+            // Only the recorded time series shows Vdot; a summary run does not compute it.
+            vdot: if self.cfg.record {
+                ls.vdot(&a.terms, x, &w)
+            } else {
+                f64::NAN
+            },
             cond_i: ls.condition_i(&a.terms),
             mode: self.mode,
         };
