@@ -6,8 +6,20 @@
 //! event location and the recording on top of the generated dynamics. The run is measured
 //! twice: recording every sample and event (what `simulate` writes), and keeping only the
 //! summary numbers (`Config::record = false`, what a sweep needs).
+//!
+//! Every group is measured twice: in wall time, and in the process's CPU time (the groups
+//! named `... (CPU time)`), which on a loaded machine leaves out the time spent waiting for
+//! a core. Before the groups, each system's three routines are also timed in turn, 15
+//! rounds of (recorded, summary only, baseline) in CPU time, and the medians of the
+//! per-round ratios are printed: a load that changes during the run then affects the
+//! three alike.
+
+#[path = "cpu_time.rs"]
+mod cpu_time;
 
 use controller::*;
+use cpu_time::CpuTime;
+use criterion::measurement::Measurement;
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use dynamics_api::{System, Vector};
 use nalgebra::DMatrix;
@@ -48,12 +60,13 @@ fn setup<const N: usize, S: System<N>>(
     (x0, cfg)
 }
 
-fn bench_system<const N: usize, S: System<N>>(
-    c: &mut Criterion,
+fn bench_system<M: Measurement, const N: usize, S: System<N>>(
+    c: &mut Criterion<M>,
     name: &str,
     s: &S,
     t_end: f64,
     k: Option<Vec<f64>>,
+    ratios: bool,
 ) {
     let (x0, cfg) = setup(s, t_end, k);
     let run = simulate(s, &x0, &cfg, None).unwrap();
@@ -66,43 +79,98 @@ fn bench_system<const N: usize, S: System<N>>(
         run.events.len()
     );
     let evals = run.rhs_evals;
+    let mut quiet = cfg.clone();
+    quiet.record = false;
+    let baseline = || {
+        let mut acc = 0.0;
+        let mut q2 = x0.q2;
+        for i in 0..evals {
+            q2 += 1e-9 * i as f64;
+            let t = s.terms(&x0.q1, q2, &x0.q1dot, x0.q2dot);
+            let (q1dd, q2dd) = t.accelerations(&Vector::<N>::zeros());
+            acc += q1dd[0] + q2dd;
+        }
+        black_box(acc)
+    };
+    if ratios {
+        let cpu = |f: &mut dyn FnMut()| {
+            let t0 = cpu_time::CpuTime.start();
+            for _ in 0..20 {
+                f();
+            }
+            cpu_time::CpuTime.end(t0) as f64
+        };
+        let (mut rec, mut sum) = (Vec::new(), Vec::new());
+        for _ in 0..15 {
+            let a = cpu(&mut || {
+                black_box(simulate(s, black_box(&x0), &cfg, None).unwrap().steps);
+            });
+            let b = cpu(&mut || {
+                black_box(simulate(s, black_box(&x0), &quiet, None).unwrap().steps);
+            });
+            let c = cpu(&mut || {
+                baseline();
+            });
+            rec.push(a / c);
+            sum.push(b / c);
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        eprintln!(
+            "{name}: overhead over the bare dynamics, median of 15 interleaved rounds (CPU time): {:.2}x recorded, {:.2}x summary only",
+            median(&mut rec),
+            median(&mut sum)
+        );
+    }
     let mut g = c.benchmark_group(name);
     g.sample_size(10);
     g.throughput(Throughput::Elements((simulated * 1000.0) as u64));
     g.bench_function("hybrid simulation (elements = simulated ms)", |b| {
         b.iter(|| simulate(s, black_box(&x0), &cfg, None).unwrap().steps)
     });
-    let mut quiet = cfg.clone();
-    quiet.record = false;
     g.bench_function("hybrid simulation, summary only (record = false)", |b| {
         b.iter(|| simulate(s, black_box(&x0), &quiet, None).unwrap().steps)
     });
     g.bench_function("baseline: bare dynamics, same number of evaluations", |b| {
-        b.iter(|| {
-            let mut acc = 0.0;
-            let mut q2 = x0.q2;
-            for i in 0..evals {
-                q2 += 1e-9 * i as f64;
-                let t = s.terms(&x0.q1, q2, &x0.q1dot, x0.q2dot);
-                let (q1dd, q2dd) = t.accelerations(&Vector::<N>::zeros());
-                acc += q1dd[0] + q2dd;
-            }
-            black_box(acc)
-        })
+        b.iter(baseline)
     });
     g.finish();
 }
 
-fn benches(c: &mut Criterion) {
-    bench_system(c, "tiptoebot", &systems::Tiptoebot::default(), 30.0, None);
+fn benches_in<M: Measurement>(c: &mut Criterion<M>, suffix: &str) {
+    let ratios = suffix.is_empty();
     bench_system(
         c,
-        "rotary",
+        &format!("tiptoebot{suffix}"),
+        &systems::Tiptoebot::default(),
+        30.0,
+        None,
+        ratios,
+    );
+    bench_system(
+        c,
+        &format!("rotary{suffix}"),
         &systems::RotaryPendulum::default(),
         20.0,
         Some(vec![-1.4, 20.23, -1.14, 1.98]),
+        ratios,
     );
 }
 
+fn benches(c: &mut Criterion) {
+    benches_in(c, "");
+}
+
+fn benches_cpu(c: &mut Criterion<CpuTime>) {
+    benches_in(c, " (CPU time)");
+}
+
 criterion_group!(simulate_benches, benches);
-criterion_main!(simulate_benches);
+criterion_group! {
+    name = cpu_benches;
+    config = Criterion::default().with_measurement(CpuTime);
+    targets = benches_cpu
+}
+criterion_main!(simulate_benches, cpu_benches);

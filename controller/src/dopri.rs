@@ -151,21 +151,23 @@ pub struct Dopri5<const N: usize> {
     pub evals: usize,
 }
 
-/// The components of a state in the order of (18), without allocating.
-fn components<const N: usize>(s: &State<N>) -> impl Iterator<Item = f64> + '_ {
-    s.q1.iter()
-        .copied()
-        .chain(std::iter::once(s.q2))
-        .chain(s.q1dot.iter().copied())
-        .chain(std::iter::once(s.q2dot))
-}
-
+/// The RMS norm of the error estimate `e`, each component scaled by
+/// `atol + rtol max(|y0|, |y1|)`, summed in the order of (18) (`q1`, `q2`, `q1dot`, `q2dot`)
+/// by plain loops over the constant `N`.
 fn err_norm<const N: usize>(e: &State<N>, y0: &State<N>, y1: &State<N>, o: &Options) -> f64 {
-    let mut s = 0.0;
-    for ((e, a), b) in components(e).zip(components(y0)).zip(components(y1)) {
+    let term = |e: f64, a: f64, b: f64| {
         let sc = o.atol + o.rtol * a.abs().max(b.abs());
-        s += (e / sc).powi(2);
+        (e / sc).powi(2)
+    };
+    let mut s = 0.0;
+    for i in 0..N {
+        s += term(e.q1[i], y0.q1[i], y1.q1[i]);
     }
+    s += term(e.q2, y0.q2, y1.q2);
+    for i in 0..N {
+        s += term(e.q1dot[i], y0.q1dot[i], y1.q1dot[i]);
+    }
+    s += term(e.q2dot, y0.q2dot, y1.q2dot);
     (s / (2 * N + 2) as f64).sqrt()
 }
 

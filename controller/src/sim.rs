@@ -318,6 +318,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         (tm.is_finite() && e.is_finite()).then_some((tm, e))
     }
 
+    #[inline(always)]
     fn rhs(&self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
         let tm = x.terms(self.model);
         let tp_own;
