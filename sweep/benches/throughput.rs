@@ -1,8 +1,17 @@
 //! Sweep throughput: tiptoebot runs of 20 s from starts around (37) (the knee and hip angles
 //! varied), on 1 and on 2 threads, in one process (criterion throughput: one element = one
 //! run). The ratio of the two is the 1 -> 2 thread speed-up.
+//!
+//! Measured twice: in wall time, and in the process's CPU time (group `... (CPU time)`: runs
+//! per CPU-second of all threads; on 1 thread, the single-thread rate without the time spent
+//! waiting for a core on a loaded machine).
+
+#[path = "../../benches/cpu_time.rs"]
+mod cpu_time;
 
 use controller::*;
+use cpu_time::CpuTime;
+use criterion::measurement::Measurement;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use dynamics_api::System;
 use nalgebra::DMatrix;
@@ -44,10 +53,10 @@ fn plan() -> Plan<2> {
     }
 }
 
-fn bench(c: &mut Criterion) {
+fn bench_in<M: Measurement>(c: &mut Criterion<M>, suffix: &str) {
     let p = plan();
     let s = Tiptoebot::default();
-    let mut g = c.benchmark_group("sweep tiptoebot 20 s");
+    let mut g = c.benchmark_group(format!("sweep tiptoebot 20 s{suffix}"));
     g.sample_size(10);
     g.throughput(Throughput::Elements(p.total() as u64));
     for threads in [1, 2] {
@@ -70,5 +79,18 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+fn bench(c: &mut Criterion) {
+    bench_in(c, "");
+}
+
+fn bench_cpu(c: &mut Criterion<CpuTime>) {
+    bench_in(c, " (CPU time)");
+}
+
 criterion_group!(benches, bench);
-criterion_main!(benches);
+criterion_group! {
+    name = cpu_benches;
+    config = Criterion::default().with_measurement(CpuTime);
+    targets = bench_cpu
+}
+criterion_main!(benches, cpu_benches);
