@@ -318,6 +318,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         (tm.is_finite() && e.is_finite()).then_some((tm, e))
     }
 
+    #[inline(always)]
     fn rhs(&self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
         let tm = x.terms(self.model);
         let tp_own;
@@ -369,7 +370,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             brake: a.b,
             energy: a.energy,
             v: ls.v(&a.terms, x),
-            vdot: ls.vdot(&a.terms, x, &w),
+            // Only the recorded time series shows Vdot; a summary run does not compute it.
+            vdot: if self.cfg.record {
+                ls.vdot(&a.terms, x, &w)
+            } else {
+                f64::NAN
+            },
             cond_i: ls.condition_i(&a.terms),
             mode: self.mode,
         };
