@@ -117,6 +117,19 @@ pub enum Error {
     /// A linear-algebra step failed (Riccati, Lyapunov).
     #[error("linear algebra: {0}")]
     Linear(String),
+    /// Condition (iii) cannot have the margin asked from these starts, whatever the gains.
+    #[error(
+        "condition (iii) cannot have a margin of {asked} from these starts with any gains: the spurious solution q1* = 0, q2* = {q2:.6} of (ii) exists for every gain set, and V(x0) / V* >= {ratio:.6} there (the energy terms alone), so the margin is at most {most:.6}; ask for less (--margin-iii), or start elsewhere"
+    )]
+    IiiUnreachable {
+        asked: f64,
+        most: f64,
+        ratio: f64,
+        q2: f64,
+    },
+    /// The tuner's starting gains could not be made to satisfy (i) and (ii).
+    #[error("no feasible starting gains: {0}")]
+    NoFeasibleStart(String),
 }
 
 /// `Ok` when `value` is finite and positive, else the error naming the parameter.

@@ -171,6 +171,19 @@ pub struct Problem<'a, const N: usize, S: System<N>> {
     grad_max: [f64; N],
     seeds: usize,
     ke: f64,
+    iii_ceiling: Option<IiiCeiling>,
+}
+
+/// The most condition (iii) can have from the starts whatever the gains (see
+/// [`iii_ceiling`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IiiCeiling {
+    /// The largest relative margin `1 - V(x0)/min V*` any gain set can have.
+    pub most: f64,
+    /// `max_j (E(x_j) - Edes)^2 / (F* - Edes)^2`, the bound's ratio.
+    pub ratio: f64,
+    /// The passive angle `q2*` of the gain-independent spurious solution (`q1* = 0`).
+    pub q2: f64,
 }
 
 impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
@@ -229,6 +242,17 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
                 *gm = gm.max(h.abs());
             }
         }
+        let ceiling = iii_ceiling(system, task.e_des, &task.starts);
+        if let Some(c) = ceiling {
+            if task.margin_iii > c.most {
+                return Err(Error::IiiUnreachable {
+                    asked: task.margin_iii,
+                    most: c.most,
+                    ratio: c.ratio,
+                    q2: c.q2,
+                });
+            }
+        }
         Ok(Self {
             system,
             task,
@@ -237,7 +261,13 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             grad_max: gmax,
             seeds: conditions::points_for::<N>(9, 20_000),
             ke,
+            iii_ceiling: ceiling,
         })
+    }
+
+    /// The gain-independent bound on condition (iii)'s margin ([`iii_ceiling`]).
+    pub fn iii_ceiling(&self) -> Option<IiiCeiling> {
+        self.iii_ceiling
     }
 
     /// The task.
@@ -279,6 +309,33 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
 
     /// Checks the constraints and, when they hold, simulates every start.
     pub fn evaluate(&self, gains: &Gains<N>) -> Evaluation<N> {
+        let mut ev = self.constraints(gains);
+        if !ev.feasible {
+            return ev;
+        }
+        let t = &self.task;
+        let ls = LevelSet {
+            gains: *gains,
+            e_des: t.e_des,
+        };
+        ev.runs = t.starts.iter().map(|x| self.run(&ls, x)).collect();
+        let mut times: Vec<f64> = ev
+            .runs
+            .iter()
+            .map(|r| {
+                r.t_caught
+                    .unwrap_or_else(|| uncaught(t.horizon, r.energy_error))
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let k = ((t.quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
+        ev.objective = times[k];
+        ev
+    }
+
+    /// Checks the constraints (i)-(iii) only: `feasible` when all hold with their margins
+    /// (the objective is then left at [`PENALTY`] and no start is simulated).
+    pub fn constraints(&self, gains: &Gains<N>) -> Evaluation<N> {
         let t = &self.task;
         let m = t.margin;
         let mut ev = Evaluation {
@@ -355,18 +412,6 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             return ev;
         }
         ev.feasible = true;
-        ev.runs = t.starts.iter().map(|x| self.run(&ls, x)).collect();
-        let mut times: Vec<f64> = ev
-            .runs
-            .iter()
-            .map(|r| {
-                r.t_caught
-                    .unwrap_or_else(|| uncaught(t.horizon, r.energy_error))
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        let k = ((t.quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
-        ev.objective = times[k];
         ev
     }
 
@@ -552,26 +597,183 @@ impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
     }
 }
 
-/// The starting gains for a system without any: `Kd` from the Sect. 4.2 bound with a factor
-/// of 2 (`Kd = 2 Ke E_swing max lambda(B^-1)`), `Kc = Kd`, `Kp = Kd`, `Ke = 1`.
+/// The starting gains for a system without any, from its scales: `E_swing = Edes - min F`
+/// (the energy of the whole swing), `lambda = max_q lambda_max(B^-1(q))` (the largest
+/// effective inertia of the active joints) and `G_j = max_q sum_k |d2F / dq1_j dq1_k|` (how
+/// hard gravity pulls the active joints), each on a grid of the box of (i):
+///
+/// - `Ke = 1 / E_swing^2`, so that the energy term of `V` is about 1/2 from the bottom;
+/// - `Kd_j = 2 Ke E_swing lambda`: the Sect. 4.2 bound of (i) with a factor 2
+///   (`rho <= 1/2`); it sets `Kd` against `Ke` times the inertia scale, so a light joint
+///   (the reaction wheel's `B^-1` is 3.2e-5 kg m^2) gets a small `Kd`, not a fixed one;
+/// - `Kp_j = Ke E_swing max(E_swing, 2 G_j)`: (ii) linearized at a spurious solution with
+///   `|F - Edes| <= E_swing` needs `diag(Kp) > Ke E_swing H` (`H` the Schur complement of
+///   the Hessian of `F`, below its `q1` block where `F` is at a minimum in `q2`), which the
+///   factor 2 on the row sums gives by Gershgorin; `E_swing` (per rad^2, or m^2) is the floor
+///   where `F` does not depend on `q1` (wheel, cart), the scale at which the `q1` term of `V`
+///   at 1 rad matches the energy term;
+/// - `Kc_j = Kd_j`.
+///
+/// [`Problem::feasible_start`] then repairs what the grid estimates miss.
 pub fn heuristic_gains<const N: usize, S: System<N>>(s: &S, e_des: f64) -> Gains<N> {
     let e_swing = crate::switch::energy_swing(s, e_des).max(1e-12);
+    let ke = 1.0 / (e_swing * e_swing);
     let ls = LevelSet {
         gains: Gains {
             kp: Vector::repeat(1.0),
             kd: Vector::repeat(1.0),
             kc: Vector::repeat(1.0),
-            ke: 1.0,
+            ke,
         },
         e_des,
     };
-    let ci = conditions::condition_i(s, &ls, conditions::points_for::<N>(21, 50_000));
-    let kd = (2.0 * e_swing * ci.lambda_max_binv).max(1e-9);
+    let m = conditions::points_for::<N>(21, 50_000);
+    let ci = conditions::condition_i(s, &ls, m);
+    let lambda = if ci.lambda_max_binv.is_finite() && ci.lambda_max_binv > 0.0 {
+        ci.lambda_max_binv
+    } else {
+        1.0
+    };
+    let kd = 2.0 * ke * e_swing * lambda;
+    let g = gravity_row_sums(s, m);
     Gains {
-        kp: Vector::repeat(kd),
+        kp: Vector::from_fn(|j, _| ke * e_swing * e_swing.max(2.0 * g[j])),
         kd: Vector::repeat(kd),
         kc: Vector::repeat(kd),
-        ke: 1.0,
+        ke,
+    }
+}
+
+/// `max_q sum_k |d2F / dq1_j dq1_k|` per `j` on an `m`-point grid (central differences of
+/// the gravity torques `h1` at rest); non-finite values are skipped.
+fn gravity_row_sums<const N: usize, S: System<N>>(s: &S, m: usize) -> [f64; N] {
+    let mut out = [0.0f64; N];
+    let h = 1e-5;
+    let total = m.pow(N as u32 + 1);
+    for idx in 0..total {
+        let mut r = idx;
+        let mut q1 = Vector::<N>::zeros();
+        for j in 0..N {
+            q1[j] = -PI + 2.0 * PI * (r % m) as f64 / (m - 1) as f64;
+            r /= m;
+        }
+        let q2 = Q2_LOW + (Q2_HIGH - Q2_LOW) * (r % m) as f64 / (m - 1) as f64;
+        let mut sums = [0.0f64; N];
+        for k in 0..N {
+            let (mut qp, mut qm) = (q1, q1);
+            qp[k] += h;
+            qm[k] -= h;
+            let hp = s.terms(&qp, q2, &Vector::zeros(), 0.0).h1;
+            let hm = s.terms(&qm, q2, &Vector::zeros(), 0.0).h1;
+            for (j, sj) in sums.iter_mut().enumerate() {
+                *sj += ((hp[j] - hm[j]) / (2.0 * h)).abs();
+            }
+        }
+        for (o, v) in out.iter_mut().zip(sums) {
+            if v.is_finite() {
+                *o = o.max(v);
+            }
+        }
+    }
+    out
+}
+
+/// The most condition (iii) can have from `starts`, whatever the gains. With `q1* = 0`, the
+/// equations of (ii), `Kp q1 + Ke (F - Edes) dF/dq1 = 0` and `dF/dq2 = 0`, do not involve
+/// the gains: every `q2*` with `dF/dq1 = dF/dq2 = 0` at `(0, q2*)` and `F != Edes` is a
+/// spurious solution for every gain set, with `V* = 1/2 Ke (F* - Edes)^2`. And
+/// `V(x0) >= 1/2 Ke (E(x0) - Edes)^2`. So `1 - V(x0)/min V* <= 1 - (E(x0) - Edes)^2 /
+/// (F* - Edes)^2` for the `q2*` of smallest `|F* - Edes|`, at the worst start. From the
+/// hanging start 0.1 rad off, the bound is about `1 - ((1 + cos 0.1) / 2)^2 = 0.5%` for a
+/// pendulum-like `F`. `None` when no such `q2*` is found (a scan of 2001 points of the domain
+/// and bisection on `dF/dq2`).
+pub fn iii_ceiling<const N: usize, S: System<N>>(
+    s: &S,
+    e_des: f64,
+    starts: &[State<N>],
+) -> Option<IiiCeiling> {
+    let q1 = Vector::<N>::zeros();
+    let grad = |q2: f64| s.terms(&q1, q2, &Vector::zeros(), 0.0);
+    let n = 2001;
+    let at = |k: usize| Q2_LOW + (Q2_HIGH - Q2_LOW) * k as f64 / (n - 1) as f64;
+    let scale = s
+        .terms(&q1, at(0), &Vector::zeros(), 0.0)
+        .potential
+        .abs()
+        .max(e_des.abs())
+        .max(1e-12);
+    let mut best: Option<(f64, f64)> = None;
+    for k in 0..n - 1 {
+        let (mut a, mut b) = (at(k), at(k + 1));
+        let (mut fa, fb) = (grad(a).h2, grad(b).h2);
+        if !(fa.is_finite() && fb.is_finite()) || fa * fb > 0.0 || (fa == 0.0 && k > 0) {
+            continue;
+        }
+        for _ in 0..80 {
+            let c = 0.5 * (a + b);
+            let fc = grad(c).h2;
+            if fc * fa <= 0.0 {
+                b = c;
+            } else {
+                a = c;
+                fa = fc;
+            }
+        }
+        let q2 = 0.5 * (a + b);
+        let t = grad(q2);
+        let de = (t.potential - e_des).abs();
+        if t.h1.amax() > 1e-9 * scale || de <= 1e-9 * scale {
+            continue;
+        }
+        if best.is_none_or(|(d, _)| de < d) {
+            best = Some((de, q2));
+        }
+    }
+    let (de_star, q2) = best?;
+    let ratio = starts
+        .iter()
+        .map(|x| ((x.terms(s).energy - e_des) / de_star).powi(2))
+        .fold(0.0, f64::max);
+    Some(IiiCeiling {
+        most: 1.0 - ratio,
+        ratio,
+        q2,
+    })
+}
+
+impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
+    /// Makes `initial` satisfy (i) and (ii) with the margin, doubling `Kd` (and `Kc` with
+    /// it) while (i) fails and `Kp` while (ii) fails, at most 30 times; (iii) is checked as it
+    /// is. Returns the gains and the number of doublings, or why it failed.
+    pub fn feasible_start(&self, initial: &Gains<N>) -> Result<(Gains<N>, usize), Error> {
+        let mut g = *initial;
+        for k in 0..=30 {
+            let ev = self.constraints(&g);
+            if ev.feasible {
+                return Ok((g, k));
+            }
+            let i_fails = ev.i.as_ref().is_some_and(|b| !b.certified);
+            let ii_fails = ev.ii.iter().any(|b| !b);
+            if i_fails {
+                g.kd *= 2.0;
+                g.kc *= 2.0;
+            } else if ii_fails {
+                g.kp *= 2.0;
+            } else {
+                let worst = ev.iii.iter().copied().fold(f64::INFINITY, f64::min);
+                return Err(Error::NoFeasibleStart(format!(
+                    "(i) and (ii) hold at Kp = {:?}, Kd = {:?}, Ke = {}, but (iii) has a margin of {worst:.6} at the worst start, below the {} asked (--margin-iii)",
+                    g.kp.as_slice(),
+                    g.kd.as_slice(),
+                    g.ke,
+                    self.task.margin_iii
+                )));
+            }
+        }
+        Err(Error::NoFeasibleStart(format!(
+            "(i) or (ii) still fails after 30 doublings of Kd or Kp from {:?}",
+            initial
+        )))
     }
 }
 

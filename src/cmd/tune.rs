@@ -346,7 +346,8 @@ impl Visitor for TuneV {
         let name = s.info().name;
         let mut sim = a.sim();
         let defaults = s.defaults();
-        let initial = if a.gains.is_none() && defaults.and_then(|d| d.gains).is_none() {
+        let heuristic = a.gains.is_none() && defaults.and_then(|d| d.gains).is_none();
+        let initial = if heuristic {
             let (q1, q2) = crate::setup::upright(s, &sim)?;
             let e_des = crate::setup::energy_target(s, &sim, &q1, q2)?;
             let g = tune::heuristic_gains(s, e_des);
@@ -371,6 +372,15 @@ impl Visitor for TuneV {
             quantile: a.quantile,
         };
         let problem = Problem::new(s, task, initial.ke).context("setting up the tuner")?;
+        // The heuristic's scales are estimates: double Kd or Kp until (i) and (ii) hold.
+        let initial = if heuristic {
+            problem
+                .feasible_start(&initial)
+                .context("the heuristic starting gains (pass --gains to start elsewhere)")?
+                .0
+        } else {
+            initial
+        };
         let search = Search {
             budget: a.budget,
             seed: a.seed,
