@@ -16,7 +16,7 @@ pub const T_END: (f64, f64) = (1e-6, 1e6);
 /// Seconds simulated after the switch.
 pub const HOLD: (f64, f64) = (0.0, 1e6);
 /// Every entry of `--gains` (kp, kd, kc, ke) and of `--kdelta`.
-pub const GAIN: (f64, f64) = (1e-9, 1e9);
+pub const GAIN: (f64, f64) = controller::tune::GAIN_RANGE;
 /// Torque limit, brake holding limit (N m) and brake release threshold (rad/s).
 pub const TORQUE: (f64, f64) = (1e-9, 1e9);
 /// The work cap, in integrator steps over the whole run.

@@ -46,6 +46,9 @@ use dynamics_api::{System, Vector};
 use nalgebra::DVector;
 use std::f64::consts::PI;
 
+/// The range of every gain the search visits (and the command line accepts).
+pub const GAIN_RANGE: (f64, f64) = (1e-9, 1e9);
+
 /// Objective of a candidate that fails a constraint: above every feasible value.
 pub const PENALTY: f64 = 1e6;
 
@@ -284,9 +287,11 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         condition_ii(self.system, &ls, self.f_range, &self.grad_max, self.seeds)
     }
 
-    /// The gains of a point of the search space (`3N` log-gains; `Ke` fixed).
+    /// The gains of a point of the search space (`3N` log-gains; `Ke` fixed), each kept
+    /// within [`GAIN_RANGE`] (so that what the tuner prints, `simulate --gains` takes).
     pub fn gains_of(&self, x: &[f64]) -> Gains<N> {
-        let v = |i: usize| x[i].clamp(-40.0, 40.0).exp();
+        let (lo, hi) = (GAIN_RANGE.0.ln(), GAIN_RANGE.1.ln());
+        let v = |i: usize| x[i].clamp(lo, hi).exp();
         Gains {
             kp: Vector::<N>::from_fn(|i, _| v(i)),
             kd: Vector::<N>::from_fn(|i, _| v(N + i)),
