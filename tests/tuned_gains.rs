@@ -1,5 +1,6 @@
 //! The gains `tune` found (README, "Tuning gains") catch in `simulate` within the stated
-//! times and torques, and `check-gains` certifies the conditions they were tuned to meet.
+//! times and torques, and `check-gains` certifies the conditions they were tuned to meet;
+//! the gains committed to the descriptions (`committed`) from the descriptions' defaults alone.
 
 mod common;
 
@@ -104,4 +105,69 @@ fn rotary_tuned_gains_catch_in_26_3_s_under_0_3_n_m_and_satisfy_iii() {
         "1",
     ]);
     assert_eq!(chk["iii"]["holds"], Value::Bool(true));
+}
+
+/// A gain set committed to a description's `[control]` table: `simulate SYSTEM --json` with
+/// the description's defaults only (gains, start, torque limit, switching window) reaches the
+/// level set by `t_level`, is caught and held by `t_catch`, never above `limit`; and
+/// `check-gains SYSTEM --json` (its own grid and root finding) finds (i) with 5% of the
+/// smallest Kd to spare, (ii), and (iii) with a relative margin of at least `iii`.
+fn committed(system: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
+    let t_end = format!("{}", 2.0 * t_catch + 10.0);
+    let js = run_json(&["simulate", system, "--json", "--t-end", &t_end]);
+    let lvl = js["t_near_level_set"].as_f64().unwrap_or(f64::INFINITY);
+    let caught = js["t_caught"].as_f64().unwrap_or(f64::INFINITY);
+    assert!(
+        lvl <= t_level,
+        "{system}: level set at {lvl} s, stated {t_level}"
+    );
+    assert!(
+        caught <= t_catch,
+        "{system}: caught at {caught} s, stated {t_catch}"
+    );
+    assert_eq!(js["caught"], Value::Bool(true), "{system}");
+    assert!(
+        peak(&js) <= limit * (1.0 + 1e-12),
+        "{system}: {}",
+        peak(&js)
+    );
+    let chk = run_json(&["check-gains", system, "--json", "--t-end", "1"]);
+    let kd_min = chk["gains"]["kd"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    let i = chk["i"]["pointwise"]["min_eigenvalue"].as_f64().unwrap();
+    assert!(i >= 0.05 * kd_min, "{system}: (i) {i} vs 5% of {kd_min}");
+    assert_eq!(chk["ii"]["holds"], Value::Bool(true), "{system}");
+    assert_eq!(chk["iii"]["holds"], Value::Bool(true), "{system}");
+    let rel = chk["iii"]["relative_margin"].as_f64().unwrap();
+    assert!(rel >= iii, "{system}: (iii) margin {rel} < {iii}");
+}
+
+#[test]
+fn rotary_pendulum_body_takes_the_rotary_gains_and_catches_in_28_s() {
+    committed("rotary-pendulum-body", 0.3, 5.93, 28.0, 0.011);
+}
+
+#[test]
+fn acrobot_tuned_gains_catch_in_497_s_under_20_n_m() {
+    committed("acrobot", 20.0, 161.4, 497.1, 0.004);
+    committed("acrobot-urdf", 20.0, 161.4, 497.1, 0.004);
+}
+
+#[test]
+fn cart_pole_tuned_gains_catch_in_33_s_under_10_n() {
+    committed("cart-pole", 10.0, 26.8, 33.0, 0.004);
+}
+
+#[test]
+fn pendubot_tuned_gains_catch_in_22_4_s_under_7_n_m() {
+    committed("pendubot", 7.0, 10.1, 22.4, 0.004);
+}
+
+#[test]
+fn reaction_wheel_tuned_gains_catch_in_150_s_under_0_4_n_m() {
+    committed("reaction-wheel", 0.4, 122.5, 150.1, 0.004);
 }

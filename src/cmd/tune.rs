@@ -30,6 +30,10 @@ pub struct Args {
     /// Starting gains, as for `simulate --gains`; default the description's, else a heuristic.
     #[arg(long)]
     pub gains: Option<String>,
+    /// Start from the heuristic gains (`controller::tune::heuristic_gains`, repaired until
+    /// (i) and (ii) hold) even when the description gives gains.
+    #[arg(long, conflicts_with = "gains")]
+    pub heuristic: bool,
     /// Seeded perturbations of x0 used as further start states.
     #[arg(long, default_value_t = 8)]
     pub starts: usize,
@@ -346,7 +350,8 @@ impl Visitor for TuneV {
         let name = s.info().name;
         let mut sim = a.sim();
         let defaults = s.defaults();
-        let heuristic = a.gains.is_none() && defaults.and_then(|d| d.gains).is_none();
+        let heuristic =
+            a.heuristic || (a.gains.is_none() && defaults.and_then(|d| d.gains).is_none());
         let initial = if heuristic {
             let (q1, q2) = crate::setup::upright(s, &sim)?;
             let e_des = crate::setup::energy_target(s, &sim, &q1, q2)?;
