@@ -86,3 +86,54 @@ fn tune_rejects_options_out_of_range() {
     let e = run_err(&["tune", "rotary-pendulum", "--x0", "0,10,0,0"]);
     assert!(e.contains("domain"), "{e}");
 }
+
+#[test]
+fn tune_says_when_iii_cannot_have_the_margin_asked() {
+    // From 0.1 rad off the bottom at rest (the default start, --spread 0: every start is x0),
+    // no gain set gives (iii) the default 5%: at most 1 - ((1 + cos 0.1) / 2)^2 = 0.499%.
+    let e = run_err(&[
+        "tune",
+        "reaction-wheel",
+        "--heuristic",
+        "--budget",
+        "1",
+        "--spread",
+        "0",
+    ]);
+    assert!(
+        e.contains("cannot have a margin of 0.05") && e.contains("at most 0.00499"),
+        "{e}"
+    );
+    let e = run_err(&[
+        "tune",
+        "acrobot",
+        "--heuristic",
+        "--gains",
+        "kp=1 kd=1 kc=1 ke=1",
+    ]);
+    assert!(e.contains("--heuristic") && e.contains("--gains"), "{e}");
+}
+
+#[test]
+fn tune_heuristic_starts_from_the_scales_even_when_the_description_has_gains() {
+    let js = run_json(&[
+        "tune",
+        "acrobot",
+        "--heuristic",
+        "--budget",
+        "1",
+        "--spread",
+        "0.01",
+        "--margin-iii",
+        "0.001",
+        "--json",
+    ]);
+    let init = &js["initial"];
+    assert_eq!(init["feasible"], Value::Bool(true), "{init}");
+    // Ke = 1 / E_swing^2 with E_swing = 2 (m1 lc1 + m2 (l1 + lc2)) g = 49.05 J.
+    let ke = init["gains"]["ke"].as_f64().unwrap();
+    assert!((ke * 49.05f64.powi(2) - 1.0).abs() < 1e-9, "{ke}");
+    // Not the description's Kd (0.01605).
+    let kd = init["gains"]["kd"][0].as_f64().unwrap();
+    assert!((kd - 0.01605).abs() > 1e-3, "{kd}");
+}
