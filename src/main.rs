@@ -44,6 +44,8 @@ enum Command {
     Tune(cmd::tune::Args),
     /// Join the shard directories of a sweep into the files of one unsharded run.
     Merge(cmd::sweep::MergeArgs),
+    /// Draw the tiptoebot trade-off figure from scripts/tradeoff/tiptoebot.sh's CSV.
+    PlotTradeoff(cmd::plot_tradeoff::Args),
 }
 
 fn main() {
@@ -59,6 +61,7 @@ fn main() {
         Some(Command::Sweep(args)) => cmd::sweep::run(args),
         Some(Command::Merge(args)) => cmd::merge::run(args),
         Some(Command::Tune(args)) => cmd::tune::run(args),
+        Some(Command::PlotTradeoff(args)) => cmd::plot_tradeoff::run(args),
         None => cmd::simulate::default_run(),
     };
     if let Err(e) = result {

@@ -3,7 +3,7 @@
 # --margin-iii -4) and against the margin of (iii) (at 11 N m), with the 0.2 rad window of
 # the README's tuned row, each search started at that row's gains. One `tune --json` per
 # point; the CSV gets one row per point (the 90% quantile over the 9 starts and the run from
-# (37)). Needs jq. Usage: scripts/tradeoff/tiptoebot.sh [OUT.csv] (default
+# (37)), and `plot-tradeoff` draws tradeoff.png and .svg beside it. Needs jq. Usage: scripts/tradeoff/tiptoebot.sh [OUT.csv] (default
 # scripts/tradeoff/tiptoebot.csv); UNDERACTUATED=path/to/binary to skip cargo.
 set -euo pipefail
 out=${1:-scripts/tradeoff/tiptoebot.csv}
@@ -24,4 +24,5 @@ point() {
 }
 for limit in 7 8 9 11 15; do point "$limit" -4; done
 for margin in -3.5 -3 -2.5 -2; do point 11 "$margin"; done
+"$bin" plot-tradeoff "$out" --out "$(dirname "$out")"
 echo "wrote $out"

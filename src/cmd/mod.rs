@@ -6,6 +6,7 @@ pub mod eval;
 pub mod generate;
 pub mod import;
 pub mod merge;
+pub mod plot_tradeoff;
 pub mod simulate;
 pub mod sweep;
 pub mod systems;
