@@ -1,6 +1,8 @@
 //! With the `casadi` feature: builds every description in `systems/descriptions/` with CasADi
 //! (twice: parameters as an input, and parameters folded in as constants), writes CasADi's
-//! generated C, compiles it with `cc -O3`, and writes the Rust wrappers.
+//! generated C, compiles it with `cc -O3`, and writes the Rust wrappers. Also writes our own
+//! generated code with the C library's `sin_cos` (`ours_std/<file>.rs`, for the race's
+//! before-and-after of `dynamics_api::trig`; only the bench includes it).
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     #[cfg(feature = "casadi")]
@@ -60,11 +62,18 @@ mod race {
         for f in &cflags {
             build.flag(f);
         }
+        let std_dir = out.join("ours_std");
+        std::fs::create_dir_all(&std_dir)
+            .unwrap_or_else(|e| fail(format!("{}: {e}", std_dir.display())));
         for file in &files {
             println!("cargo:rerun-if-changed={}", file.display());
             let text = std::fs::read_to_string(file)
                 .unwrap_or_else(|e| fail(format!("{}: {e}", file.display())));
             let path = file.display().to_string();
+            let ours_std = dynamics_gen::generate_with(&path, &text, dynamics_gen::Trig::Std)
+                .unwrap_or_else(|e| fail(e.to_string()));
+            let stem = file.file_stem().unwrap().to_string_lossy();
+            write_if_changed(&std_dir.join(format!("{stem}.rs")), &ours_std.code);
             let desc =
                 dynamics_gen::desc::parse(&path, &text).unwrap_or_else(|e| fail(e.to_string()));
             let ty = desc.name.value.clone();

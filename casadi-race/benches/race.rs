@@ -1,8 +1,11 @@
 //! The race: for every system, our generated `terms` (crate `systems`) against CasADi's
 //! generated C (compiled with `cc -O3`) on the same inputs, in the same run. CasADi runs in
 //! two variants: parameters as an input (as ours: they are fields of the system) and the
-//! default parameters folded in as constants. Also prints the instruction counts after CSE
-//! and the generation times of both.
+//! default parameters folded in as constants. Ours runs twice: as generated (`ours`, with
+//! `dynamics_api::trig`) and generated with the C library's `sin_cos` (`ours_std`, the code
+//! of `dynamics_gen::Trig::Std`, written by the build script), so that the lever is measured
+//! in the same process. Also prints the instruction counts after CSE and the generation
+//! times of both.
 
 use casadi_race::{Evaluator, Generated, State};
 use criterion::measurement::{Measurement, ValueFormatter};
@@ -13,6 +16,26 @@ use dynamics_api::{System, Vector};
 use dynamics_gen::casadi::CasadiModel;
 use rand::{rngs::SmallRng, Rng, SeedableRng};
 use std::time::{Duration, Instant};
+
+/// Our generated code with the C library's `sin_cos` (see the module documentation).
+mod ours_std {
+    macro_rules! include_std {
+        ($module:ident, $ty:ident, $n:literal, $file:literal) => {
+            #[allow(
+                dead_code,
+                clippy::approx_constant,
+                clippy::excessive_precision,
+                clippy::too_many_lines,
+                clippy::neg_multiply,
+                clippy::unnecessary_cast
+            )]
+            pub mod $module {
+                include!(concat!(env!("OUT_DIR"), "/ours_std/", $file, ".rs"));
+            }
+        };
+    }
+    casadi_race::for_each_system!(include_std);
+}
 
 /// Inputs are cycled from this many random states, the same for both sides.
 const STATES: usize = 1024;
@@ -90,16 +113,31 @@ fn report(file: &str) {
     );
 }
 
-fn race<const N: usize, S: System<N>, I: Generated<N>, F: Generated<N>>(
+fn race<const N: usize, S: System<N>, T: System<N>, I: Generated<N>, F: Generated<N>>(
     c: &mut Criterion<ThreadCpu>,
     file: &str,
     ours: &S,
+    ours_std: &T,
     params: &[f64],
 ) {
     report(file);
     let xs = states::<N>();
     let mut group = c.benchmark_group(format!("race/{file}"));
-    group.bench_function("ours", |b| {
+    ours_side(&mut group, "ours", ours, &xs);
+    ours_side(&mut group, "ours_std", ours_std, &xs);
+    casadi_side::<N, I>(&mut group, "casadi_c", params, &xs);
+    casadi_side::<N, F>(&mut group, "casadi_c_folded", params, &xs);
+    group.finish();
+}
+
+/// Our generated `terms`, cycling through `xs`.
+fn ours_side<const N: usize, S: System<N>>(
+    group: &mut BenchmarkGroup<ThreadCpu>,
+    name: &str,
+    ours: &S,
+    xs: &[State<N>],
+) {
+    group.bench_function(name, |b| {
         b.iter_custom(|iters| {
             let start = ThreadCpu::now();
             for j in 0..iters as usize {
@@ -109,9 +147,6 @@ fn race<const N: usize, S: System<N>, I: Generated<N>, F: Generated<N>>(
             ThreadCpu::now() - start
         })
     });
-    casadi_side::<N, I>(&mut group, "casadi_c", params, &xs);
-    casadi_side::<N, F>(&mut group, "casadi_c_folded", params, &xs);
-    group.finish();
 }
 
 /// CasADi's generated C as its users call it: one evaluator (work arrays, pointer tables and
@@ -147,10 +182,11 @@ fn all(c: &mut Criterion<ThreadCpu>) {
     );
     macro_rules! one {
         ($module:ident, $ty:ident, $n:literal, $file:literal) => {
-            race::<$n, _, casadi_race::$module::Input, casadi_race::$module::Folded>(
+            race::<$n, _, _, casadi_race::$module::Input, casadi_race::$module::Folded>(
                 c,
                 $file,
                 &systems::$ty::default(),
+                &ours_std::$module::$ty::default(),
                 &casadi_race::$module::DEFAULT_PARAMS,
             );
         };

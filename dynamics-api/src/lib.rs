@@ -14,6 +14,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
+pub mod trig;
+
 /// A vector of `N` reals (active coordinates, velocities, inputs).
 pub type Vector<const N: usize> = SVector<f64, N>;
 /// An `N x N` real matrix.

@@ -71,8 +71,22 @@ enum Prec {
     Atom,
 }
 
+/// How the generated code computes `sin` and `cos`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Trig {
+    /// `dynamics_api::trig` (inlined, one shared range reduction; within 2 ulp of the C
+    /// library, see its documentation).
+    #[default]
+    Inline,
+    /// `f64::sin_cos`, `f64::sin`, `f64::cos` (the C library): for comparisons.
+    Std,
+}
+
 struct Emitter<'m> {
     model: &'m Model,
+    trig: Trig,
+    /// Set when the code calls `trig::` (so that the file imports it only then).
+    trig_used: std::cell::Cell<bool>,
     g: Graph,
     lowering: TrigLowering,
     /// Local name of each coordinate and velocity.
@@ -183,7 +197,7 @@ struct Block {
 }
 
 impl<'m> Emitter<'m> {
-    fn new(model: &'m Model) -> Emitter<'m> {
+    fn new(model: &'m Model, trig: Trig) -> Emitter<'m> {
         let mut g = model.graph.clone();
         let qdd = (0..model.m.len())
             .map(|i| g.symbol(&format!("qdd_{i}")).0)
@@ -210,6 +224,8 @@ impl<'m> Emitter<'m> {
         }
         Emitter {
             model,
+            trig,
+            trig_used: std::cell::Cell::new(false),
             g,
             lowering: TrigLowering::new(&model.coords()),
             state_names,
@@ -321,12 +337,31 @@ impl<'m> Emitter<'m> {
                 }
                 (out, Prec::Product)
             }
-            Node::Call(f, a) => {
-                let recv = wrap(self.render(*a, named, scope), Prec::Atom);
-                let m = ident(f.name());
-                (quote!(#recv.#m()), Prec::Atom)
-            }
+            Node::Call(f, a) => (self.call(*f, *a, named, scope), Prec::Atom),
         }
+    }
+
+    /// `f(a)`: a method call, or `trig::sin(a)` and `trig::cos(a)` (see [`Trig`]).
+    fn call(&self, f: Func, a: Id, named: &FastMap<Id, TokenStream>, scope: Scope) -> TokenStream {
+        let m = ident(f.name());
+        if self.trig == Trig::Inline && matches!(f, Func::Sin | Func::Cos) {
+            let (arg, _) = self.render(a, named, scope);
+            self.trig_used.set(true);
+            return quote!(trig::#m(#arg));
+        }
+        let recv = wrap(self.render(a, named, scope), Prec::Atom);
+        quote!(#recv.#m())
+    }
+
+    /// `(sin a, cos a)` in one call.
+    fn sin_cos(&self, a: Id, named: &FastMap<Id, TokenStream>, scope: Scope) -> TokenStream {
+        if self.trig == Trig::Inline {
+            let (arg, _) = self.render(a, named, scope);
+            self.trig_used.set(true);
+            return quote!(trig::sin_cos(#arg));
+        }
+        let recv = wrap(self.render(a, named, scope), Prec::Atom);
+        quote!(#recv.sin_cos())
     }
 
     /// `b^e` for `e > 0`; as a divisor it must be atomic.
@@ -454,12 +489,12 @@ impl<'m> Emitter<'m> {
                 } else {
                     (twin, Some(id))
                 };
-                let recv = wrap(self.render(a, named, scope), Prec::Atom);
                 match (sin_id, cos_id) {
                     (Some(s), Some(c)) => {
                         let sn = ident(&self.fresh(taken, &format!("s_{base}")));
                         let cn = ident(&self.fresh(taken, &format!("c_{base}")));
-                        stmts.push(quote!(let (#sn, #cn) = #recv.sin_cos();));
+                        let both = self.sin_cos(a, named, scope);
+                        stmts.push(quote!(let (#sn, #cn) = #both;));
                         named.insert(s, quote!(#sn));
                         named.insert(c, quote!(#cn));
                         paired.insert(s);
@@ -468,8 +503,8 @@ impl<'m> Emitter<'m> {
                     _ => {
                         let prefix = if f == Func::Sin { "s" } else { "c" };
                         let n = ident(&self.fresh(taken, &format!("{prefix}_{base}")));
-                        let m = ident(f.name());
-                        stmts.push(quote!(let #n = #recv.#m();));
+                        let e = self.call(f, a, named, scope);
+                        stmts.push(quote!(let #n = #e;));
                         named.insert(id, quote!(#n));
                     }
                 }
@@ -588,7 +623,12 @@ struct Roots {
 
 /// Generates the Rust source for `model`.
 pub fn emit(model: &Model) -> Emitted {
-    let mut em = Emitter::new(model);
+    emit_with(model, Trig::default())
+}
+
+/// Generates the Rust source for `model`, with `sin` and `cos` computed as `trig` says.
+pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
+    let mut em = Emitter::new(model, trig);
     let na = model.n_active();
     let n = na + 1;
     let g = &mut em.g;

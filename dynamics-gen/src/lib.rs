@@ -28,7 +28,7 @@ pub mod trig;
 pub mod urdf;
 
 pub use desc::{DescError, ErrorKind};
-pub use emit::{Emitted, FnStats, Stats};
+pub use emit::{Emitted, FnStats, Stats, Trig};
 pub use model::Model;
 
 use std::path::{Path, PathBuf};
@@ -83,13 +83,19 @@ pub struct Generated {
 /// relative to its folder).
 #[allow(clippy::result_large_err)]
 pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
+    generate_with(path, text, Trig::default())
+}
+
+/// [`generate`], with `sin` and `cos` computed as `trig` says (the race compares the two).
+#[allow(clippy::result_large_err)]
+pub fn generate_with(path: &str, text: &str, trig: Trig) -> Result<Generated, DescError> {
     let t0 = Instant::now();
     check_text(path, text)?;
     let desc = desc::parse(path, text)?;
     let t1 = Instant::now();
     let model = Model::from_description(&desc)?;
     let t2 = Instant::now();
-    let Emitted { code, stats } = emit::emit(&model);
+    let Emitted { code, stats } = emit::emit_with(&model, trig);
     if stats.non_finite {
         return Err(DescError::new(
             ErrorKind::InvalidValue,

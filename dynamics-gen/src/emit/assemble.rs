@@ -162,8 +162,9 @@ pub(super) fn assemble(
     let params_doc =
         format!("Physical parameters of [`{tyname}`], with the description's values as `Default`.");
     let info_name = format_ident!("{}_INFO", to_upper_snake(tyname));
+    let trig = em.trig_used.get().then(|| quote!(trig,));
     let file = quote! {
-        use dynamics_api::{Defaults, Linearization, Matrix, ParamInfo, System, SystemInfo, Terms, Vector};
+        use dynamics_api::{#trig Defaults, Linearization, Matrix, ParamInfo, System, SystemInfo, Terms, Vector};
         use nalgebra::{SMatrix, SVector};
 
         #[doc = #params_doc]
