@@ -1,8 +1,10 @@
 //! With the `casadi` feature: builds every description in `systems/descriptions/` with CasADi
 //! (twice: parameters as an input, and parameters folded in as constants), writes CasADi's
 //! generated C, compiles it with `cc -O3`, and writes the Rust wrappers. Also writes our own
-//! generated code with the C library's `sin_cos` (`ours_std/<file>.rs`, for the race's
-//! before-and-after of `dynamics_api::trig`; only the bench includes it).
+//! generated code without the race's levers, for its before-and-after in one process (only
+//! the bench includes them): `ours_std/<file>.rs` with the C library's `sin_cos` in place of
+//! `dynamics_api::trig`, and `ours_before/<file>.rs` also with the textbook two divisions for
+//! `B` and `A` (see `dynamics_gen::Options`).
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     #[cfg(feature = "casadi")]
@@ -62,18 +64,37 @@ mod race {
         for f in &cflags {
             build.flag(f);
         }
-        let std_dir = out.join("ours_std");
-        std::fs::create_dir_all(&std_dir)
-            .unwrap_or_else(|e| fail(format!("{}: {e}", std_dir.display())));
+        let variants_of_ours = [
+            (
+                "ours_std",
+                dynamics_gen::Options {
+                    trig: dynamics_gen::Trig::Std,
+                    ..Default::default()
+                },
+            ),
+            (
+                "ours_before",
+                dynamics_gen::Options {
+                    trig: dynamics_gen::Trig::Std,
+                    one_division: false,
+                },
+            ),
+        ];
+        for (dir, _) in &variants_of_ours {
+            let d = out.join(dir);
+            std::fs::create_dir_all(&d).unwrap_or_else(|e| fail(format!("{}: {e}", d.display())));
+        }
         for file in &files {
             println!("cargo:rerun-if-changed={}", file.display());
             let text = std::fs::read_to_string(file)
                 .unwrap_or_else(|e| fail(format!("{}: {e}", file.display())));
             let path = file.display().to_string();
-            let ours_std = dynamics_gen::generate_with(&path, &text, dynamics_gen::Trig::Std)
-                .unwrap_or_else(|e| fail(e.to_string()));
-            let stem = file.file_stem().unwrap().to_string_lossy();
-            write_if_changed(&std_dir.join(format!("{stem}.rs")), &ours_std.code);
+            for (dir, options) in variants_of_ours {
+                let ours = dynamics_gen::generate_with(&path, &text, options)
+                    .unwrap_or_else(|e| fail(e.to_string()));
+                let stem = file.file_stem().unwrap().to_string_lossy();
+                write_if_changed(&out.join(dir).join(format!("{stem}.rs")), &ours.code);
+            }
             let desc =
                 dynamics_gen::desc::parse(&path, &text).unwrap_or_else(|e| fail(e.to_string()));
             let ty = desc.name.value.clone();

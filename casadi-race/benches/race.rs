@@ -1,40 +1,50 @@
 //! The race: for every system, our generated `terms` (crate `systems`) against CasADi's
 //! generated C (compiled with `cc -O3`) on the same inputs, in the same run. CasADi runs in
 //! two variants: parameters as an input (as ours: they are fields of the system) and the
-//! default parameters folded in as constants. Ours runs twice: as generated (`ours`, with
-//! `dynamics_api::trig`) and generated with the C library's `sin_cos` (`ours_std`, the code
-//! of `dynamics_gen::Trig::Std`, written by the build script), so that the lever is measured
-//! in the same process. Also prints the instruction counts after CSE and the generation
-//! times of both.
+//! default parameters folded in as constants. Ours runs three times, so that each lever is
+//! measured in the same process: as generated (`ours`), with the C library's `sin_cos` in
+//! place of `dynamics_api::trig` (`ours_std`), and also with the textbook two divisions for
+//! `B` and `A` (`ours_before`, the code before both levers); the build script writes the
+//! last two with `dynamics_gen::Options`. `race/sin_cos` times the two `sin_cos` alone.
+//! Also prints the instruction counts after CSE and the generation times of both.
 
 use casadi_race::{Evaluator, Generated, State};
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{
     black_box, criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput,
 };
-use dynamics_api::{System, Vector};
+use dynamics_api::{System, Terms, Vector};
 use dynamics_gen::casadi::CasadiModel;
 use rand::{rngs::SmallRng, Rng, SeedableRng};
+use std::hint;
 use std::time::{Duration, Instant};
 
-/// Our generated code with the C library's `sin_cos` (see the module documentation).
+/// Our generated code without the levers (see the module documentation).
+macro_rules! variant_of_ours {
+    ($dir:literal) => {
+        macro_rules! include_variant {
+            ($module:ident, $ty:ident, $n:literal, $file:literal) => {
+                #[allow(
+                    dead_code,
+                    clippy::approx_constant,
+                    clippy::excessive_precision,
+                    clippy::too_many_lines,
+                    clippy::neg_multiply,
+                    clippy::unnecessary_cast
+                )]
+                pub mod $module {
+                    include!(concat!(env!("OUT_DIR"), "/", $dir, "/", $file, ".rs"));
+                }
+            };
+        }
+        casadi_race::for_each_system!(include_variant);
+    };
+}
 mod ours_std {
-    macro_rules! include_std {
-        ($module:ident, $ty:ident, $n:literal, $file:literal) => {
-            #[allow(
-                dead_code,
-                clippy::approx_constant,
-                clippy::excessive_precision,
-                clippy::too_many_lines,
-                clippy::neg_multiply,
-                clippy::unnecessary_cast
-            )]
-            pub mod $module {
-                include!(concat!(env!("OUT_DIR"), "/ours_std/", $file, ".rs"));
-            }
-        };
-    }
-    casadi_race::for_each_system!(include_std);
+    variant_of_ours!("ours_std");
+}
+mod ours_before {
+    variant_of_ours!("ours_before");
 }
 
 /// Inputs are cycled from this many random states, the same for both sides.
@@ -113,21 +123,144 @@ fn report(file: &str) {
     );
 }
 
-fn race<const N: usize, S: System<N>, T: System<N>, I: Generated<N>, F: Generated<N>>(
+/// Our three variants (see the module documentation).
+struct Ours<'a, S, T, U> {
+    ours: &'a S,
+    ours_std: &'a T,
+    ours_before: &'a U,
+}
+
+fn race<const N: usize, S, T, U, I: Generated<N>, F: Generated<N>>(
     c: &mut Criterion<ThreadCpu>,
     file: &str,
-    ours: &S,
-    ours_std: &T,
+    ours: Ours<S, T, U>,
     params: &[f64],
-) {
+) where
+    S: System<N>,
+    T: System<N>,
+    U: System<N>,
+{
     report(file);
     let xs = states::<N>();
+    interleaved::<N, S, T, U, I, F>(file, &ours, params, &xs);
     let mut group = c.benchmark_group(format!("race/{file}"));
-    ours_side(&mut group, "ours", ours, &xs);
-    ours_side(&mut group, "ours_std", ours_std, &xs);
+    ours_side(&mut group, "ours", ours.ours, &xs);
+    ours_side(&mut group, "ours_std", ours.ours_std, &xs);
+    ours_side(&mut group, "ours_before", ours.ours_before, &xs);
     casadi_side::<N, I>(&mut group, "casadi_c", params, &xs);
     casadi_side::<N, F>(&mut group, "casadi_c_folded", params, &xs);
     group.finish();
+}
+
+/// Rounds of the interleaved measurement.
+const ROUNDS: usize = 301;
+
+/// One pass of `terms` over `xs`, in thread CPU time.
+fn ours_pass<const N: usize, S: System<N>>(
+    terms: fn(&S, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N>,
+    ours: &S,
+    xs: &[State<N>],
+) -> Duration {
+    let start = ThreadCpu::now();
+    for x in xs {
+        let x = hint::black_box(x);
+        hint::black_box(terms(ours, &x.q1, x.q2, &x.q1dot, x.q2dot));
+    }
+    ThreadCpu::now() - start
+}
+
+/// One pass of CasADi's C over its argument tables, in thread CPU time.
+fn casadi_pass<const N: usize, G: Generated<N>>(
+    ev: &mut Evaluator<G, N>,
+    tables: &[*const f64],
+) -> Duration {
+    let stride = ev.stride();
+    let start = ThreadCpu::now();
+    for j in 0..STATES {
+        let arg = hint::black_box(&tables[j * stride]);
+        // SAFETY: `arg` starts a table of `ev` built from the states, which outlive the loop.
+        unsafe { ev.call(arg) };
+        hint::black_box(ev.output());
+    }
+    ThreadCpu::now() - start
+}
+
+/// The five sides in turns: each round times one pass over the 1,024 states per side (the
+/// side that goes first rotates), so that a change in the machine's load between rounds
+/// falls on all sides alike. Prints the median ns per call of each side over the rounds and
+/// the median over rounds of each round's ratio (a paired estimate).
+fn interleaved<const N: usize, S, T, U, I, F>(
+    file: &str,
+    ours: &Ours<S, T, U>,
+    params: &[f64],
+    xs: &[State<N>],
+) where
+    S: System<N>,
+    T: System<N>,
+    U: System<N>,
+    I: Generated<N>,
+    F: Generated<N>,
+{
+    let t0: fn(&S, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = S::terms;
+    let t1: fn(&T, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = T::terms;
+    let t2: fn(&U, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = U::terms;
+    let (t0, t1, t2) = (
+        hint::black_box(t0),
+        hint::black_box(t1),
+        hint::black_box(t2),
+    );
+    let mut ev_i = Evaluator::<I, N>::new(params).unwrap();
+    let tables_i = ev_i.arg_tables(xs);
+    let mut ev_f = Evaluator::<F, N>::new(params).unwrap();
+    let tables_f = ev_f.arg_tables(xs);
+    const NAMES: [&str; 5] = [
+        "ours",
+        "ours_std",
+        "ours_before",
+        "casadi_c",
+        "casadi_c_folded",
+    ];
+    let mut ns = vec![Vec::with_capacity(ROUNDS); 5];
+    for round in 0..ROUNDS + 1 {
+        for k in 0..5 {
+            let side = (k + round) % 5;
+            let t = match side {
+                0 => ours_pass(t0, ours.ours, xs),
+                1 => ours_pass(t1, ours.ours_std, xs),
+                2 => ours_pass(t2, ours.ours_before, xs),
+                3 => casadi_pass(&mut ev_i, &tables_i),
+                _ => casadi_pass(&mut ev_f, &tables_f),
+            };
+            // The first round warms up.
+            if round > 0 {
+                ns[side].push(t.as_secs_f64() * 1e9 / STATES as f64);
+            }
+        }
+    }
+    let med = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let ratio = |a: usize, b: usize| {
+        let r: Vec<f64> = ns[a].iter().zip(&ns[b]).map(|(x, y)| x / y).collect();
+        med(&r)
+    };
+    let times: Vec<String> = (0..5)
+        .map(|k| format!("{} {:.1}", NAMES[k], med(&ns[k])))
+        .collect();
+    println!(
+        "interleaved/{file}: ns per call: {}; ratios: ours/casadi_c {:.3}, ours/casadi_c_folded {:.3}, \
+         ours_before/casadi_c {:.3}, ours_before/casadi_c_folded {:.3}, ours/ours_std {:.3}, ours_std/ours_before {:.3} \
+         ({ROUNDS} rounds of {STATES} states)",
+        times.join(", "),
+        ratio(0, 3),
+        ratio(0, 4),
+        ratio(2, 3),
+        ratio(2, 4),
+        ratio(0, 1),
+        ratio(1, 2),
+    );
 }
 
 /// Our generated `terms`, cycling through `xs`.
@@ -137,12 +270,17 @@ fn ours_side<const N: usize, S: System<N>>(
     ours: &S,
     xs: &[State<N>],
 ) {
+    // Called through an opaque function pointer: a real call for every variant, as
+    // CasADi's is (the bench's own copies would otherwise be inlined into the loop, and
+    // criterion's `black_box` of a reference would let their work be dropped).
+    let terms: fn(&S, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = S::terms;
+    let terms = hint::black_box(terms);
     group.bench_function(name, |b| {
         b.iter_custom(|iters| {
             let start = ThreadCpu::now();
             for j in 0..iters as usize {
-                let x = black_box(&xs[j % STATES]);
-                black_box(&ours.terms(&x.q1, x.q2, &x.q1dot, x.q2dot));
+                let x = hint::black_box(&xs[j % STATES]);
+                hint::black_box(terms(ours, &x.q1, x.q2, &x.q1dot, x.q2dot));
             }
             ThreadCpu::now() - start
         })
@@ -182,16 +320,73 @@ fn all(c: &mut Criterion<ThreadCpu>) {
     );
     macro_rules! one {
         ($module:ident, $ty:ident, $n:literal, $file:literal) => {
-            race::<$n, _, _, casadi_race::$module::Input, casadi_race::$module::Folded>(
+            race::<$n, _, _, _, casadi_race::$module::Input, casadi_race::$module::Folded>(
                 c,
                 $file,
-                &systems::$ty::default(),
-                &ours_std::$module::$ty::default(),
+                Ours {
+                    ours: &systems::$ty::default(),
+                    ours_std: &ours_std::$module::$ty::default(),
+                    ours_before: &ours_before::$module::$ty::default(),
+                },
                 &casadi_race::$module::DEFAULT_PARAMS,
             );
         };
     }
     casadi_race::for_each_system!(one);
+    sin_cos(c);
+}
+
+/// The two `sin_cos` alone, on the angles the race's states hold.
+fn sin_cos(c: &mut Criterion<ThreadCpu>) {
+    let mut rng = SmallRng::seed_from_u64(7);
+    let xs: Vec<f64> = (0..STATES).map(|_| rng.gen_range(-3.2..3.2)).collect();
+    let pass = |f: fn(f64) -> (f64, f64)| {
+        let f = hint::black_box(f);
+        let start = ThreadCpu::now();
+        for &x in &xs {
+            hint::black_box(f(hint::black_box(x)));
+        }
+        (ThreadCpu::now() - start).as_secs_f64() * 1e9 / STATES as f64
+    };
+    // Through a function pointer each, as `terms` is called; interleaved as in `interleaved`.
+    let (mut ours, mut libm) = (Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        ours.push(pass(dynamics_api::trig::sin_cos));
+        libm.push(pass(f64::sin_cos));
+    }
+    ours.sort_by(f64::total_cmp);
+    libm.sort_by(f64::total_cmp);
+    println!(
+        "interleaved/sin_cos: ns per call (through a function pointer): dynamics_api::trig {:.1}, f64::sin_cos {:.1}",
+        ours[ROUNDS / 2],
+        libm[ROUNDS / 2]
+    );
+    let mut group = c.benchmark_group("race/sin_cos");
+    sin_cos_side(
+        &mut group,
+        "dynamics_api_trig",
+        &xs,
+        dynamics_api::trig::sin_cos,
+    );
+    sin_cos_side(&mut group, "f64_sin_cos", &xs, f64::sin_cos);
+    group.finish();
+}
+
+fn sin_cos_side(
+    group: &mut BenchmarkGroup<ThreadCpu>,
+    name: &str,
+    xs: &[f64],
+    f: impl Fn(f64) -> (f64, f64),
+) {
+    group.bench_function(name, |b| {
+        b.iter_custom(|iters| {
+            let start = ThreadCpu::now();
+            for j in 0..iters as usize {
+                hint::black_box(f(hint::black_box(xs[j % STATES])));
+            }
+            ThreadCpu::now() - start
+        })
+    });
 }
 
 /// Criterion measurement by this thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), so that time

@@ -83,19 +83,39 @@ pub struct Generated {
 /// relative to its folder).
 #[allow(clippy::result_large_err)]
 pub fn generate(path: &str, text: &str) -> Result<Generated, DescError> {
-    generate_with(path, text, Trig::default())
+    generate_with(path, text, Options::default())
 }
 
-/// [`generate`], with `sin` and `cos` computed as `trig` says (the race compares the two).
+/// Choices of the generated code that [`generate`] makes one way; the race measures each
+/// against the other way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// How `sin` and `cos` are computed (default: `dynamics_api::trig`).
+    pub trig: Trig,
+    /// `B` and `A` of one or two active coordinates with one division (default: true; see
+    /// `Model::from_description_with`).
+    pub one_division: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            trig: Trig::Inline,
+            one_division: true,
+        }
+    }
+}
+
+/// [`generate`], with the choices of `options`.
 #[allow(clippy::result_large_err)]
-pub fn generate_with(path: &str, text: &str, trig: Trig) -> Result<Generated, DescError> {
+pub fn generate_with(path: &str, text: &str, options: Options) -> Result<Generated, DescError> {
     let t0 = Instant::now();
     check_text(path, text)?;
     let desc = desc::parse(path, text)?;
     let t1 = Instant::now();
-    let model = Model::from_description(&desc)?;
+    let model = Model::from_description_with(&desc, options.one_division)?;
     let t2 = Instant::now();
-    let Emitted { code, stats } = emit::emit_with(&model, trig);
+    let Emitted { code, stats } = emit::emit_with(&model, options.trig);
     if stats.non_finite {
         return Err(DescError::new(
             ErrorKind::InvalidValue,

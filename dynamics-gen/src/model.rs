@@ -3,7 +3,8 @@
 //! `h = C(q, qd) qd + dF/dq` from the Christoffel symbols of `M` (eq. (8)),
 //! `S = M11 - M12 M12^T / M22`, `B = S^-1` and `A = B (M12 h2 / M22 - h1)` (eqs. (10)-(11)),
 //! `E = 1/2 qd^T M qd + F`. `M` is never inverted symbolically; `B` is the adjugate formula
-//! for one and two active coordinates and a Cholesky factorization of `S`, written out
+//! for one and two active coordinates (of `T = M22 S`, so that `B` and `A` take one
+//! division, see `b_and_a_one_division`) and a Cholesky factorization of `S`, written out
 //! entry by entry, beyond.
 
 use crate::body::{self, Frame, RigidBody};
@@ -103,8 +104,9 @@ pub struct Model {
     pub s: Vec<Vec<Id>>,
     /// `r = M12 h2 / M22 - h1`, so that `A = B r`.
     pub r: Vec<Id>,
-    /// `B = S^-1`: the adjugate formula for one or two active coordinates, a Cholesky
-    /// factorization written out for more.
+    /// `B = S^-1`: the adjugate formula for one or two active coordinates (with one
+    /// division, `M22 adj(T) / det(T)`, `T = M22 S`), a Cholesky factorization written out
+    /// for more.
     pub b: Vec<Vec<Id>>,
     /// `A = B r`.
     pub a: Vec<Id>,
@@ -398,7 +400,16 @@ impl Model {
     /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
     /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
     pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        let mut model = Model::derive(lower(desc)?)?;
+        Model::from_description_with(desc, true)
+    }
+
+    /// [`Model::from_description`]; `one_division` false derives `B` and `A` for one or two
+    /// active coordinates in the textbook order (`1 / M22`, then `S^-1`), for comparisons.
+    pub fn from_description_with(
+        desc: &Description,
+        one_division: bool,
+    ) -> Result<Model, DescError> {
+        let mut model = Model::derive_with(lower(desc)?, one_division)?;
         model.drawing = crate::drawing::derive(&mut model, desc)?;
         Ok(model)
     }
@@ -407,6 +418,11 @@ impl Model {
     /// inertias symmetric positive semidefinite, `M` positive definite at sampled states,
     /// Assumption 1 (periodicity in `q2`).
     pub fn derive(low: Lowered) -> Result<Model, DescError> {
+        Model::derive_with(low, true)
+    }
+
+    /// [`Model::derive`], with the choice of [`Model::from_description_with`].
+    pub fn derive_with(low: Lowered, one_division: bool) -> Result<Model, DescError> {
         let Lowered {
             mut graph,
             path,
@@ -545,13 +561,18 @@ impl Model {
                 g.sub(p, h[i])
             })
             .collect();
-        let b = inverse(g, &s);
-        let a = (0..na)
-            .map(|i| {
-                let items: Vec<Id> = (0..na).map(|j| g.mul(b[i][j], r[j])).collect();
-                g.sum(&items)
-            })
-            .collect();
+        let (b, a) = if na <= 2 && one_division {
+            b_and_a_one_division(g, &m, &h)
+        } else {
+            let b = inverse(g, &s);
+            let a = (0..na)
+                .map(|i| {
+                    let items: Vec<Id> = (0..na).map(|j| g.mul(b[i][j], r[j])).collect();
+                    g.sum(&items)
+                })
+                .collect();
+            (b, a)
+        };
 
         let mut model = Model {
             graph,
@@ -913,6 +934,62 @@ fn lower_bodies(
         });
     }
     Ok(out)
+}
+
+/// `B` and `A` for one or two active coordinates with one division: with
+/// `T = M22 S = M22 M11 - M12 M12'` and `R = M22 r = M12 h2 - M22 h1` (no division),
+/// `B = S^-1 = M22 adj(T) / det(T)` and `A = B r = adj(T) R / det(T)`. The generated code
+/// computes `1 / det(T)` once; the textbook order (`1 / M22`, then `1 / det(S)`) takes two
+/// divisions one after the other.
+fn b_and_a_one_division(g: &mut Graph, m: &[Vec<Id>], h: &[Id]) -> (Vec<Vec<Id>>, Vec<Id>) {
+    let na = m.len() - 1;
+    let m22 = m[na][na];
+    let t: Vec<Vec<Id>> = (0..na)
+        .map(|i| {
+            (0..na)
+                .map(|j| {
+                    let a = g.mul(m22, m[i][j]);
+                    let b = g.mul(m[i][na], m[j][na]);
+                    g.sub(a, b)
+                })
+                .collect()
+        })
+        .collect();
+    let big_r: Vec<Id> = (0..na)
+        .map(|i| {
+            let a = g.mul(m[i][na], h[na]);
+            let b = g.mul(m22, h[i]);
+            g.sub(a, b)
+        })
+        .collect();
+    let (adj, det) = if na == 1 {
+        (vec![vec![g.int(1)]], t[0][0])
+    } else {
+        let ad = g.mul(t[0][0], t[1][1]);
+        let bc = g.mul(t[0][1], t[1][0]);
+        let minus = |g: &mut Graph, x: Id| g.scale(x, Num::MINUS_ONE);
+        let adj = vec![
+            vec![t[1][1], minus(g, t[0][1])],
+            vec![minus(g, t[1][0]), t[0][0]],
+        ];
+        (adj, g.sub(ad, bc))
+    };
+    let inv = g.pow(det, Num::MINUS_ONE);
+    let b = (0..na)
+        .map(|i| {
+            (0..na)
+                .map(|j| g.product(&[(m22, Num::ONE), (adj[i][j], Num::ONE), (inv, Num::ONE)]))
+                .collect()
+        })
+        .collect();
+    let a = (0..na)
+        .map(|i| {
+            let items: Vec<Id> = (0..na).map(|j| g.mul(adj[i][j], big_r[j])).collect();
+            let sum = g.sum(&items);
+            g.mul(sum, inv)
+        })
+        .collect();
+    (b, a)
 }
 
 /// `S^-1` as expressions: the adjugate formula for sizes 1 and 2, and beyond that a
