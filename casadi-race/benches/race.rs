@@ -152,8 +152,11 @@ fn race<const N: usize, S, T, U, I: Generated<N>, F: Generated<N>>(
     group.finish();
 }
 
-/// Rounds of the interleaved measurement.
+/// Rounds of the interleaved measurement: at least this many, and at least
+/// [`INTERLEAVED_CPU`] of CPU time per system, so that a slow change of the machine's load
+/// (seconds) is spread over the rounds rather than caught by some of them.
 const ROUNDS: usize = 301;
+const INTERLEAVED_CPU: Duration = Duration::from_secs(3);
 
 /// One pass of `terms` over `xs`, in thread CPU time.
 fn ours_pass<const N: usize, S: System<N>>(
@@ -221,7 +224,9 @@ fn interleaved<const N: usize, S, T, U, I, F>(
         "casadi_c_folded",
     ];
     let mut ns = vec![Vec::with_capacity(ROUNDS); 5];
-    for round in 0..ROUNDS + 1 {
+    let start = ThreadCpu::now();
+    let mut round = 0;
+    while round <= ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
         for k in 0..5 {
             let side = (k + round) % 5;
             let t = match side {
@@ -236,6 +241,7 @@ fn interleaved<const N: usize, S, T, U, I, F>(
                 ns[side].push(t.as_secs_f64() * 1e9 / STATES as f64);
             }
         }
+        round += 1;
     }
     let med = |v: &[f64]| {
         let mut v = v.to_vec();
@@ -252,7 +258,7 @@ fn interleaved<const N: usize, S, T, U, I, F>(
     println!(
         "interleaved/{file}: ns per call: {}; ratios: ours/casadi_c {:.3}, ours/casadi_c_folded {:.3}, \
          ours_before/casadi_c {:.3}, ours_before/casadi_c_folded {:.3}, ours/ours_std {:.3}, ours_std/ours_before {:.3} \
-         ({ROUNDS} rounds of {STATES} states)",
+         ({} rounds of {STATES} states)",
         times.join(", "),
         ratio(0, 3),
         ratio(0, 4),
@@ -260,6 +266,7 @@ fn interleaved<const N: usize, S, T, U, I, F>(
         ratio(2, 4),
         ratio(0, 1),
         ratio(1, 2),
+        ns[0].len(),
     );
 }
 
@@ -350,7 +357,8 @@ fn sin_cos(c: &mut Criterion<ThreadCpu>) {
     };
     // Through a function pointer each, as `terms` is called; interleaved as in `interleaved`.
     let (mut ours, mut libm) = (Vec::new(), Vec::new());
-    for _ in 0..ROUNDS {
+    let start = ThreadCpu::now();
+    while ours.len() < ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
         ours.push(pass(dynamics_api::trig::sin_cos));
         libm.push(pass(f64::sin_cos));
     }
@@ -358,8 +366,8 @@ fn sin_cos(c: &mut Criterion<ThreadCpu>) {
     libm.sort_by(f64::total_cmp);
     println!(
         "interleaved/sin_cos: ns per call (through a function pointer): dynamics_api::trig {:.1}, f64::sin_cos {:.1}",
-        ours[ROUNDS / 2],
-        libm[ROUNDS / 2]
+        ours[ours.len() / 2],
+        libm[libm.len() / 2]
     );
     let mut group = c.benchmark_group("race/sin_cos");
     sin_cos_side(
