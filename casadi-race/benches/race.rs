@@ -223,7 +223,9 @@ fn interleaved<const N: usize, S, T, U, I, F>(
         "casadi_c",
         "casadi_c_folded",
     ];
-    let mut ns = vec![Vec::with_capacity(ROUNDS); 5];
+    let mut ns = (0..5)
+        .map(|_| Vec::with_capacity(ROUNDS))
+        .collect::<Vec<_>>();
     let start = ThreadCpu::now();
     let mut round = 0;
     while round <= ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
