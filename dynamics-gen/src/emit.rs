@@ -15,8 +15,13 @@ use quote::{format_ident, quote};
 
 mod assemble;
 mod points;
+mod tokens;
 
 use assemble::assemble;
+use tokens::{
+    field, float, grouped_product, grouped_sum, ident, num_tokens, sanitize, to_upper_snake, wrap,
+    Prec, MAX_FLAT,
+};
 
 /// Operation counts of one generated function.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,14 +68,6 @@ enum Scope {
     Constructor,
 }
 
-#[derive(Clone, Copy, PartialEq, PartialOrd)]
-enum Prec {
-    Sum,
-    Neg,
-    Product,
-    Atom,
-}
-
 /// How the generated code computes `sin` and `cos`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum Trig {
@@ -100,93 +97,6 @@ struct Emitter<'m> {
     /// Definitions of the constants, in index order.
     consts: Vec<Id>,
     reserved: FastSet<String>,
-}
-
-fn ident(name: &str) -> proc_macro2::Ident {
-    format_ident!("{}", name)
-}
-
-fn float(v: f64) -> TokenStream {
-    // The model rejects non-finite constants (`check`); this keeps the emitter total.
-    if v.is_nan() {
-        return quote!(f64::NAN);
-    }
-    if v.is_infinite() {
-        return if v > 0.0 {
-            quote!(f64::INFINITY)
-        } else {
-            quote!(f64::NEG_INFINITY)
-        };
-    }
-    let text = format!("{v:?}");
-    let lit = syn::LitFloat::new(&text, proc_macro2::Span::call_site());
-    quote!(#lit)
-}
-
-/// Most operands of one `+` or `*` chain written flat; longer chains are grouped in
-/// parentheses, so that no emitted expression is a left-deep chain of thousands of nodes.
-const MAX_FLAT: usize = 64;
-
-/// `t1 ± t2 ± ...` from `(negated, term)` pairs, grouped in parentheses by [`MAX_FLAT`].
-fn grouped_sum(mut level: Vec<(bool, TokenStream)>) -> TokenStream {
-    let flat = |terms: &[(bool, TokenStream)]| {
-        let mut out = TokenStream::new();
-        for (i, (neg, body)) in terms.iter().enumerate() {
-            match (i, neg) {
-                (0, false) => out.extend(body.clone()),
-                (0, true) => out.extend(quote!(-#body)),
-                (_, false) => out.extend(quote!(+ #body)),
-                (_, true) => out.extend(quote!(- #body)),
-            }
-        }
-        out
-    };
-    while level.len() > MAX_FLAT {
-        level = level
-            .chunks(MAX_FLAT)
-            .map(|c| {
-                let g = flat(c);
-                (false, quote!((#g)))
-            })
-            .collect();
-    }
-    flat(&level)
-}
-
-/// `f1 * f2 * ...`, grouped in parentheses by [`MAX_FLAT`].
-fn grouped_product(mut level: Vec<TokenStream>) -> TokenStream {
-    let flat = |fs: &[TokenStream]| match fs.split_first() {
-        None => quote!(1.0),
-        Some((first, rest)) => rest.iter().fold(first.clone(), |acc, f| quote!(#acc * #f)),
-    };
-    while level.len() > MAX_FLAT {
-        level = level
-            .chunks(MAX_FLAT)
-            .map(|c| {
-                let g = flat(c);
-                quote!((#g))
-            })
-            .collect();
-    }
-    flat(&level)
-}
-
-fn num_tokens(n: Num) -> (TokenStream, Prec) {
-    let v = n.to_f64();
-    if v < 0.0 {
-        let t = float(-v);
-        (quote!(-#t), Prec::Neg)
-    } else {
-        (float(v), Prec::Atom)
-    }
-}
-
-fn wrap((t, p): (TokenStream, Prec), min: Prec) -> TokenStream {
-    if p < min {
-        quote!((#t))
-    } else {
-        t
-    }
 }
 
 /// A block of straight-line code: statements, then one expression per root.
@@ -590,22 +500,6 @@ impl<'m> Emitter<'m> {
     }
 }
 
-fn sanitize(name: &str) -> String {
-    const KEYWORDS: &[&str] = &[
-        "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn",
-        "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref",
-        "return", "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe",
-        "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box", "do",
-        "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
-        "gen",
-    ];
-    if KEYWORDS.contains(&name) {
-        format!("{name}_")
-    } else {
-        name.to_string()
-    }
-}
-
 /// The outputs every method needs, in normal form (before trig lowering).
 struct Roots {
     m11: Vec<Id>,
@@ -969,16 +863,6 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
     Emitted { code, stats }
 }
 
-/// `name: value` in a struct literal, or the shorthand `name` when the value is that name.
-fn field(name: &str, value: &TokenStream) -> TokenStream {
-    let n = ident(name);
-    if value.to_string() == name {
-        quote!(#n)
-    } else {
-        quote!(#n: #value)
-    }
-}
-
 /// A simple method: name, doc, lowered roots, roots before lowering, whether it takes the
 /// velocities, and what it returns.
 type MethodSpec<'a> = (&'a str, &'a str, &'a [Id], &'a [Id], bool, Shape);
@@ -1019,15 +903,4 @@ fn signature(used: [bool; 4], velocities: bool, n: &proc_macro2::Literal) -> Tok
     } else {
         quote!(#q1: &Vector<#n>, #q2: f64)
     }
-}
-
-fn to_upper_snake(name: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if c.is_uppercase() && i > 0 {
-            out.push('_');
-        }
-        out.extend(c.to_uppercase());
-    }
-    out
 }
