@@ -43,6 +43,21 @@ pub enum SwitchArg {
     Paper,
 }
 
+/// The scale-free switching rule's tolerances, on every command that switches (`simulate`,
+/// `compare`, `check-gains`, `sweep`, `tune`); each defaults to the description's `[control]`.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct SwitchTolerances {
+    /// Scale-free rule: largest |E - Edes| as a fraction of Edes - min F; default: the description's `[control]`, else 0.02.
+    #[arg(long)]
+    pub switch_energy: Option<f64>,
+    /// Scale-free rule: largest wrapped passive-angle error (rad); default: the description's `[control]`, else 0.05.
+    #[arg(long)]
+    pub switch_angle: Option<f64>,
+    /// Scale-free rule: largest |q1_i - q1_up,i|; default: the description's `[control]`, else 0.05.
+    #[arg(long)]
+    pub switch_q1: Option<f64>,
+}
+
 /// Options shared by `simulate`, `compare` and `check-gains`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct SimArgs {
@@ -101,15 +116,8 @@ pub struct SimArgs {
     /// Switching rule.
     #[arg(long, value_enum, default_value = "scale-free")]
     pub switch: SwitchArg,
-    /// Scale-free rule: largest |E - Edes| as a fraction of Edes - min F; default: the description's `[control]`, else 0.02.
-    #[arg(long)]
-    pub switch_energy: Option<f64>,
-    /// Scale-free rule: largest wrapped passive-angle error (rad); default: the description's `[control]`, else 0.05.
-    #[arg(long)]
-    pub switch_angle: Option<f64>,
-    /// Scale-free rule: largest |q1_i - q1_up,i|; default: the description's `[control]`, else 0.05.
-    #[arg(long)]
-    pub switch_q1: Option<f64>,
+    #[command(flatten)]
+    pub tolerances: SwitchTolerances,
     /// Directory for the time series, event list, summary and figures.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -143,9 +151,7 @@ impl SimArgs {
             lqr_q: None,
             lqr_r: None,
             switch: SwitchArg::ScaleFree,
-            switch_energy: None,
-            switch_angle: None,
-            switch_q1: None,
+            tolerances: SwitchTolerances::default(),
             out: Some(PathBuf::from("out/tiptoebot")),
             json: false,
             max_steps: 1_000_000,

@@ -196,14 +196,20 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
     cfg.torque_limit = a.torque_limit.or(d.and_then(|d| d.torque_limit));
     let tol = Tolerances {
         energy: a
+            .tolerances
             .switch_energy
             .or(d.and_then(|d| d.switch_energy))
             .unwrap_or(0.02),
         angle: a
+            .tolerances
             .switch_angle
             .or(d.and_then(|d| d.switch_angle))
             .unwrap_or(0.05),
-        q1: a.switch_q1.or(d.and_then(|d| d.switch_q1)).unwrap_or(0.05),
+        q1: a
+            .tolerances
+            .switch_q1
+            .or(d.and_then(|d| d.switch_q1))
+            .unwrap_or(0.05),
     };
     let lqr_q = a
         .lqr_q

@@ -2,7 +2,7 @@
 //! (`controller::tune`), printed with their margins, the per-start runs, the LQR weights and a
 //! `[control]` snippet; `--json` prints one object.
 
-use crate::options::{BrakeArg, CatchArg, ControllerArg, SimArgs, SwitchArg};
+use crate::options::{BrakeArg, CatchArg, ControllerArg, SimArgs, SwitchArg, SwitchTolerances};
 use crate::report::json::opt;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
@@ -70,18 +70,8 @@ pub struct Args {
     /// Quantile of the per-start catch times that is minimized.
     #[arg(long, default_value_t = 0.9)]
     pub quantile: f64,
-    /// Scale-free switching rule: largest |E - Edes| as a fraction of Edes - min F.
-    /// Default: the description's `[control]`, else 0.02.
-    #[arg(long)]
-    pub switch_energy: Option<f64>,
-    /// Scale-free switching rule: largest wrapped passive-angle error (rad).
-    /// Default: the description's `[control]`, else 0.05.
-    #[arg(long)]
-    pub switch_angle: Option<f64>,
-    /// Scale-free switching rule: largest |q1_i - q1_up,i|.
-    /// Default: the description's `[control]`, else 0.05.
-    #[arg(long)]
-    pub switch_q1: Option<f64>,
+    #[command(flatten)]
+    pub tolerances: SwitchTolerances,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -155,9 +145,7 @@ impl Args {
             lqr_q: None,
             lqr_r: None,
             switch: SwitchArg::ScaleFree,
-            switch_energy: self.switch_energy,
-            switch_angle: self.switch_angle,
-            switch_q1: self.switch_q1,
+            tolerances: self.tolerances.clone(),
             out: None,
             json: self.json,
             max_steps: 1_000_000,
