@@ -62,13 +62,6 @@ fn states<const N: usize>() -> Vec<State<N>> {
         .collect()
 }
 
-/// Median of `runs` measurements of `f`.
-fn median(runs: usize, mut f: impl FnMut() -> Duration) -> Duration {
-    let mut v: Vec<Duration> = (0..runs).map(|_| f()).collect();
-    v.sort();
-    v[runs / 2]
-}
-
 /// Prints the instruction counts and generation times of one system.
 fn report(file: &str) {
     let path = format!(
@@ -78,10 +71,13 @@ fn report(file: &str) {
     let text = std::fs::read_to_string(&path).unwrap();
     let ours = dynamics_gen::generate(&path, &text).unwrap();
     let ours_ops = ours.stats.function("terms").map(|f| f.ops_after);
-    let ours_time = median(3, || {
-        let t = dynamics_gen::generate(&path, &text).unwrap().timings;
-        t.parse + t.derive + t.emit
-    });
+    // The stages of the run whose total is the median, so that they add up to it.
+    let mut runs: Vec<_> = (0..3)
+        .map(|_| dynamics_gen::generate(&path, &text).unwrap().timings)
+        .collect();
+    runs.sort_by_key(|t| t.parse + t.derive + t.emit);
+    let stages = runs.swap_remove(1);
+    let ours_time = stages.parse + stages.derive + stages.emit;
     let (mut build, mut function, mut codegen) = (Vec::new(), Vec::new(), Vec::new());
     let mut counts = (0, 0);
     for _ in 0..3 {
@@ -113,9 +109,9 @@ fn report(file: &str) {
         counts.0,
         counts.1,
         ours_time.as_secs_f64() * 1e3,
-        ours.timings.parse.as_secs_f64() * 1e3,
-        ours.timings.derive.as_secs_f64() * 1e3,
-        ours.timings.emit.as_secs_f64() * 1e3,
+        stages.parse.as_secs_f64() * 1e3,
+        stages.derive.as_secs_f64() * 1e3,
+        stages.emit.as_secs_f64() * 1e3,
         (build + function + codegen).as_secs_f64() * 1e3,
         build.as_secs_f64() * 1e3,
         function.as_secs_f64() * 1e3,
