@@ -107,6 +107,71 @@ fn rotary_tuned_gains_catch_in_26_3_s_under_0_3_n_m_and_satisfy_iii() {
     assert_eq!(chk["iii"]["holds"], Value::Bool(true));
 }
 
+/// The 10 s under 0.3 N m: the rotary set with a 0.3 rad switching window (passive
+/// angle and arm; Bryson's weights follow the window), from (47).
+#[test]
+fn rotary_tuned_gains_catch_in_7_s_under_0_3_n_m_with_a_0_3_rad_window() {
+    let wide = ["--switch-angle", "0.3", "--switch-q1", "0.3"];
+    catches("rotary-pendulum", ROTARY, "0.3", &wide, 5.3, 7.1);
+}
+
+/// The same gains and window catch every start of a Latin hypercube over the README's box
+/// (theta in [-3, 0], theta_dot in [-2, 2]) within 10 s, never above 0.3 N m.
+#[test]
+fn rotary_tuned_gains_with_a_0_3_rad_window_catch_every_start_of_the_box_within_10_s() {
+    let out = std::env::temp_dir().join(format!("tuned-rotary-box-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_underactuated"))
+        .args([
+            "sweep",
+            "rotary-pendulum",
+            "--gains",
+            ROTARY,
+            "--torque-limit",
+            "0.3",
+        ])
+        .args([
+            "--switch-angle",
+            "0.3",
+            "--switch-q1",
+            "0.3",
+            "--t-end",
+            "20",
+        ])
+        .args([
+            "--over",
+            "theta=-3.0:0.0 theta_dot=-2:2",
+            "--samples",
+            "200",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (outcome, t_switch, peak) = (col("outcome"), col("t_switch"), col("peak_torque"));
+    let mut n = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[outcome], "caught", "{line}");
+        let t: f64 = f[t_switch].parse().unwrap();
+        assert!(t <= 10.0, "caught at {t} s: {line}");
+        let u: f64 = f[peak].parse().unwrap();
+        assert!(u <= 0.3 * (1.0 + 1e-12), "{line}");
+        n += 1;
+    }
+    assert_eq!(n, 200);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 /// A gain set committed to a description's `[control]` table: `simulate SYSTEM --json` with
 /// the description's defaults only (gains, start, torque limit, switching window) reaches the
 /// level set by `t_level`, is caught and held by `t_catch`, never above `limit`; and
