@@ -159,6 +159,28 @@ pub struct Summary {
 }
 
 impl<const N: usize> Run<N> {
+    /// A run before its first step: nothing recorded, no counts, `last` the given sample.
+    pub(crate) fn start(last: Sample<N>) -> Self {
+        Run {
+            samples: Vec::new(),
+            events: Vec::new(),
+            t_level_set: None,
+            t_switch: None,
+            rhs_evals: 0,
+            steps: 0,
+            stats: Stats {
+                last,
+                brakings: 0,
+                resets: 0,
+                peak_torque: Vector::zeros(),
+                peak_brake_torque: Vector::zeros(),
+                max_v_increase: f64::NEG_INFINITY,
+                min_cond_i: f64::INFINITY,
+                t_min_cond_i: 0.0,
+            },
+        }
+    }
+
     /// True when the run ends caught with `rule` holding at the last sample.
     pub fn caught(&self, rule: Option<&SwitchRule<N>>) -> bool {
         let last = &self.stats.last;
