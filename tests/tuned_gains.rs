@@ -20,6 +20,19 @@ fn peak(js: &Value) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// `check-gains --json` found (i) with 5% of the smallest Kd to spare, and (ii).
+fn i_and_ii_hold(chk: &Value, system: &str) {
+    let kd_min = chk["gains"]["kd"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    let i = chk["i"]["pointwise"]["min_eigenvalue"].as_f64().unwrap();
+    assert!(i >= 0.05 * kd_min, "{system}: (i) {i} vs 5% of {kd_min}");
+    assert_eq!(chk["ii"]["holds"], Value::Bool(true), "{system}");
+}
+
 /// Simulates and checks: near the level set by `t_level`, caught and held (5 s) by
 /// `t_catch`, peak torque within `limit`.
 fn catches(system: &str, gains: &str, limit: &str, extra: &[&str], t_level: f64, t_catch: f64) {
@@ -66,15 +79,7 @@ fn catches(system: &str, gains: &str, limit: &str, extra: &[&str], t_level: f64,
         ]
         .concat(),
     );
-    let kd_min = chk["gains"]["kd"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .fold(f64::INFINITY, f64::min);
-    let i = chk["i"]["pointwise"]["min_eigenvalue"].as_f64().unwrap();
-    assert!(i >= 0.05 * kd_min, "(i) {i} vs 5% of {kd_min}");
-    assert_eq!(chk["ii"]["holds"], Value::Bool(true));
+    i_and_ii_hold(&chk, system);
 }
 
 const TIPTOE_WIDE: &str = "kp=29.85,15.02 kd=4.963,1.042 kc=1.547,0.02841 ke=2.2";
@@ -197,15 +202,7 @@ fn committed(system: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
         peak(&js)
     );
     let chk = run_json(&["check-gains", system, "--json", "--t-end", "1"]);
-    let kd_min = chk["gains"]["kd"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .fold(f64::INFINITY, f64::min);
-    let i = chk["i"]["pointwise"]["min_eigenvalue"].as_f64().unwrap();
-    assert!(i >= 0.05 * kd_min, "{system}: (i) {i} vs 5% of {kd_min}");
-    assert_eq!(chk["ii"]["holds"], Value::Bool(true), "{system}");
+    i_and_ii_hold(&chk, system);
     assert_eq!(chk["iii"]["holds"], Value::Bool(true), "{system}");
     let rel = chk["iii"]["relative_margin"].as_f64().unwrap();
     assert!(rel >= iii, "{system}: (iii) margin {rel} < {iii}");

@@ -111,8 +111,13 @@ fn grid_axis(lo: f64, hi: f64, m: usize) -> impl Iterator<Item = f64> {
     (0..m).map(move |i| lo + (hi - lo) * i as f64 / (m - 1).max(1) as f64)
 }
 
-/// Visits every point of a grid over `q1 in box`, `q2 in [lo2, hi2]`.
-fn for_grid<const N: usize>(half: &[f64; N], m: usize, f: &mut dyn FnMut(&Vector<N>, f64)) {
+/// Visits every point of a grid with `m` points per axis over `|q1_j| <= half_j`,
+/// `q2 in [Q2_LOW, Q2_HIGH]`.
+pub(crate) fn for_grid<const N: usize>(
+    half: &[f64; N],
+    m: usize,
+    f: &mut dyn FnMut(&Vector<N>, f64),
+) {
     let total = m.pow(N as u32);
     for idx in 0..total {
         let mut q1 = Vector::<N>::zeros();

@@ -96,12 +96,13 @@ impl<const N: usize> LevelSet<N> {
         let g = &self.gains;
         let kdc = g.kd + g.kc;
         // diag(kdc) B + Ke (E - Edes) I, by scaling rows (no N x N products).
+        let shift = g.ke * (terms.energy - self.e_des);
         let mut m = terms.b;
         for i in 0..N {
             for j in 0..N {
                 m[(i, j)] *= kdc[i];
             }
-            m[(i, i)] += g.ke * (terms.energy - self.e_des);
+            m[(i, i)] += shift;
         }
         let rhs = -(g.kp.component_mul(&x.q1) + kdc.component_mul(&terms.a));
         crate::linalg::solve(&m, &rhs)

@@ -7,9 +7,9 @@ use nalgebra::DMatrix;
 /// Solves `m x = b` by Gaussian elimination with partial pivoting; `None` when `m` is
 /// singular to working precision or the result is not finite.
 ///
-/// On plain arrays with the loops bounded by the constant `N`, so the compiler unrolls them
-/// (no bounds checks, no iterator adaptors in the right-hand side's hot path); the
-/// arithmetic is that of the textbook algorithm, in the same order.
+/// On plain arrays with the loops bounded by the constant `N`, so that the compiler can
+/// unroll them and drop the bounds checks (no iterator adaptors in the right-hand side's hot
+/// path); the arithmetic is that of the textbook algorithm, in the same order.
 pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
     let mut a = [[0.0f64; N]; N];
     let mut x = [0.0f64; N];

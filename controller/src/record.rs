@@ -159,8 +159,20 @@ pub struct Summary {
 }
 
 impl<const N: usize> Run<N> {
-    /// A run before its first step: nothing recorded, no counts, `last` the given sample.
-    pub(crate) fn start(last: Sample<N>) -> Self {
+    /// A run before its first step at `x0`: nothing recorded, no counts, and a `last` sample
+    /// whose energy, `V`, `Vdot` and condition (i) are NaN until the first sample is taken.
+    pub(crate) fn start(x0: State<N>) -> Self {
+        let last = Sample {
+            t: 0.0,
+            x: x0,
+            u: Vector::zeros(),
+            brake: Vector::zeros(),
+            energy: f64::NAN,
+            v: f64::NAN,
+            vdot: f64::NAN,
+            cond_i: f64::NAN,
+            mode: Mode::Swing,
+        };
         Run {
             samples: Vec::new(),
             events: Vec::new(),

@@ -751,17 +751,6 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     }
     let ls = *cfg.swing.level_set();
     let g = ls.gains;
-    let nan = Sample {
-        t: 0.0,
-        x: *x0,
-        u: Vector::zeros(),
-        brake: Vector::zeros(),
-        energy: f64::NAN,
-        v: f64::NAN,
-        vdot: f64::NAN,
-        cond_i: f64::NAN,
-        mode: Mode::Swing,
-    };
     let mut sim = Sim {
         plant,
         model,
@@ -781,7 +770,7 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
         held: None,
         pending_brake: None,
         instant: 0,
-        run: Run::start(nan),
+        run: Run::start(*x0),
         jumps: VecDeque::with_capacity(cfg.zeno_max_jumps.min(4096) + 2),
         aux: Cell::new(None),
         last_pt: None,

@@ -229,22 +229,14 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         let m = conditions::points_for::<N>(41, 200_000);
         let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut gmax = [0.0f64; N];
-        let total = m.pow(N as u32 + 1);
-        for idx in 0..total {
-            let mut r = idx;
-            let mut q1 = Vector::<N>::zeros();
-            for j in 0..N {
-                q1[j] = -PI + 2.0 * PI * (r % m) as f64 / (m - 1) as f64;
-                r /= m;
-            }
-            let q2 = Q2_LOW + (Q2_HIGH - Q2_LOW) * (r % m) as f64 / (m - 1) as f64;
-            let t = system.terms(&q1, q2, &Vector::zeros(), 0.0);
+        conditions::for_grid(&[PI; N], m, &mut |q1, q2| {
+            let t = system.terms(q1, q2, &Vector::zeros(), 0.0);
             fmin = fmin.min(t.potential);
             fmax = fmax.max(t.potential);
             for (gm, h) in gmax.iter_mut().zip(t.h1.iter()) {
                 *gm = gm.max(h.abs());
             }
-        }
+        });
         let ceiling = iii_ceiling(system, task.e_des, &task.starts);
         if let Some(c) = ceiling {
             if task.margin_iii > c.most {
@@ -654,18 +646,10 @@ pub fn heuristic_gains<const N: usize, S: System<N>>(s: &S, e_des: f64) -> Gains
 fn gravity_row_sums<const N: usize, S: System<N>>(s: &S, m: usize) -> [f64; N] {
     let mut out = [0.0f64; N];
     let h = 1e-5;
-    let total = m.pow(N as u32 + 1);
-    for idx in 0..total {
-        let mut r = idx;
-        let mut q1 = Vector::<N>::zeros();
-        for j in 0..N {
-            q1[j] = -PI + 2.0 * PI * (r % m) as f64 / (m - 1) as f64;
-            r /= m;
-        }
-        let q2 = Q2_LOW + (Q2_HIGH - Q2_LOW) * (r % m) as f64 / (m - 1) as f64;
+    conditions::for_grid(&[PI; N], m, &mut |q1, q2| {
         let mut sums = [0.0f64; N];
         for k in 0..N {
-            let (mut qp, mut qm) = (q1, q1);
+            let (mut qp, mut qm) = (*q1, *q1);
             qp[k] += h;
             qm[k] -= h;
             let hp = s.terms(&qp, q2, &Vector::zeros(), 0.0).h1;
@@ -679,7 +663,7 @@ fn gravity_row_sums<const N: usize, S: System<N>>(s: &S, m: usize) -> [f64; N] {
                 *o = o.max(v);
             }
         }
-    }
+    });
     out
 }
 

@@ -100,7 +100,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
-            trig: Trig::Inline,
+            trig: Trig::default(),
             one_division: true,
         }
     }

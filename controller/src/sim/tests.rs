@@ -56,17 +56,6 @@ impl System<1> for Coupled {
 
 fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
     let ls = *cfg.swing.level_set();
-    let nan = Sample {
-        t: 0.0,
-        x: State::zeros(),
-        u: Vector::zeros(),
-        brake: Vector::zeros(),
-        energy: f64::NAN,
-        v: f64::NAN,
-        vdot: f64::NAN,
-        cond_i: f64::NAN,
-        mode: Mode::Swing,
-    };
     let mut s = Sim {
         plant: sys,
         model: sys,
@@ -86,7 +75,7 @@ fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
         held: None,
         pending_brake: None,
         instant: 0,
-        run: Run::start(nan),
+        run: Run::start(State::zeros()),
         jumps: VecDeque::new(),
         aux: Cell::new(None),
         last_pt: None,
