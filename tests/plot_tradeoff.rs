@@ -64,3 +64,25 @@ fn plot_tradeoff_rejects_a_csv_without_its_columns() {
     ]);
     assert!(e.contains("`seven` is not a number"), "{e}");
 }
+
+/// `jq @csv` quotes its fields and the gains hold commas: a quoted field before the columns
+/// read must not shift them (a plain split on commas would read `19.76 kd=3.194` as the limit).
+#[test]
+fn plot_tradeoff_reads_quoted_fields_with_commas() {
+    let d = dir("quoted");
+    let csv = d.join("quoted.csv");
+    std::fs::write(
+        &csv,
+        "gains,limit_n_m,margin_iii,x0_caught_s,caught_of_9\n\
+         \"kp=25.86,19.76 kd=3.194,0.8814\",\"7\",\"-4\",\"NA\",0\n\
+         \"kp=29.85,15.02 kd=4.963,1.042\",\"11\",\"-4\",3.41,8\n",
+    )
+    .unwrap();
+    let st = Command::new(env!("CARGO_BIN_EXE_underactuated"))
+        .args(["plot-tradeoff", csv.to_str().unwrap(), "--out"])
+        .arg(&d)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(std::fs::metadata(d.join("tradeoff.png")).unwrap().len() > 1000);
+}

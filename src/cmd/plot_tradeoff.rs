@@ -23,12 +23,16 @@ const HORIZON: f64 = 10.0;
 /// One row: limit, margin of (iii), catch time from (37) (None: not caught), caught of 9.
 type Row = (f64, f64, Option<f64>, f64);
 
+/// The rows of the script's CSV, read with the `csv` crate: `jq @csv` quotes every field, and
+/// the `gains` field holds commas.
 fn parse(text: &str) -> Result<Vec<Row>> {
-    let mut lines = text.lines();
-    let head: Vec<&str> = lines.next().context("empty CSV")?.split(',').collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let head = reader.headers().context("the CSV's header")?.clone();
     let col = |name: &str| {
         head.iter()
-            .position(|h| *h == name)
+            .position(|h| h == name)
             .with_context(|| format!("the CSV has no column `{name}`"))
     };
     let (cl, cm, cx, cn) = (
@@ -38,8 +42,11 @@ fn parse(text: &str) -> Result<Vec<Row>> {
         col("caught_of_9")?,
     );
     let mut rows = vec![];
-    for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let f: Vec<&str> = line.split(',').map(|s| s.trim_matches('"')).collect();
+    for (k, record) in reader.records().enumerate() {
+        let f = record.with_context(|| format!("row {}", k + 2))?;
+        if f.iter().all(|v| v.trim().is_empty()) {
+            continue;
+        }
         let num = |i: usize| -> Result<f64> {
             let s = f
                 .get(i)
@@ -48,7 +55,7 @@ fn parse(text: &str) -> Result<Vec<Row>> {
                 .with_context(|| format!("row {}: `{s}` is not a number", k + 2))
         };
         let x0 = match f.get(cx) {
-            Some(&"NA") | Some(&"") => None,
+            Some("NA") | Some("") => None,
             _ => Some(num(cx)?),
         };
         rows.push((num(cl)?, num(cm)?, x0, num(cn)?));
