@@ -1,13 +1,25 @@
 //! The files of a sweep directory: `sweep.json` (what was asked, checked on resume and merge),
-//! `runs.csv` (one row per run, in index order), `timing.csv` (wall time per run) and
-//! `summary.json` (success rates with Wilson 95% intervals, medians), and how shards merge.
+//! `runs.csv` (one row per run, in index order), `runs.sums` (one line per appended chunk of
+//! `runs.csv`: its row count and the CRC-32 of each row, verified by resume and merge),
+//! `timing.csv` (wall time per run) and `summary.json` (success rates with Wilson 95%
+//! intervals, medians), and how shards merge.
+//!
+//! Every file is written through [`safe_io`]: whole files by a temporary file renamed into
+//! place, appends only to regular files (never through a link), and reads bounded by
+//! [`MAX_RUNS_BYTES`] and [`MAX_JSON_BYTES`].
 
 use crate::stats::{median, wilson, Z95};
 use crate::Error;
 use serde_json::{json, Map, Value};
-use std::fs::{self, File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::fs::File;
+use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// Largest `runs.csv`, `runs.sums` or `timing.csv` read, in bytes (1 GiB: about 5 million
+/// rows of a 3-axis sweep).
+pub const MAX_RUNS_BYTES: u64 = 1 << 30;
+/// Largest `sweep.json` or `summary.json` read, in bytes.
+pub const MAX_JSON_BYTES: u64 = 1 << 20;
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::Io {
@@ -16,21 +28,42 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     }
 }
 
+impl From<safe_io::Error> for Error {
+    fn from(e: safe_io::Error) -> Self {
+        Error::Files(e.to_string())
+    }
+}
+
+/// Reads a bounded text file of a sweep directory; `None` when it is missing.
+fn read_text(path: &Path, limit: u64) -> Result<Option<String>, Error> {
+    match safe_io::read_string(path, limit) {
+        Ok(t) => Ok(Some(t)),
+        Err(e) if e.is_not_found() => Ok(None),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Reads and parses a JSON file of a sweep directory.
+pub fn read_json(path: &Path) -> Result<Value, Error> {
+    let text = safe_io::read_string(path, MAX_JSON_BYTES)?;
+    serde_json::from_str(&text).map_err(|e| Error::Files(format!("{}: {e}", path.display())))
+}
+
+/// Cuts `path` to its first `keep` bytes (a torn tail after a kill).
+fn cut(path: &Path, keep: usize) -> Result<(), Error> {
+    let f = safe_io::open_rw(path)?;
+    f.set_len(keep as u64).map_err(io(path))
+}
+
 /// The complete lines of a file; a torn last line (no newline, after a kill) is cut off the
 /// file itself.
 fn complete_lines(path: &Path) -> Result<Vec<String>, Error> {
-    let text = match fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
-        Err(e) => return Err(io(path)(e)),
+    let Some(text) = read_text(path, MAX_RUNS_BYTES)? else {
+        return Ok(vec![]);
     };
     let keep = text.rfind('\n').map_or(0, |i| i + 1);
     if keep < text.len() {
-        let f = OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(io(path))?;
-        f.set_len(keep as u64).map_err(io(path))?;
+        cut(path, keep)?;
     }
     Ok(text[..keep].lines().map(str::to_string).collect())
 }
@@ -39,26 +72,106 @@ fn index_of(line: &str) -> Option<usize> {
     line.split(',').next()?.parse().ok()
 }
 
+/// The CRC-32 of one row of `runs.csv` (without its newline).
+fn row_sum(row: &str) -> u32 {
+    crc32fast::hash(row.as_bytes())
+}
+
+/// The `runs.sums` line of a chunk of rows: `rows crc crc ...` (hexadecimal).
+fn sums_line<'a>(rows: impl ExactSizeIterator<Item = &'a str>) -> String {
+    let mut l = rows.len().to_string();
+    for r in rows {
+        l.push_str(&format!(" {:08x}", row_sum(r)));
+    }
+    l
+}
+
+/// The rows of `runs.csv` (header excluded) checked against `runs.sums`: every chunk the sums
+/// list must be there and match, row by row; rows after the last listed chunk are a torn
+/// chunk (a kill between the two appends) and are left out. Returns the number of rows
+/// verified; an error names the first row that does not match.
+fn verify(runs: &Path, rows: &[String], sums: &Path) -> Result<usize, Error> {
+    let Some(text) = read_text(sums, MAX_RUNS_BYTES)? else {
+        if rows.is_empty() {
+            return Ok(0);
+        }
+        return Err(Error::Files(format!(
+            "{}: missing, so the {} rows of {} cannot be verified (start the sweep again in a new --out)",
+            sums.display(),
+            rows.len(),
+            runs.display()
+        )));
+    };
+    // A torn last line of the sums is a torn chunk.
+    let keep = text.rfind('\n').map_or(0, |i| i + 1);
+    let mut at = 0;
+    for (ln, line) in text[..keep].lines().enumerate() {
+        let bad = || {
+            Error::Files(format!(
+                "{}:{}: not a chunk checksum line",
+                sums.display(),
+                ln + 1
+            ))
+        };
+        let mut f = line.split(' ');
+        let n: usize = f.next().and_then(|n| n.parse().ok()).ok_or_else(bad)?;
+        let crcs: Vec<u32> = f
+            .map(|c| u32::from_str_radix(c, 16).map_err(|_| bad()))
+            .collect::<Result<_, _>>()?;
+        if crcs.len() != n {
+            return Err(bad());
+        }
+        if at + n > rows.len() {
+            return Err(Error::Files(format!(
+                "{}: has {} rows, but {} lists a chunk up to row {} (rows were removed)",
+                runs.display(),
+                rows.len(),
+                sums.display(),
+                at + n
+            )));
+        }
+        for (k, c) in crcs.iter().enumerate() {
+            let r = &rows[at + k];
+            if row_sum(r) != *c {
+                return Err(Error::Files(format!(
+                    "{}:{}: row {} does not match its checksum in {} (the file was edited or damaged; run that sweep again)",
+                    runs.display(),
+                    at + k + 2,
+                    index_of(r).map_or_else(|| "?".to_string(), |i| i.to_string()),
+                    sums.display()
+                )));
+            }
+        }
+        at += n;
+    }
+    Ok(at)
+}
+
 /// An open sweep directory.
 pub struct Files {
     runs: File,
+    sums: File,
     timing: File,
     runs_path: PathBuf,
     done: Vec<usize>,
 }
 
+/// The byte length of the first `n` lines of `lines` (each with its newline).
+fn len_of(lines: &[String], n: usize) -> usize {
+    lines[..n].iter().map(|l| l.len() + 1).sum()
+}
+
 impl Files {
     /// Opens `dir` for a new sweep (which must not have rows yet) or to resume one.
     pub fn open(dir: &Path, manifest: &Value, header: &str, resume: bool) -> Result<Self, Error> {
-        fs::create_dir_all(dir).map_err(io(dir))?;
+        safe_io::ensure_dir(dir)?;
         let mpath = dir.join("sweep.json");
         let runs_path = dir.join("runs.csv");
+        let spath = dir.join("runs.sums");
         let tpath = dir.join("timing.csv");
         let mut done = Vec::new();
         if resume {
-            let old = fs::read_to_string(&mpath).map_err(io(&mpath))?;
-            let old: Value = serde_json::from_str(&old)
-                .map_err(|e| Error::Files(format!("{}: {e}", mpath.display())))?;
+            let old = read_json(&mpath)?;
             if &old != manifest {
                 return Err(Error::Files(format!(
                     "{}: this sweep was started with other options:\n  then: {old}\n  now:  {manifest}",
@@ -72,36 +185,46 @@ impl Files {
                     runs_path.display()
                 )));
             }
-            for l in lines.iter().skip(1) {
+            let body = lines.get(1..).unwrap_or(&[]);
+            let good = verify(&runs_path, body, &spath)?;
+            if good < body.len() {
+                // The torn last chunk: rows written but not yet summed.
+                cut(&runs_path, len_of(&lines, good + 1))?;
+            }
+            if let Some(text) = read_text(&spath, MAX_RUNS_BYTES)? {
+                let keep = text.rfind('\n').map_or(0, |i| i + 1);
+                if keep < text.len() {
+                    cut(&spath, keep)?;
+                }
+            }
+            for l in &body[..good] {
                 done.push(index_of(l).ok_or_else(|| {
                     Error::Files(format!("{}: bad row `{l}`", runs_path.display()))
                 })?);
             }
-            complete_lines(&tpath)?;
+            let timing = complete_lines(&tpath)?;
+            if timing.len() > good + 1 {
+                cut(&tpath, len_of(&timing, good + 1))?;
+            }
         } else if runs_path.exists() {
             return Err(Error::Files(format!(
                 "{} exists: pass --resume to continue that sweep, or choose another --out",
                 runs_path.display()
             )));
         }
-        fs::write(&mpath, format!("{manifest:#}\n")).map_err(io(&mpath))?;
-        let open = |p: &Path| {
-            OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(p)
-                .map_err(io(p))
-        };
-        let mut runs = open(&runs_path)?;
-        let mut timing = open(&tpath)?;
-        if fs::metadata(&runs_path).map_err(io(&runs_path))?.len() == 0 {
+        safe_io::write(&mpath, format!("{manifest:#}\n").as_bytes())?;
+        let mut runs = safe_io::open_append(&runs_path)?;
+        let sums = safe_io::open_append(&spath)?;
+        let mut timing = safe_io::open_append(&tpath)?;
+        if runs.metadata().map_err(io(&runs_path))?.len() == 0 {
             writeln!(runs, "{header}").map_err(io(&runs_path))?;
         }
-        if fs::metadata(&tpath).map_err(io(&tpath))?.len() == 0 {
+        if timing.metadata().map_err(io(&tpath))?.len() == 0 {
             writeln!(timing, "index,wall_s").map_err(io(&tpath))?;
         }
         Ok(Self {
             runs,
+            sums,
             timing,
             runs_path,
             done,
@@ -113,7 +236,9 @@ impl Files {
         &self.done
     }
 
-    /// Appends one chunk of rows (and their wall times) and flushes both files to disk.
+    /// Appends one chunk of rows (and their wall times) and flushes both files to disk; the
+    /// chunk's checksums follow its rows, so a kill between the two leaves a torn chunk that
+    /// resume drops.
     pub fn append(&mut self, idx: &[usize], rows: &[(String, f64)]) -> Result<(), Error> {
         let mut r = String::new();
         let mut t = String::new();
@@ -125,6 +250,9 @@ impl Files {
         let p = self.runs_path.clone();
         self.runs.write_all(r.as_bytes()).map_err(io(&p))?;
         self.runs.sync_data().map_err(io(&p))?;
+        let sums = sums_line(rows.iter().map(|(r, _)| r.as_str())) + "\n";
+        self.sums.write_all(sums.as_bytes()).map_err(io(&p))?;
+        self.sums.sync_data().map_err(io(&p))?;
         self.timing.write_all(t.as_bytes()).map_err(io(&p))?;
         self.timing.flush().map_err(io(&p))?;
         Ok(())
@@ -142,24 +270,25 @@ pub struct Table {
 impl Table {
     /// Reads a `runs.csv`.
     pub fn read(path: &Path) -> Result<Self, Error> {
-        let f = File::open(path).map_err(io(path))?;
-        let mut lines = BufReader::new(f).lines();
+        let text = safe_io::read_string(path, MAX_RUNS_BYTES)?;
+        let mut lines = text.lines();
         let header: Vec<String> = match lines.next() {
-            Some(h) => h
-                .map_err(io(path))?
-                .split(',')
-                .map(str::to_string)
-                .collect(),
+            Some(h) => h.split(',').map(str::to_string).collect(),
             None => return Err(Error::Files(format!("{}: empty", path.display()))),
         };
         let mut rows = Vec::new();
-        for l in lines {
-            rows.push(
-                l.map_err(io(path))?
-                    .split(',')
-                    .map(str::to_string)
-                    .collect(),
-            );
+        for (k, l) in lines.enumerate() {
+            let row: Vec<String> = l.split(',').map(str::to_string).collect();
+            if row.len() != header.len() {
+                return Err(Error::Files(format!(
+                    "{}:{}: {} fields, the header has {}",
+                    path.display(),
+                    k + 2,
+                    row.len(),
+                    header.len()
+                )));
+            }
+            rows.push(row);
         }
         Ok(Self { header, rows })
     }
@@ -237,10 +366,42 @@ pub fn write_summary(dir: &Path, header: &str) -> Result<(), Error> {
         )));
     }
     let p = dir.join("summary.json");
-    fs::write(&p, format!("{:#}\n", summary(&t))).map_err(io(&p))
+    Ok(safe_io::write(&p, format!("{:#}\n", summary(&t)).as_bytes())?)
 }
 
-/// Joins complete shards into `out`.
+/// A path made absolute and free of links as far as it exists (the rest appended), to compare
+/// folders that may not exist yet.
+fn resolved(p: &Path) -> Result<PathBuf, Error> {
+    let mut rest = Vec::new();
+    let mut at = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().map_err(io(p))?.join(p)
+    };
+    loop {
+        match at.canonicalize() {
+            Ok(c) => {
+                let mut c = c;
+                for r in rest.iter().rev() {
+                    c.push(r);
+                }
+                return Ok(c);
+            }
+            Err(_) => match (at.file_name().map(|f| f.to_os_string()), at.parent()) {
+                (Some(f), Some(parent)) => {
+                    rest.push(f);
+                    at = parent.to_path_buf();
+                }
+                _ => return Ok(at),
+            },
+        }
+    }
+}
+
+/// Rows per checksum line of a merged `runs.sums`.
+const MERGED_CHUNK: usize = 256;
+
+/// Joins complete shards into `out` (which may not be one of them or lie inside one).
 pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
     if shards.is_empty() {
         return Err(Error::Spec("merge: no shard directories".into()));
@@ -251,10 +412,20 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
     let mut rows: Vec<(usize, String)> = Vec::new();
     let mut timing: Vec<(usize, String)> = Vec::new();
     let mut n_shards = 0;
+    let out_at = resolved(out)?;
+    for d in shards {
+        let at = resolved(d)?;
+        if out_at.starts_with(&at) {
+            return Err(Error::Files(format!(
+                "merge --out {}: is the shard {} or inside it; give a new folder",
+                out.display(),
+                d.display()
+            )));
+        }
+    }
     for d in shards {
         let mp = d.join("sweep.json");
-        let m: Value = serde_json::from_str(&fs::read_to_string(&mp).map_err(io(&mp))?)
-            .map_err(|e| Error::Files(format!("{}: {e}", mp.display())))?;
+        let m = read_json(&mp)?;
         let shard = m["shard"].as_array().cloned().unwrap_or_default();
         let (k, n) = (
             shard.first().and_then(Value::as_u64).unwrap_or(0) as usize,
@@ -285,16 +456,18 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
         seen.push(k);
         let total = m["runs"].as_u64().unwrap_or(0) as usize;
         let expect = (0..total).filter(|i| i % n == k).count();
-        let lines = complete_lines(&d.join("runs.csv"))?;
+        let rp = d.join("runs.csv");
+        let lines = complete_lines(&rp)?;
         let Some((h, body)) = lines.split_first() else {
             return Err(Error::Files(format!("{}: no runs.csv", d.display())));
         };
         header = h.clone();
-        if body.len() != expect {
+        let good = verify(&rp, body, &d.join("runs.sums"))?;
+        if body.len() != expect || good != expect {
             return Err(Error::Files(format!(
                 "{}: shard {k}/{n} has {} of its {expect} runs (finish it with --resume)",
                 d.display(),
-                body.len()
+                good
             )));
         }
         for l in body {
@@ -312,11 +485,10 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
     }
     rows.sort_by_key(|r| r.0);
     timing.sort_by_key(|r| r.0);
-    fs::create_dir_all(out).map_err(io(out))?;
+    safe_io::ensure_dir(out)?;
     let base = base.expect("at least one shard");
-    let w = |name: &str, text: String| {
-        let p = out.join(name);
-        fs::write(&p, text).map_err(io(&p))
+    let w = |name: &str, text: String| -> Result<(), Error> {
+        Ok(safe_io::write(&out.join(name), text.as_bytes())?)
     };
     w("sweep.json", format!("{base:#}\n"))?;
     let mut text = format!("{header}\n");
@@ -325,6 +497,12 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
         text.push('\n');
     }
     w("runs.csv", text)?;
+    let mut sums = String::new();
+    for chunk in rows.chunks(MERGED_CHUNK) {
+        sums.push_str(&sums_line(chunk.iter().map(|r| r.1.as_str())));
+        sums.push('\n');
+    }
+    w("runs.sums", sums)?;
     let mut text = "index,wall_s\n".to_string();
     for r in &timing {
         text.push_str(&r.1);
