@@ -61,34 +61,45 @@ pub fn check(a: &SimArgs) -> Result<()> {
 }
 
 /// Makes `dir` (with its parents) and checks that a file can be written in it, so that a bad
-/// `--out` fails before the run.
+/// `--out` fails before the run; a linked folder is refused (see `safe_io::ensure_dir`).
 pub fn out_dir(dir: &Path) -> Result<()> {
-    if dir.exists() && !dir.is_dir() {
-        bail!("--out {}: exists and is not a directory", dir.display());
-    }
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("--out {}: cannot create the directory", dir.display()))?;
-    let probe = dir.join(".underactuated-write-test");
-    std::fs::write(&probe, b"")
+    safe_io::ensure_dir(dir).with_context(|| format!("--out {}", dir.display()))?;
+    let probe = tempfile_probe(dir)
         .with_context(|| format!("--out {}: cannot write in the directory", dir.display()))?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
 
-/// Checks that a file can be created at `path` (its directory exists or can be made, and the
-/// path is not a directory), before the run.
+/// Creates an empty file of a fresh name in `dir` (never an existing one or a link).
+fn tempfile_probe(dir: &Path) -> std::io::Result<std::path::PathBuf> {
+    let probe = dir.join(format!(".underactuated-write-test-{}", std::process::id()));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)?;
+    Ok(probe)
+}
+
+/// Checks that a file can be created at `path` (its directory exists or can be made and is not
+/// a link, and the path is not a link, folder or other non-regular file), before the run.
 pub fn out_file(option: &str, path: &Path) -> Result<()> {
-    if path.is_dir() {
-        bail!("{option} {}: is a directory", path.display());
+    if let Ok(m) = std::fs::symlink_metadata(path) {
+        if m.file_type().is_symlink() {
+            bail!(
+                "{option} {}: is a symbolic link; refusing to write through it",
+                path.display()
+            );
+        }
+        if m.is_dir() {
+            bail!("{option} {}: is a directory", path.display());
+        }
+        if !m.is_file() {
+            bail!("{option} {}: is not a regular file", path.display());
+        }
     }
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).with_context(|| {
-            format!(
-                "{option} {}: cannot create {}",
-                path.display(),
-                parent.display()
-            )
-        })?;
+        safe_io::ensure_dir(parent)
+            .with_context(|| format!("{option} {}: cannot create its folder", path.display()))?;
     }
     Ok(())
 }

@@ -18,6 +18,7 @@ mod points;
 mod tokens;
 
 use assemble::assemble;
+pub use assemble::doc_text;
 use tokens::{
     field, float, grouped_product, grouped_sum, ident, num_tokens, sanitize, to_upper_snake, wrap,
     Prec, MAX_FLAT,

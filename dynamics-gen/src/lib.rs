@@ -111,6 +111,7 @@ impl Default for Options {
 pub fn generate_with(path: &str, text: &str, options: Options) -> Result<Generated, DescError> {
     let t0 = Instant::now();
     check_text(path, text)?;
+    check_stem(path, text)?;
     let desc = desc::parse(path, text)?;
     let t1 = Instant::now();
     let model = Model::from_description_with(&desc, options.one_division)?;
@@ -146,24 +147,37 @@ pub const MAX_FILE_BYTES: u64 = 4 << 20;
 /// Reads a description file: an I/O error names the path once; a file that is not UTF-8
 /// or is larger than [`MAX_FILE_BYTES`] is a located error.
 pub fn read_description(path: &Path) -> Result<String, Error> {
-    let io = |error| Error::Io {
-        path: path.into(),
-        error,
-    };
     let name = path.display().to_string();
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > MAX_FILE_BYTES {
-        return Err(DescError::new(
-            ErrorKind::TooLarge,
-            &name,
-            "",
-            desc::Span::default(),
-            format!("the file has {len} bytes; descriptions are limited to {MAX_FILE_BYTES}"),
-            "split the expressions into lumped parameters",
-        )
-        .into());
-    }
-    let bytes = std::fs::read(path).map_err(io)?;
+    let bytes = match safe_io::read(path, MAX_FILE_BYTES) {
+        Ok(b) => b,
+        Err(safe_io::Error::TooLarge { size, .. }) => {
+            return Err(DescError::new(
+                ErrorKind::TooLarge,
+                &name,
+                "",
+                desc::Span::default(),
+                format!("the file has {size} bytes; descriptions are limited to {MAX_FILE_BYTES}"),
+                "split the expressions into lumped parameters",
+            )
+            .into())
+        }
+        Err(safe_io::Error::Io { source, .. }) => {
+            return Err(Error::Io {
+                path: path.into(),
+                error: source,
+            })
+        }
+        Err(e) => {
+            return Err(Error::Io {
+                path: path.into(),
+                error: std::io::Error::other(
+                    e.to_string()
+                        .trim_start_matches(&format!("{name}: "))
+                        .to_string(),
+                ),
+            })
+        }
+    };
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let bad = e.as_bytes()[at];
@@ -200,6 +214,43 @@ pub fn check_text(path: &str, text: &str) -> Result<(), DescError> {
         ));
     }
     Ok(())
+}
+
+/// Checks that the file stem of `path` (the command-line name, and with `-` as `_` the
+/// module name in generated code) is a Rust identifier that is not a keyword: a stem holding
+/// a newline or other characters would otherwise be pasted into the generated code's header
+/// lines and the registry.
+#[allow(clippy::result_large_err)]
+pub fn check_stem(path: &str, text: &str) -> Result<(), DescError> {
+    let stem = model::cli_name(path);
+    let module = module_name(&stem);
+    let ok = module
+        .chars()
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && module
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && module != "_"
+        && syn::parse_str::<syn::Ident>(&module).is_ok();
+    if ok {
+        return Ok(());
+    }
+    let first_line = text.find('\n').unwrap_or(text.len());
+    Err(DescError::new(
+        ErrorKind::InvalidValue,
+        &path.escape_debug().to_string(),
+        text,
+        desc::Span {
+            start: 0,
+            end: first_line.min(1),
+        },
+        format!(
+            "the file name {:?} does not give a system name: its stem, with `-` as `_`, must be a Rust identifier (ASCII letters, digits, `_`, not starting with a digit, not a keyword)",
+            stem
+        ),
+        "rename the file, for example to my-system.toml",
+    ))
 }
 
 /// Reads, checks and lowers one description file into its symbolic model (no code
@@ -287,13 +338,14 @@ impl Config {
         }
         let mut all = Vec::new();
         for f in &files {
+            check_stem(&f.display().to_string(), "")?;
             if self.rerun {
-                println!("cargo:rerun-if-changed={}", f.display());
+                println!("{}", rerun_line(f)?);
             }
             let g = generate_file(f)?;
             if self.rerun {
                 for input in &g.inputs {
-                    println!("cargo:rerun-if-changed={}", input.display());
+                    println!("{}", rerun_line(input)?);
                 }
             }
             if all
@@ -317,12 +369,32 @@ impl Config {
     }
 }
 
+/// The `cargo:rerun-if-changed` line of `path`; a path holding a line break (which would end
+/// the line and start another cargo directive) is refused.
+fn rerun_line(path: &Path) -> Result<String, Error> {
+    let p = path.display().to_string();
+    if p.chars().any(char::is_control) {
+        return Err(Error::Conflict(format!(
+            "{}: a path with control characters cannot be given to cargo",
+            p.escape_debug()
+        )));
+    }
+    Ok(format!("cargo:rerun-if-changed={p}"))
+}
+
 fn write_if_changed(path: &Path, text: &str) -> std::io::Result<()> {
-    if std::fs::read_to_string(path).ok().as_deref() == Some(text) {
+    if safe_io::read_string(path, MAX_GENERATED_BYTES)
+        .ok()
+        .as_deref()
+        == Some(text)
+    {
         return Ok(());
     }
-    std::fs::write(path, text)
+    safe_io::write(path, text.as_bytes()).map_err(std::io::Error::other)
 }
+
+/// Largest generated file compared before it is rewritten.
+const MAX_GENERATED_BYTES: u64 = 256 << 20;
 
 /// The registry: one module per system, re-exports, `NAMES` and `visit`.
 pub fn registry(all: &[Generated]) -> String {
@@ -348,7 +420,7 @@ pub fn registry(all: &[Generated]) -> String {
         .iter()
         .map(|g| proc_macro2::Literal::usize_unsuffixed(g.model.n_active()))
         .collect();
-    let docs: Vec<String> = all.iter().map(|g| g.model.doc.clone()).collect();
+    let docs: Vec<String> = all.iter().map(|g| emit::doc_text(&g.model.doc)).collect();
     let file = quote! {
         #(
             #[doc = #docs]

@@ -25,7 +25,11 @@ pub enum Error {
     BadDir { path: PathBuf, why: String },
     /// The file is larger than the limit of what is read.
     #[error("{}: the file has {size} bytes; the limit is {limit} bytes", path.display())]
-    TooLarge { path: PathBuf, size: u64, limit: u64 },
+    TooLarge {
+        path: PathBuf,
+        size: u64,
+        limit: u64,
+    },
     /// An I/O error (said once, with the path).
     #[error("{}: {source}", path.display())]
     Io {
@@ -108,7 +112,8 @@ pub fn ensure_dir(dir: &Path) -> Result<(), Error> {
                     // The folder itself, or one we create into, may not be a link.
                     return Err(Error::BadDir {
                         path: at.into(),
-                        why: "is a symbolic link; refusing to write into it (give the real folder)".into(),
+                        why: "is a symbolic link; refusing to write into it (give the real folder)"
+                            .into(),
                     });
                 }
                 if !m.is_dir() {
@@ -162,9 +167,7 @@ pub fn write_with(
     let dir = parent(path);
     ensure_dir(dir)?;
     check_destination(path)?;
-    let mut tmp = builder("")
-        .tempfile_in(dir)
-        .map_err(Error::io(dir))?;
+    let mut tmp = builder("").tempfile_in(dir).map_err(Error::io(dir))?;
     fill(tmp.as_file_mut()).map_err(Error::io(path))?;
     tmp.as_file().sync_data().map_err(Error::io(path))?;
     // Checked again just before the rename: rename replaces a link rather than following
@@ -190,10 +193,10 @@ fn builder(suffix: &str) -> tempfile::Builder<'static, '_> {
 /// [`write`] through a closure that writes the file at a temporary path itself (libraries
 /// such as plotters that take a path): `render` is called with a fresh temporary path in
 /// `path`'s folder, whose result is then renamed over `path`.
-pub fn write_via_path<E>(
+pub fn write_via_path<T, E>(
     path: &Path,
-    render: impl FnOnce(&Path) -> Result<(), E>,
-) -> Result<Result<(), E>, Error> {
+    render: impl FnOnce(&Path) -> Result<T, E>,
+) -> Result<Result<T, E>, Error> {
     let dir = parent(path);
     ensure_dir(dir)?;
     check_destination(path)?;
@@ -201,12 +204,11 @@ pub fn write_via_path<E>(
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    let tmp = builder(&ext)
-        .tempfile_in(dir)
-        .map_err(Error::io(dir))?;
-    if let Err(e) = render(tmp.path()) {
-        return Ok(Err(e));
-    }
+    let tmp = builder(&ext).tempfile_in(dir).map_err(Error::io(dir))?;
+    let value = match render(tmp.path()) {
+        Ok(v) => v,
+        Err(e) => return Ok(Err(e)),
+    };
     // The renderer wrote to the path; the file must still be the one created (not replaced).
     let m = fs::symlink_metadata(tmp.path()).map_err(Error::io(tmp.path()))?;
     if !m.file_type().is_file() {
@@ -217,7 +219,7 @@ pub fn write_via_path<E>(
     }
     check_destination(path)?;
     tmp.persist(path).map_err(|e| Error::io(path)(e.error))?;
-    Ok(Ok(()))
+    Ok(Ok(value))
 }
 
 /// Opens `path` for appending (created when missing), refusing a link or a file that is not

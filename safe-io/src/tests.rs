@@ -53,8 +53,14 @@ fn ensure_dir_refuses_a_linked_folder_and_creates_missing_ones() {
     let link = d.path().join("link");
     symlink(&real, &link).unwrap();
     assert!(matches!(ensure_dir(&link), Err(Error::BadDir { .. })));
-    assert!(matches!(ensure_dir(&link.join("new")), Err(Error::BadDir { .. })));
-    assert!(matches!(write(&link.join("f"), b"x"), Err(Error::BadDir { .. })));
+    assert!(matches!(
+        ensure_dir(&link.join("new")),
+        Err(Error::BadDir { .. })
+    ));
+    assert!(matches!(
+        write(&link.join("f"), b"x"),
+        Err(Error::BadDir { .. })
+    ));
     assert_eq!(fs::read_dir(&real).unwrap().count(), 0);
     ensure_dir(&d.path().join("x/y/z")).unwrap();
     assert!(d.path().join("x/y/z").is_dir());
@@ -86,7 +92,10 @@ fn read_refuses_devices_fifos_and_large_files_at_once() {
     assert!(matches!(read(&fifo, 10), Err(Error::NotRegular { .. })));
     let big = d.path().join("big");
     fs::write(&big, vec![b'a'; 101]).unwrap();
-    assert!(matches!(read(&big, 100), Err(Error::TooLarge { size: 101, .. })));
+    assert!(matches!(
+        read(&big, 100),
+        Err(Error::TooLarge { size: 101, .. })
+    ));
     assert_eq!(read(&big, 101).unwrap().len(), 101);
     // Not a wall-clock benchmark: a FIFO read would block for ever, so finishing at all is
     // the check; the bound only turns a hang into a failure.
@@ -97,8 +106,7 @@ fn read_refuses_devices_fifos_and_large_files_at_once() {
 fn write_via_path_renames_what_the_renderer_wrote() {
     let d = tmp();
     let p = d.path().join("fig.svg");
-    let r: Result<(), std::io::Error> =
-        write_via_path(&p, |t| fs::write(t, b"<svg/>")).unwrap();
+    let r: Result<(), std::io::Error> = write_via_path(&p, |t| fs::write(t, b"<svg/>")).unwrap();
     r.unwrap();
     assert_eq!(fs::read(&p).unwrap(), b"<svg/>");
     assert_eq!(fs::read_dir(d.path()).unwrap().count(), 1);

@@ -1,7 +1,7 @@
 //! `import FILE.urdf --passive J --active J1,J2`: the description a URDF file becomes, with
 //! `[[body]]` entries, printed so that it can be read and edited.
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use dynamics_gen::urdf::{import, Tree, Where};
 use std::io::Write;
 use std::path::PathBuf;
@@ -36,7 +36,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         bail!("--gravity must be finite");
     }
     let path = args.file.display().to_string();
-    let text = std::fs::read_to_string(&args.file).with_context(|| format!("reading {path}"))?;
+    let text = safe_io::read_string(&args.file, dynamics_gen::urdf::MAX_URDF_BYTES)?;
     let active: Vec<&str> = args.active.iter().map(String::as_str).collect();
     let tree = Tree::parse(&text, &args.passive, &active).map_err(|e| match e.at {
         Where::Urdf(_) => anyhow::anyhow!("{}", e.locate(&path, &text, None)),
@@ -58,6 +58,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .file_name()
         .map_or(path.clone(), |f| f.to_string_lossy().into_owned());
     let out = import::description(&tree, [gx, gy, gz], &file, &command);
+    if out.len() as u64 > dynamics_gen::MAX_FILE_BYTES {
+        bail!(
+            "{path}: the description would have {} bytes, past the {} bytes `generate` reads; the URDF has too many links for one system",
+            out.len(),
+            dynamics_gen::MAX_FILE_BYTES
+        );
+    }
     match std::io::stdout().lock().write_all(out.as_bytes()) {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         r => Ok(r?),

@@ -75,10 +75,12 @@ fn line(points: Vec<(f64, f64)>, color: RGBColor, label: &str) -> Line {
     }
 }
 
+/// Largest trade-off CSV read, in bytes.
+const MAX_CSV_BYTES: u64 = 16 << 20;
+
 /// `plot-tradeoff`.
 pub fn run(a: Args) -> Result<()> {
-    let text =
-        std::fs::read_to_string(&a.csv).with_context(|| format!("reading {}", a.csv.display()))?;
+    let text = safe_io::read_string(&a.csv, MAX_CSV_BYTES)?;
     let rows = parse(&text).with_context(|| format!("{}", a.csv.display()))?;
     let loosest = rows.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
     let mut by_limit: Vec<Row> = rows.iter().copied().filter(|r| r.1 == loosest).collect();
@@ -135,7 +137,7 @@ pub fn run(a: Args) -> Result<()> {
             line(count(&by_margin, |r| r.1), red, "caught within 10 s"),
         ),
     ];
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    safe_io::ensure_dir(&a.out)?;
     figure(
         &a.out,
         "tradeoff",

@@ -80,7 +80,7 @@ pub fn write_csv<const N: usize, S: System<N>>(
             smp.mode
         );
     }
-    std::fs::write(dir.join("timeseries.csv"), ts)?;
+    safe_io::write(&dir.join("timeseries.csv"), ts.as_bytes())?;
     let mut ev = String::new();
     let _ = writeln!(
         ev,
@@ -110,10 +110,10 @@ pub fn write_csv<const N: usize, S: System<N>>(
             e.v_after - e.v_before
         );
     }
-    std::fs::write(dir.join("events.csv"), ev)?;
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_string_pretty(summary)? + "\n",
+    safe_io::write(&dir.join("events.csv"), ev.as_bytes())?;
+    safe_io::write(
+        &dir.join("summary.json"),
+        (serde_json::to_string_pretty(summary)? + "\n").as_bytes(),
     )?;
     Ok(())
 }

@@ -61,7 +61,6 @@ pub fn write_gif<const N: usize, S: System<N>>(path: &Path, s: &S, run: &Run<N>)
             s.info().name
         )
     })?;
-    let n = run.samples.len();
     let (t0, t1) = match (run.samples.first(), run.samples.last()) {
         (Some(a), Some(b)) => (a.t, b.t.min(a.t + GIF_SECONDS)),
         _ => return Err(anyhow!("the run has no samples")),
@@ -93,7 +92,22 @@ pub fn write_gif<const N: usize, S: System<N>>(path: &Path, s: &S, run: &Run<N>)
         )
     };
     plot::font();
-    let root = BitMapBackend::gif(path, (SIZE, SIZE), 1000 / GIF_FPS)
+    safe_io::write_via_path(path, |tmp| draw_frames(tmp, path, s, run, &to_px, (t0, t1)))?
+}
+
+/// Draws the frames of `[t0, t1]` into the GIF at `tmp` (`path` is for messages).
+fn draw_frames<const N: usize, S: System<N>>(
+    tmp: &Path,
+    path: &Path,
+    s: &S,
+    run: &Run<N>,
+    to_px: &dyn Fn(&Point) -> (i32, i32),
+    (t0, t1): (f64, f64),
+) -> Result<usize> {
+    let d = s.drawing().ok_or_else(|| anyhow!("no drawing"))?;
+    let n = run.samples.len();
+    let mut pts = vec![Point::origin(); d.points.len()];
+    let root = BitMapBackend::gif(tmp, (SIZE, SIZE), 1000 / GIF_FPS)
         .map_err(|e| anyhow!("{}: {e}", path.display()))?
         .into_drawing_area();
     let frames = ((t1 - t0) * GIF_FPS as f64).floor() as usize + 1;
@@ -107,7 +121,7 @@ pub fn write_gif<const N: usize, S: System<N>>(path: &Path, s: &S, run: &Run<N>)
         let smp = &run.samples[i];
         s.points_into(&smp.x.q1, smp.x.q2, &mut pts);
         root.fill(&WHITE).map_err(err)?;
-        let px: Vec<(i32, i32)> = pts.iter().map(to_px).collect();
+        let px: Vec<(i32, i32)> = pts.iter().map(|p| to_px(p)).collect();
         for [a, b] in d.segments {
             root.draw(&PathElement::new(
                 vec![px[*a], px[*b]],

@@ -11,7 +11,7 @@
 //! and after every event, so every event is at its exact time with its exact states.
 
 use crate::setup::Setup;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use base64::Engine as _;
 use controller::conditions::Report;
 use controller::{EventKind, Mode, Run};
@@ -492,9 +492,6 @@ pub fn write_html<const N: usize, S: System<N>>(
     theorem: Option<&Report>,
 ) -> Result<usize> {
     let page = render(s, st, run, summary, theorem);
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(path, &page).with_context(|| format!("writing {}", path.display()))?;
+    safe_io::write(path, page.as_bytes())?;
     Ok(page.len())
 }

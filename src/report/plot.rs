@@ -201,18 +201,22 @@ pub fn figure(dir: &Path, stem: &str, title: &str, cols: usize, panels: &[Panel]
     let size = (520 * cols as u32, 40 + 330 * rows);
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
-    draw_grid(
-        BitMapBackend::new(&png, size).into_drawing_area(),
-        title,
-        cols,
-        panels,
-    )?;
-    draw_grid(
-        SVGBackend::new(&svg, size).into_drawing_area(),
-        title,
-        cols,
-        panels,
-    )?;
+    safe_io::write_via_path(&png, |tmp| {
+        draw_grid(
+            BitMapBackend::new(tmp, size).into_drawing_area(),
+            title,
+            cols,
+            panels,
+        )
+    })??;
+    safe_io::write_via_path(&svg, |tmp| {
+        draw_grid(
+            SVGBackend::new(tmp, size).into_drawing_area(),
+            title,
+            cols,
+            panels,
+        )
+    })??;
     Ok(())
 }
 

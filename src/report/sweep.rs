@@ -3,7 +3,7 @@
 //! axis, and the fraction of runs caught by time t per law (Remark 6).
 
 use crate::report::plot::{self, Line, Panel, COLORS};
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -12,8 +12,7 @@ use sweep::maps::{self, Cell, HeatMap};
 use sweep::store::Table;
 
 fn read_json(p: &Path) -> Result<Value> {
-    let t = std::fs::read_to_string(p).with_context(|| p.display().to_string())?;
-    serde_json::from_str(&t).with_context(|| p.display().to_string())
+    Ok(sweep::store::read_json(p)?)
 }
 
 /// The colour of a failure kind.
@@ -162,9 +161,13 @@ pub fn write_figures(dir: &Path) -> Result<()> {
             let stem = format!("roa_{}", hm.law);
             let size = (760, 560);
             let png = dir.join(format!("{stem}.png"));
-            draw_map(BitMapBackend::new(&png, size).into_drawing_area(), &hm)?;
+            safe_io::write_via_path(&png, |tmp| {
+                draw_map(BitMapBackend::new(tmp, size).into_drawing_area(), &hm)
+            })??;
             let svg = dir.join(format!("{stem}.svg"));
-            draw_map(SVGBackend::new(&svg, size).into_drawing_area(), &hm)?;
+            safe_io::write_via_path(&svg, |tmp| {
+                draw_map(SVGBackend::new(tmp, size).into_drawing_area(), &hm)
+            })??;
         }
     }
     if grid && axes.len() == 1 {

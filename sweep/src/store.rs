@@ -366,7 +366,10 @@ pub fn write_summary(dir: &Path, header: &str) -> Result<(), Error> {
         )));
     }
     let p = dir.join("summary.json");
-    Ok(safe_io::write(&p, format!("{:#}\n", summary(&t)).as_bytes())?)
+    Ok(safe_io::write(
+        &p,
+        format!("{:#}\n", summary(&t)).as_bytes(),
+    )?)
 }
 
 /// A path made absolute and free of links as far as it exists (the rest appended), to compare

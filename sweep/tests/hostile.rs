@@ -125,7 +125,11 @@ fn merge_refuses_its_own_shard_as_out_and_an_edited_shard() {
     }
     let refs: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();
     let before = std::fs::read_to_string(shards[0].join("runs.csv")).unwrap();
-    for out in [shards[0].clone(), shards[0].join("inside"), root.join("s1/./")] {
+    for out in [
+        shards[0].clone(),
+        shards[0].join("inside"),
+        root.join("s1/./"),
+    ] {
         let e = sweep::merge(&out, &refs).unwrap_err().to_string();
         assert!(e.contains("is the shard"), "{e}");
     }

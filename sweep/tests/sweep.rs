@@ -145,7 +145,11 @@ fn resume_after_a_torn_write_completes_without_loss() {
     std::fs::write(b.join("runs.csv"), &runs[..cut]).unwrap();
     // The kill came while chunk 5..9 was being written: its checksums were not yet appended.
     let sums = read(&b, "runs.sums");
-    std::fs::write(b.join("runs.sums"), sums.lines().next().unwrap().to_string() + "\n").unwrap();
+    std::fs::write(
+        b.join("runs.sums"),
+        sums.lines().next().unwrap().to_string() + "\n",
+    )
+    .unwrap();
     std::fs::remove_file(b.join("summary.json")).unwrap();
     let manifest =
         json!({"runs": p.total(), "shard": [0, 1], "axes": [["theta", 4], ["theta_dot", 3]]});
@@ -160,7 +164,11 @@ fn resume_after_a_torn_write_completes_without_loss() {
     assert!(sweep::run(&p, &RotaryPendulum::default(), &manifest, &b, &opts).is_err());
     opts.resume = true;
     let done = sweep::run(&p, &RotaryPendulum::default(), &manifest, &b, &opts).unwrap();
-    assert_eq!(done, 24 - 5, "rows 0..4 were kept, the chunk of rows 5..9 was torn");
+    assert_eq!(
+        done,
+        24 - 5,
+        "rows 0..4 were kept, the chunk of rows 5..9 was torn"
+    );
     assert_eq!(read(&a, "runs.csv"), read(&b, "runs.csv"));
     assert_eq!(read(&a, "summary.json"), read(&b, "summary.json"));
     // Resuming with other options is refused.

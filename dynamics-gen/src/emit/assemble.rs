@@ -24,7 +24,7 @@ pub(super) fn assemble(
     let pdocs: Vec<String> = model
         .params
         .iter()
-        .map(|p| format!("`{}` [{}]", p.name, p.unit))
+        .map(|p| doc_text(&format!("`{}` [{}]", p.name, p.unit)))
         .collect();
     let lnames: Vec<_> = model
         .lumped
@@ -81,8 +81,9 @@ pub(super) fn assemble(
         .collect();
     let (kstmts, kexprs) = (kblk.stmts, kblk.exprs);
     let nk = proc_macro2::Literal::usize_unsuffixed(hoisted.len());
+    let doc_attr = doc_text(&model.doc);
     let doc = &model.doc;
-    let source = format!("Source: {}.", model.source);
+    let source = doc_text(&format!("Source: {}.", model.source));
     let raw_source = &model.source;
     let header = format!(
         "Generated from `{}`: {} active coordinate(s), one passive revolute coordinate.",
@@ -179,7 +180,7 @@ pub(super) fn assemble(
             }
         }
 
-        #[doc = #doc]
+        #[doc = #doc_attr]
         ///
         #[doc = #source]
         ///
@@ -275,4 +276,19 @@ pub(super) fn assemble(
     );
     out.push_str(&body);
     out
+}
+
+/// A text from a description as a doc attribute: control characters other than newlines and
+/// tabs (a carriage return above all, which Rust refuses in a doc comment) become spaces. The
+/// same text in a string literal keeps them (`quote` escapes it).
+pub fn doc_text(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() && c != '\n' && c != '\t' {
+                ' '
+            } else {
+                c
+            }
+        })
+        .collect()
 }

@@ -24,6 +24,9 @@ pub struct UrdfError {
     pub message: String,
     /// One line on how to fix it.
     pub hint: String,
+    /// Whether the located error may show the URDF's text (not for a file that is not XML,
+    /// which may be anything: `/etc/passwd`, a process's environment).
+    pub echo: bool,
 }
 
 impl UrdfError {
@@ -38,13 +41,21 @@ impl UrdfError {
             at,
             message: message.into(),
             hint: hint.into(),
+            echo: true,
         }
+    }
+
+    /// The same error, located without the URDF's text.
+    pub(crate) fn without_text(mut self) -> UrdfError {
+        self.echo = false;
+        self
     }
 
     /// The error located in the URDF file `path` with text `text`; errors about the chosen
     /// joints are placed at `choice` (a span of `choice_text`, from `choice_path`) when given,
     /// else at the start of the URDF.
     pub fn locate(&self, path: &str, text: &str, choice: Option<(&str, &str, Span)>) -> DescError {
+        let text = if self.echo { text } else { "" };
         match (self.at, choice) {
             (Where::Urdf(span), _) => {
                 DescError::new(self.kind, path, text, span, &self.message, &self.hint)

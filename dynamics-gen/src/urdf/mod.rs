@@ -19,4 +19,7 @@ mod tree;
 
 pub use error::{UrdfError, Where};
 pub use source::Source;
-pub use tree::{identifier, Inertial, Joint, JointKind, Link, LinkParams, Tree, INERTIA_KEYS};
+pub use tree::{
+    identifier, Inertial, Joint, JointKind, Link, LinkParams, Tree, INERTIA_KEYS, MAX_URDF_BYTES,
+    MAX_XML_DEPTH,
+};

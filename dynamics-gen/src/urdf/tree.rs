@@ -170,8 +170,27 @@ fn xml_error(at: usize, message: String) -> UrdfError {
     )
 }
 
-/// Reads the element structure of `text`, checking that it is well-formed XML.
+/// Deepest element nesting read: the URDF reader behind [`Tree::parse`] recurses per level, so
+/// depth is checked here first (a URDF's deepest element, `<inertia>` in `<inertial>` in
+/// `<link>` in `<robot>`, is 4 deep; meshes and extensions add a few).
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// Largest URDF file read, in bytes.
+pub const MAX_URDF_BYTES: u64 = 8 << 20;
+
+/// Reads the element structure of `text`, checking that it is well-formed XML (a file that
+/// does not start with `<` is said to be not XML, without showing its text).
 fn scan(text: &str) -> Result<Scan, UrdfError> {
+    let start = text.trim_start_matches('\u{feff}').trim_start();
+    if !start.starts_with('<') {
+        return Err(UrdfError::new(
+            ErrorKind::Syntax,
+            Where::Urdf(Span::default()),
+            "not an XML file: it does not start with `<` (its content is not shown)",
+            "give the path of a URDF (XML) file",
+        )
+        .without_text());
+    }
     let mut reader = quick_xml::Reader::from_str(text);
     let mut stack: Vec<(Vec<u8>, usize)> = Vec::new();
     let mut scan = Scan {
@@ -240,6 +259,14 @@ fn scan(text: &str) -> Result<Scan, UrdfError> {
             _ => {}
         }
         if !empty {
+            if stack.len() >= MAX_XML_DEPTH {
+                return Err(UrdfError::new(
+                    ErrorKind::TooLarge,
+                    Where::Urdf(tag),
+                    format!("elements nested more than {MAX_XML_DEPTH} deep (a URDF needs 4)"),
+                    "a URDF's links and joints are siblings under <robot>; the tree is given by the joints' parent and child",
+                ));
+            }
             stack.push((name, before));
         }
     }

@@ -72,14 +72,8 @@ impl Cx<'_> {
         let file_span = self.content_span(&file);
         let dir = Path::new(self.path).parent().unwrap_or(Path::new(""));
         let path = dir.join(file.get_ref());
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            self.err(
-                ErrorKind::InvalidValue,
-                file_span,
-                format!("cannot read the URDF file {}: {e}", path.display()),
-                "give the URDF file's path relative to this description's folder",
-            )
-        })?;
+        let text = read_urdf(dir, &path)
+            .map_err(|(kind, message, hint)| self.err(kind, file_span, message, hint))?;
         let names: Vec<&str> = active
             .get_ref()
             .iter()
@@ -197,4 +191,52 @@ impl Cx<'_> {
             })),
         })
     }
+}
+
+/// Reads the URDF file `path` named by a description in `dir`. The rule for where it may be:
+/// inside `dir` or a folder below it once links are resolved (a description is built by
+/// `build.rs` and CI, so it may not make them read other files of the machine); a regular
+/// file of at most [`crate::urdf::MAX_URDF_BYTES`].
+fn read_urdf(
+    dir: &Path,
+    path: &Path,
+) -> std::result::Result<String, (ErrorKind, String, &'static str)> {
+    let at = |e: std::io::Error| {
+        (
+            ErrorKind::InvalidValue,
+            format!("cannot read the URDF file {}: {e}", path.display()),
+            "give the URDF file's path relative to this description's folder",
+        )
+    };
+    let real = path.canonicalize().map_err(at)?;
+    let base = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let base = base.canonicalize().map_err(at)?;
+    if !real.starts_with(&base) {
+        return Err((
+            ErrorKind::InvalidValue,
+            format!(
+                "the URDF file {} is outside this description's folder {} (it resolves to {})",
+                path.display(),
+                base.display(),
+                real.display()
+            ),
+            "copy the URDF file into the description's folder or a folder below it",
+        ));
+    }
+    safe_io::read_string(&real, crate::urdf::MAX_URDF_BYTES).map_err(|e| match e {
+        safe_io::Error::TooLarge { .. } => (
+            ErrorKind::TooLarge,
+            format!("cannot read the URDF file: {e}"),
+            "a URDF of this size is past what the generator handles (see docs/reference/limits.md)",
+        ),
+        e => (
+            ErrorKind::InvalidValue,
+            format!("cannot read the URDF file: {e}"),
+            "give the path of a regular URDF file in this description's folder",
+        ),
+    })
 }
