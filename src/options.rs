@@ -48,13 +48,13 @@ pub enum SwitchArg {
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct SwitchTolerances {
     /// Scale-free rule: largest |E - Edes| as a fraction of Edes - min F; default: the description's `[control]`, else 0.02.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub switch_energy: Option<f64>,
     /// Scale-free rule: largest wrapped passive-angle error (rad); default: the description's `[control]`, else 0.05.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub switch_angle: Option<f64>,
     /// Scale-free rule: largest |q1_i - q1_up,i|; default: the description's `[control]`, else 0.05.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub switch_q1: Option<f64>,
 }
 
@@ -77,41 +77,41 @@ pub struct SimArgs {
     #[arg(long)]
     pub gains: Option<String>,
     /// End time (s); the run also stops `--hold` seconds after the switch.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub t_end: Option<f64>,
     /// Seconds to simulate after the switch to the linear law.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub hold: f64,
     /// Brake model.
     #[arg(long, value_enum, default_value = "ideal")]
     pub brake: BrakeArg,
     /// Holding limit of the friction brake (N m).
-    #[arg(long, default_value_t = 3.4)]
+    #[arg(long, default_value_t = 3.4, allow_negative_numbers = true)]
     pub brake_limit: f64,
     /// Brake release threshold mu (rad/s).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub mu: f64,
     /// Swing-up law.
     #[arg(long, value_enum, default_value = "level-set")]
     pub controller: ControllerArg,
     /// Damping Kdelta of the Fantoni-Lozano law (diagonal); default Kc.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub kdelta: Option<Vec<f64>>,
     /// Controller rate (Hz) with zero-order hold; default continuous-time.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Limit on each motor torque (N m); default: the description's `[control] torque_limit`.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub torque_limit: Option<f64>,
     /// Linear law at the top.
     #[arg(long, value_enum, default_value = "lqr")]
     pub catch: CatchArg,
     /// Diagonal of the LQR weight Q (2N + 2 entries, state order q1.., q2, q1dot.., q2dot);
     /// default: the description's `[control] lqr_q`, else Bryson's rule.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub lqr_q: Option<Vec<f64>>,
     /// Diagonal of the LQR weight R (N entries).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub lqr_r: Option<Vec<f64>>,
     /// Switching rule.
     #[arg(long, value_enum, default_value = "scale-free")]
@@ -125,7 +125,7 @@ pub struct SimArgs {
     #[arg(long)]
     pub json: bool,
     /// Work cap: integrator steps (accepted and rejected) over the whole run.
-    #[arg(long, default_value_t = 1_000_000)]
+    #[arg(long, default_value_t = 1_000_000, allow_negative_numbers = true)]
     pub max_steps: usize,
 }
 

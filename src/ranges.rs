@@ -21,6 +21,24 @@ pub const GAIN: (f64, f64) = controller::tune::GAIN_RANGE;
 pub const TORQUE: (f64, f64) = (1e-9, 1e9);
 /// The work cap, in integrator steps over the whole run.
 pub const MAX_STEPS: (usize, usize) = (1, 100_000_000);
+/// The scale-free switching rule's tolerances (`--switch-energy`, `--switch-angle`,
+/// `--switch-q1`).
+pub const TOLERANCE: (f64, f64) = (1e-12, 1e6);
+/// `sweep --brake-delay` (s): from the braking decision to the brake acting.
+pub const BRAKE_DELAY: (f64, f64) = (0.0, 1e3);
+/// `sweep --brake-time` (s): the brake's time constant.
+pub const BRAKE_TIME: (f64, f64) = (1e-9, 1e3);
+/// Runs of one sweep (starts times laws): `runs.csv` stays under its 1 GiB read limit and the
+/// starts' table in memory under about 100 MB per axis.
+pub const MAX_RUNS: usize = 2_000_000;
+/// Worker threads of `sweep` and `tune`.
+pub const MAX_THREADS: usize = 1024;
+/// Rows per appended chunk of `sweep`.
+pub const CHUNK: (usize, usize) = (1, 100_000);
+/// `tune --spread` (rad, rad/s): the perturbations' standard deviation.
+pub const SPREAD: (f64, f64) = (0.0, 10.0);
+/// `tune --starts`: perturbed starts, each simulated for every candidate.
+pub const MAX_STARTS: usize = 1_000;
 
 /// `Ok` when `v` is in `[lo, hi]`, else an error naming the option and the range.
 pub fn within(option: &str, v: f64, (lo, hi): (f64, f64)) -> Result<()> {
@@ -49,6 +67,15 @@ pub fn check(a: &SimArgs) -> Result<()> {
     for k in a.kdelta.iter().flatten() {
         within("--kdelta", *k, GAIN)?;
     }
+    for (option, v) in [
+        ("--switch-energy", a.tolerances.switch_energy),
+        ("--switch-angle", a.tolerances.switch_angle),
+        ("--switch-q1", a.tolerances.switch_q1),
+    ] {
+        if let Some(v) = v {
+            within(option, v, TOLERANCE)?;
+        }
+    }
     if !(MAX_STEPS.0..=MAX_STEPS.1).contains(&a.max_steps) {
         bail!(
             "--max-steps {}: out of range, must be in [{}, {}]",
@@ -58,6 +85,15 @@ pub fn check(a: &SimArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// `Ok` when the count `v` is in `[lo, hi]`, else an error naming the option and the range.
+pub fn count(option: &str, v: usize, (lo, hi): (usize, usize)) -> Result<()> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        bail!("{option} {v}: out of range, must be in [{lo}, {hi}]")
+    }
 }
 
 /// Makes `dir` (with its parents) and checks that a file can be written in it, so that a bad

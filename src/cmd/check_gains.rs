@@ -14,7 +14,7 @@ pub struct Args {
     pub sim: SimArgs,
     /// Grid points per axis for the checks over q, from 2 to the most whose grid has at most
     /// 200 000 points (m^(N+1)); default 41, or that most when it is smaller.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub grid: Option<usize>,
 }
 

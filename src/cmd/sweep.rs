@@ -3,6 +3,7 @@
 //! the figures into `--out`.
 
 use crate::options::{ControllerArg, SimArgs};
+use crate::ranges;
 use crate::report;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
@@ -25,7 +26,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub over: String,
     /// Latin hypercube samples over the axes' ranges (seeded) instead of the full grid.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub samples: Option<usize>,
     /// Fixed plant parameters that differ from the controller's model, e.g. "m3=+10%".
     #[arg(long, allow_hyphen_values = true)]
@@ -35,19 +36,19 @@ pub struct Args {
     #[arg(long)]
     pub noise: Option<String>,
     /// Seconds from the braking decision to the brake acting.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub brake_delay: f64,
     /// Time constant of the high-gain or friction brake (s); default 10 ms and 1 ms.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub brake_time: Option<f64>,
     /// Run every start with both laws of Remark 6 (level set with braking, Fantoni-Lozano).
     #[arg(long)]
     pub compare: bool,
     /// Worker threads; default all cores.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub threads: usize,
     /// Seed of every random draw (samples, noise).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Run the K-th of N disjoint parts ("K/N", K from 0), e.g. "$SLURM_ARRAY_TASK_ID/4".
     #[arg(long)]
@@ -56,7 +57,7 @@ pub struct Args {
     #[arg(long)]
     pub resume: bool,
     /// Runs per chunk appended to runs.csv.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, allow_negative_numbers = true)]
     pub chunk: usize,
 }
 
@@ -71,19 +72,40 @@ impl Visitor for SweepV {
         let a = self.0;
         let info = s.info();
         let out = a.sim.out.clone().context("sweep needs --out DIR")?;
+        ranges::within("--brake-delay", a.brake_delay, ranges::BRAKE_DELAY)?;
+        ranges::count("--threads", a.threads, (0, ranges::MAX_THREADS))?;
+        ranges::count("--chunk", a.chunk, ranges::CHUNK)?;
         let mut sim = a.sim.clone();
         sim.t_end = Some(sim.t_end.unwrap_or(60.0));
         let st = setup(s, &sim)?;
         let axes = spec::parse_axes(info, &a.over, a.samples.is_some())?;
+        let laws_n = if a.compare { 2 } else { 1 };
+        let max_starts = ranges::MAX_RUNS / laws_n;
         let design = match a.samples {
-            Some(0) => bail!("--samples: at least 1"),
-            Some(n) => Design::LatinHypercube { n },
-            None => Design::Grid,
+            Some(n) => {
+                ranges::count("--samples", n, (1, max_starts))?;
+                Design::LatinHypercube { n }
+            }
+            None => {
+                let n = axes
+                    .iter()
+                    .try_fold(1usize, |n, x| n.checked_mul(x.points))
+                    .filter(|&n| n <= max_starts);
+                if n.is_none() {
+                    bail!(
+                        "--over: the grid has {} points, past the {max_starts} starts of one sweep ({} runs{}); use fewer points per axis, --samples, or several sweeps",
+                        axes.iter()
+                            .map(|x| x.points.to_string())
+                            .collect::<Vec<_>>()
+                            .join(" x "),
+                        ranges::MAX_RUNS,
+                        if a.compare { ", two laws each" } else { "" }
+                    );
+                }
+                Design::Grid
+            }
         };
         let starts = spec::points(&axes, design, a.seed);
-        if starts.len() > 100_000_000 {
-            bail!("{} runs: more than 10^8 in one sweep", starts.len());
-        }
         let ls = st.ls;
         let kdelta = a
             .sim
@@ -106,6 +128,7 @@ impl Visitor for SweepV {
         let mut cfg = st.cfg.clone();
         cfg.brake_delay = a.brake_delay;
         if let Some(tc) = a.brake_time {
+            ranges::within("--brake-time", tc, ranges::BRAKE_TIME)?;
             cfg.brake = match cfg.brake {
                 Brake::HighGain { mu, .. } => Brake::HighGain {
                     time_constant: tc,

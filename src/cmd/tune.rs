@@ -3,6 +3,7 @@
 //! `[control]` snippet; `--json` prints one object.
 
 use crate::options::{BrakeArg, CatchArg, ControllerArg, SimArgs, SwitchArg, SwitchTolerances};
+use crate::ranges;
 use crate::report::json::opt;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
@@ -35,32 +36,32 @@ pub struct Args {
     #[arg(long, conflicts_with = "gains")]
     pub heuristic: bool,
     /// Seeded perturbations of x0 used as further start states.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub starts: usize,
     /// Standard deviation of the perturbations (rad, rad/s).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub spread: f64,
     /// Limit on each motor torque (N m); the runs saturate at it and the LQR respects it.
     /// Default: the description's `[control] torque_limit`, else none.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub torque_limit: Option<f64>,
     /// Most candidate evaluations.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = 400, allow_negative_numbers = true)]
     pub budget: usize,
     /// Generations without improvement before stopping.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = 12, allow_negative_numbers = true)]
     pub stall: usize,
     /// Seed of the search and of the perturbed starts.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Simulated seconds per start.
-    #[arg(long, default_value_t = 15.0)]
+    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
     pub horizon: f64,
     /// Seconds the catch must hold.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub hold: f64,
     /// Relative margin of conditions (i)-(iii).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub margin: f64,
     /// Relative margin of condition (iii) alone; default --margin. Near the hanging state
     /// V(x0)/min V* is close to 1 whatever the gains, which bounds what (iii) can have.
@@ -68,7 +69,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub margin_iii: Option<f64>,
     /// Quantile of the per-start catch times that is minimized.
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub quantile: f64,
     #[command(flatten)]
     pub tolerances: SwitchTolerances,
@@ -76,7 +77,7 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub threads: usize,
 }
 
@@ -110,17 +111,19 @@ impl Args {
         if !(self.quantile > 0.0 && self.quantile <= 1.0) {
             bail!("--quantile = {}: must be in (0, 1]", self.quantile);
         }
-        if !(self.spread.is_finite() && self.spread >= 0.0) {
-            bail!("--spread = {}: must be finite and >= 0", self.spread);
-        }
-        if self.budget == 0 {
-            bail!("--budget = 0: at least 1 evaluation");
-        }
-        if self.starts > 10_000 {
-            bail!("--starts = {}: at most 10000", self.starts);
-        }
-        if self.threads > 1024 {
-            bail!("--threads = {}: at most 1024", self.threads);
+        ranges::within("--spread", self.spread, ranges::SPREAD)?;
+        ranges::within("--horizon", self.horizon, ranges::T_END)?;
+        ranges::count("--starts", self.starts, (0, ranges::MAX_STARTS))?;
+        ranges::count("--threads", self.threads, (0, ranges::MAX_THREADS))?;
+        ranges::count("--budget", self.budget, (1, 100_000))?;
+        for (option, v) in [
+            ("--switch-energy", self.tolerances.switch_energy),
+            ("--switch-angle", self.tolerances.switch_angle),
+            ("--switch-q1", self.tolerances.switch_q1),
+        ] {
+            if let Some(v) = v {
+                ranges::within(option, v, ranges::TOLERANCE)?;
+            }
         }
         Ok(())
     }

@@ -175,6 +175,13 @@ fn xml_error(at: usize, message: String) -> UrdfError {
 /// `<link>` in `<robot>`, is 4 deep; meshes and extensions add a few).
 pub const MAX_XML_DEPTH: usize = 64;
 
+/// Most links of a URDF description (see docs/reference/limits.md for what they cost).
+pub const MAX_URDF_LINKS: usize = 64;
+
+/// Most active joints of a URDF description: its bodies are spatial rigid bodies, whose
+/// rotations make `M` and the linearization much larger than a point-mass chain's.
+pub const MAX_URDF_ACTIVE: usize = 3;
+
 /// Largest URDF file read, in bytes.
 pub const MAX_URDF_BYTES: u64 = 8 << 20;
 
@@ -318,6 +325,28 @@ impl Tree {
     /// `active` (in order) as the active ones. Every other joint must be fixed.
     pub fn parse(text: &str, passive: &str, active: &[&str]) -> Result<Tree, UrdfError> {
         let scan = scan(text)?;
+        if scan.links.len() > MAX_URDF_LINKS {
+            return Err(UrdfError::new(
+                ErrorKind::TooLarge,
+                Where::Urdf(scan.links[MAX_URDF_LINKS].1),
+                format!(
+                    "{} links, past the {MAX_URDF_LINKS} a description may have (each link with an <inertial> adds 10 parameters and a rigid body to M)",
+                    scan.links.len()
+                ),
+                "lump rigidly joined links into one, or model part of the robot separately",
+            ));
+        }
+        if active.len() > MAX_URDF_ACTIVE {
+            return Err(UrdfError::new(
+                ErrorKind::TooLarge,
+                Where::Active(MAX_URDF_ACTIVE),
+                format!(
+                    "{} active joints, past the {MAX_URDF_ACTIVE} of a URDF description (spatial bodies: the generated code and its generation time grow about as n^4)",
+                    active.len()
+                ),
+                "fix some joints, or describe the system with point masses",
+            ));
+        }
         let robot = urdf_rs::read_from_string(text).map_err(|e| {
             UrdfError::new(
                 ErrorKind::InvalidValue,
