@@ -230,12 +230,11 @@ fn sweep_and_tune_sizes_are_capped_before_any_work() {
         &["--samples", "out of range"],
     );
     let mut a = sweep_args(o, &[]);
-    a[3] = "theta=-2:2:200000 theta_dot=-1:1:100000";
-    fails_with(&a, &["--over", "grid has 200000 x 100000 points"]);
-    fails_with(
-        &sweep_args(o, &["--threads", "100000"]),
-        &["--threads", "out of range"],
-    );
+    a[3] = "theta=-2:2:50000 theta_dot=-1:1:50000";
+    fails_with(&a, &["--over", "grid has 50000 x 50000 points"]);
+    let mut a = sweep_args(o, &[]);
+    a[7] = "100000";
+    fails_with(&a, &["--threads", "out of range"]);
     fails_with(
         &["tune", "rotary-pendulum", "--spread", "1e308"],
         &["--spread", "out of range"],
