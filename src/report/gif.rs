@@ -121,7 +121,7 @@ fn draw_frames<const N: usize, S: System<N>>(
         let smp = &run.samples[i];
         s.points_into(&smp.x.q1, smp.x.q2, &mut pts);
         root.fill(&WHITE).map_err(err)?;
-        let px: Vec<(i32, i32)> = pts.iter().map(|p| to_px(p)).collect();
+        let px: Vec<(i32, i32)> = pts.iter().map(to_px).collect();
         for [a, b] in d.segments {
             root.draw(&PathElement::new(
                 vec![px[*a], px[*b]],
