@@ -1,5 +1,6 @@
 //! With the `casadi` feature: builds every description in `systems/descriptions/` with CasADi
-//! (twice: parameters as an input, and parameters folded in as constants), writes CasADi's
+//! (three times: parameters as an input, parameters folded in as constants, and the textbook
+//! formulation of `(q, qd)` alone, see `dynamics_gen::casadi::Inputs`), writes CasADi's
 //! generated C, compiles it with `cc -O3`, and writes the Rust wrappers. Also writes our own
 //! generated code without the race's levers, for its before-and-after in one process (only
 //! the bench includes them): `ours_std/<file>.rs` with the C library's `sin_cos` in place of
@@ -13,7 +14,7 @@ fn main() {
 
 #[cfg(feature = "casadi")]
 mod race {
-    use dynamics_gen::casadi::{CasadiModel, WorkSizes, OUTPUT_NAMES};
+    use dynamics_gen::casadi::{CasadiModel, Inputs, WorkSizes, OUTPUT_NAMES};
     use std::fmt::Write as _;
     use std::path::{Path, PathBuf};
 
@@ -107,6 +108,9 @@ mod race {
             let params = model.default_params();
             let folded = CasadiModel::with_fixed_params(&desc, &folded_symbol, &params)
                 .unwrap_or_else(|e| fail(format!("{path}: {e}")));
+            let textbook_symbol = format!("{symbol}_textbook");
+            let textbook = CasadiModel::textbook(&desc, &textbook_symbol, &params)
+                .unwrap_or_else(|e| fail(format!("{path}: {e}")));
             let n = model.n;
             let k = params.len();
             let mut raw_fns = String::new();
@@ -123,6 +127,12 @@ mod race {
                     &folded_symbol,
                     "Folded",
                     "CasADi's C with the default parameters folded in as constants.",
+                ),
+                (
+                    &textbook,
+                    &textbook_symbol,
+                    "Textbook",
+                    "CasADi's C of the textbook formulation: inputs `q`, `qd`, parameters folded in.",
                 ),
             ];
             for (m, sym, variant, doc) in variants {
@@ -142,11 +152,13 @@ mod race {
                         .n_instructions()
                         .unwrap_or_else(|e| fail(e.to_string())),
                 );
-                raw_fns.push_str(&generated(variant, doc, sym, n, k, ws));
+                let split = m.layout == Inputs::Split;
+                raw_fns.push_str(&generated(variant, doc, sym, n, k, ws, split));
             }
             let names: Vec<String> = model.params.iter().map(|(n, _)| format!("{n:?}")).collect();
             let values: Vec<String> = params.iter().map(|v| format!("{v:?}")).collect();
-            let (instructions, folded_instructions) = (counts[0], counts[1]);
+            let (instructions, folded_instructions, textbook_instructions) =
+                (counts[0], counts[1], counts[2]);
             writeln!(
                 rust,
                 r#"
@@ -167,6 +179,8 @@ pub mod {module} {{
     pub const CASADI_INSTRUCTIONS: usize = {instructions};
     /// CasADi's instruction count (with `cse`), parameters folded in as constants.
     pub const CASADI_FOLDED_INSTRUCTIONS: usize = {folded_instructions};
+    /// CasADi's instruction count (with `cse`), the textbook formulation.
+    pub const CASADI_TEXTBOOK_INSTRUCTIONS: usize = {textbook_instructions};
 {raw_fns}
     /// Every term at one state with the parameters `p`, computed by CasADi's generated C
     /// (a fresh [`crate::Evaluator`] per call: for tests, not for speed).
@@ -195,6 +209,14 @@ pub mod {module} {{
         let (q1, q1dot) = check(q1, q1dot)?;
         Ok(crate::flatten(&terms_folded(&q1, q2, &q1dot, q2dot)))
     }}
+    /// Every term at one state, from the C of the textbook formulation.
+    pub fn terms_textbook(q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
+        crate::Evaluator::<Textbook, N>::new(&DEFAULT_PARAMS).expect("sizes fixed at build time").terms(q1, q2, q1dot, q2dot)
+    }}
+    pub(crate) fn terms_textbook_dyn(q1: &[f64], q2: f64, q1dot: &[f64], q2dot: f64) -> Result<crate::FlatTerms, crate::RaceError> {{
+        let (q1, q1dot) = check(q1, q1dot)?;
+        Ok(crate::flatten(&terms_textbook(&q1, q2, &q1dot, q2dot)))
+    }}
 }}"#,
                 names = names.join(", "),
                 values = values.join(", "),
@@ -205,7 +227,9 @@ pub mod {module} {{
                 table,
                 "    RaceSystem {{ file: {stem:?}, type_name: {ty:?}, n: {n}, default_params: &{module}::DEFAULT_PARAMS, \
                  casadi_instructions: {instructions}, casadi_folded_instructions: {folded_instructions}, \
-                 terms: {module}::terms_dyn, terms_folded: {module}::terms_folded_dyn }},"
+                 casadi_textbook_instructions: {textbook_instructions}, \
+                 terms: {module}::terms_dyn, terms_folded: {module}::terms_folded_dyn, \
+                 terms_textbook: {module}::terms_textbook_dyn }},"
             )
             .unwrap();
         }
@@ -235,7 +259,8 @@ pub static SYSTEMS: &[RaceSystem] = &[
         build.compile("casadi_race_generated");
     }
 
-    /// A type `variant` implementing `crate::Generated<n>` by calling the C function `symbol`.
+    /// A type `variant` implementing `crate::Generated<n>` by calling the C function `symbol`
+    /// (`split`: its inputs are `q1, q2, q1dot, q2dot, p`, else `q, qd`).
     fn generated(
         variant: &str,
         doc: &str,
@@ -243,6 +268,7 @@ pub static SYSTEMS: &[RaceSystem] = &[
         n: usize,
         k: usize,
         ws: WorkSizes,
+        split: bool,
     ) -> String {
         let (arg, res, iw, w) = (ws.arg.max(5), ws.res.max(OUTPUT_NAMES.len()), ws.iw, ws.w);
         format!(
@@ -256,6 +282,7 @@ pub static SYSTEMS: &[RaceSystem] = &[
         const SYMBOL: &'static str = "{symbol}";
         const WORK: crate::Work = crate::Work {{ arg: {arg}, res: {res}, iw: {iw}, w: {w} }};
         const PARAMS: usize = {k};
+        const SPLIT: bool = {split};
         #[inline(always)]
         unsafe fn call(arg: *const *const f64, res: *const *mut f64, iw: *mut i64, w: *mut f64) -> i32 {{
             // SAFETY: the caller's contract (see `Generated::call`).

@@ -1,7 +1,9 @@
 //! The race: for every system, our generated `terms` (crate `systems`) against CasADi's
 //! generated C (compiled with `cc -O3`) on the same inputs, in the same run. CasADi runs in
-//! two variants: parameters as an input (as ours: they are fields of the system) and the
-//! default parameters folded in as constants. Ours runs three times, so that each lever is
+//! three variants: parameters as an input (as ours: they are fields of the system), the
+//! default parameters folded in as constants, and the textbook formulation (a function of
+//! `q`, `qd` alone, parameters folded, `h` by `gradient`); the interleaved line names the
+//! fastest of the three per system and our ratio to it. Ours runs three times, so that each lever is
 //! measured in the same process: as generated (`ours`), with the C library's `sin_cos` in
 //! place of `dynamics_api::trig` (`ours_std`), and also with the textbook two divisions for
 //! `B` and `A` (`ours_before`, the code before both levers); the build script writes the
@@ -79,7 +81,7 @@ fn report(file: &str) {
     let stages = runs.swap_remove(1);
     let ours_time = stages.parse + stages.derive + stages.emit;
     let (mut build, mut function, mut codegen) = (Vec::new(), Vec::new(), Vec::new());
-    let mut counts = (0, 0);
+    let mut counts = (0, 0, 0);
     for _ in 0..3 {
         let t0 = Instant::now();
         let desc = dynamics_gen::desc::parse(&path, &text).unwrap();
@@ -92,9 +94,11 @@ fn report(file: &str) {
         build.push(parse + m.timings.build);
         function.push(m.timings.function);
         let folded = CasadiModel::with_fixed_params(&desc, "bench", &m.default_params()).unwrap();
+        let textbook = CasadiModel::textbook(&desc, "bench", &m.default_params()).unwrap();
         counts = (
             m.function.n_instructions().unwrap(),
             folded.function.n_instructions().unwrap(),
+            textbook.function.n_instructions().unwrap(),
         );
     }
     let med = |mut v: Vec<Duration>| {
@@ -103,11 +107,12 @@ fn report(file: &str) {
     };
     let (build, function, codegen) = (med(build), med(function), med(codegen));
     println!(
-        "race/{file}: instructions after CSE: ours {} (terms, ops_after), CasADi {} (p input) / {} (p folded); \
+        "race/{file}: instructions after CSE: ours {} (terms, ops_after), CasADi {} (p input) / {} (p folded) / {} (textbook); \
          generation: ours {:.1} ms (parse {:.1} + derive {:.1} + emit {:.1}), CasADi {:.1} ms (parse+build {:.1} + Function {:.1} + codegen {:.1})",
         ours_ops.map_or("?".to_string(), |n| n.to_string()),
         counts.0,
         counts.1,
+        counts.2,
         ours_time.as_secs_f64() * 1e3,
         stages.parse.as_secs_f64() * 1e3,
         stages.derive.as_secs_f64() * 1e3,
@@ -126,7 +131,7 @@ struct Ours<'a, S, T, U> {
     ours_before: &'a U,
 }
 
-fn race<const N: usize, S, T, U, I: Generated<N>, F: Generated<N>>(
+fn race<const N: usize, S, T, U, I: Generated<N>, F: Generated<N>, X: Generated<N>>(
     c: &mut Criterion<ThreadCpu>,
     file: &str,
     ours: Ours<S, T, U>,
@@ -138,13 +143,14 @@ fn race<const N: usize, S, T, U, I: Generated<N>, F: Generated<N>>(
 {
     report(file);
     let xs = states::<N>();
-    interleaved::<N, S, T, U, I, F>(file, &ours, params, &xs);
+    interleaved::<N, S, T, U, I, F, X>(file, &ours, params, &xs);
     let mut group = c.benchmark_group(format!("race/{file}"));
     ours_side(&mut group, "ours", ours.ours, &xs);
     ours_side(&mut group, "ours_std", ours.ours_std, &xs);
     ours_side(&mut group, "ours_before", ours.ours_before, &xs);
     casadi_side::<N, I>(&mut group, "casadi_c", params, &xs);
     casadi_side::<N, F>(&mut group, "casadi_c_folded", params, &xs);
+    casadi_side::<N, X>(&mut group, "casadi_c_textbook", params, &xs);
     group.finish();
 }
 
@@ -184,11 +190,12 @@ fn casadi_pass<const N: usize, G: Generated<N>>(
     ThreadCpu::now() - start
 }
 
-/// The five sides in turns: each round times one pass over the 1,024 states per side (the
+/// The six sides in turns: each round times one pass over the 1,024 states per side (the
 /// side that goes first rotates), so that a change in the machine's load between rounds
 /// falls on all sides alike. Prints the median ns per call of each side over the rounds and
-/// the median over rounds of each round's ratio (a paired estimate).
-fn interleaved<const N: usize, S, T, U, I, F>(
+/// the median over rounds of each round's ratio (a paired estimate), and which CasADi variant
+/// was fastest (lowest median) with our ratio to it.
+fn interleaved<const N: usize, S, T, U, I, F, X>(
     file: &str,
     ours: &Ours<S, T, U>,
     params: &[f64],
@@ -199,6 +206,7 @@ fn interleaved<const N: usize, S, T, U, I, F>(
     U: System<N>,
     I: Generated<N>,
     F: Generated<N>,
+    X: Generated<N>,
 {
     let t0: fn(&S, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = S::terms;
     let t1: fn(&T, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = T::terms;
@@ -212,27 +220,31 @@ fn interleaved<const N: usize, S, T, U, I, F>(
     let tables_i = ev_i.arg_tables(xs);
     let mut ev_f = Evaluator::<F, N>::new(params).unwrap();
     let tables_f = ev_f.arg_tables(xs);
-    const NAMES: [&str; 5] = [
+    let mut ev_x = Evaluator::<X, N>::new(params).unwrap();
+    let tables_x = ev_x.arg_tables(xs);
+    const NAMES: [&str; 6] = [
         "ours",
         "ours_std",
         "ours_before",
         "casadi_c",
         "casadi_c_folded",
+        "casadi_c_textbook",
     ];
-    let mut ns = (0..5)
+    let mut ns = (0..6)
         .map(|_| Vec::with_capacity(ROUNDS))
         .collect::<Vec<_>>();
     let start = ThreadCpu::now();
     let mut round = 0;
     while round <= ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
-        for k in 0..5 {
-            let side = (k + round) % 5;
+        for k in 0..6 {
+            let side = (k + round) % 6;
             let t = match side {
                 0 => ours_pass(t0, ours.ours, xs),
                 1 => ours_pass(t1, ours.ours_std, xs),
                 2 => ours_pass(t2, ours.ours_before, xs),
                 3 => casadi_pass(&mut ev_i, &tables_i),
-                _ => casadi_pass(&mut ev_f, &tables_f),
+                4 => casadi_pass(&mut ev_f, &tables_f),
+                _ => casadi_pass(&mut ev_x, &tables_x),
             };
             // The first round warms up.
             if round > 0 {
@@ -250,16 +262,25 @@ fn interleaved<const N: usize, S, T, U, I, F>(
         let r: Vec<f64> = ns[a].iter().zip(&ns[b]).map(|(x, y)| x / y).collect();
         med(&r)
     };
-    let times: Vec<String> = (0..5)
+    let times: Vec<String> = (0..6)
         .map(|k| format!("{} {:.1}", NAMES[k], med(&ns[k])))
         .collect();
+    let fastest = (3..6)
+        .min_by(|&a, &b| med(&ns[a]).total_cmp(&med(&ns[b])))
+        .unwrap();
     println!(
-        "interleaved/{file}: ns per call: {}; ratios: ours/casadi_c {:.3}, ours/casadi_c_folded {:.3}, \
+        "interleaved/{file}: ns per call: {}; fastest CasADi: {} ({:.1} ns), ours/fastest {:.3}, \
+         ours_before/fastest {:.3}; ratios: ours/casadi_c {:.3}, ours/casadi_c_folded {:.3}, ours/casadi_c_textbook {:.3}, \
          ours_before/casadi_c {:.3}, ours_before/casadi_c_folded {:.3}, ours/ours_std {:.3}, ours_std/ours_before {:.3} \
          ({} rounds of {STATES} states)",
         times.join(", "),
+        NAMES[fastest],
+        med(&ns[fastest]),
+        ratio(0, fastest),
+        ratio(2, fastest),
         ratio(0, 3),
         ratio(0, 4),
+        ratio(0, 5),
         ratio(2, 3),
         ratio(2, 4),
         ratio(0, 1),
@@ -325,7 +346,15 @@ fn all(c: &mut Criterion<ThreadCpu>) {
     );
     macro_rules! one {
         ($module:ident, $ty:ident, $n:literal, $file:literal) => {
-            race::<$n, _, _, _, casadi_race::$module::Input, casadi_race::$module::Folded>(
+            race::<
+                $n,
+                _,
+                _,
+                _,
+                casadi_race::$module::Input,
+                casadi_race::$module::Folded,
+                casadi_race::$module::Textbook,
+            >(
                 c,
                 $file,
                 Ours {

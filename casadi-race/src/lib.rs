@@ -70,15 +70,19 @@ pub struct Work {
 }
 
 /// One function of CasADi's generated C for a system with `N` active coordinates. Its inputs
-/// are `q1, q2, q1dot, q2dot, p` and its outputs `M11 M12 M22 h1 h2 B A F E` (dense,
-/// column-major).
+/// are `q1, q2, q1dot, q2dot, p` (or `q, qd`, see [`Generated::SPLIT`]) and its outputs
+/// `M11 M12 M22 h1 h2 B A F E` (dense, column-major).
 pub trait Generated<const N: usize> {
     /// The C symbol.
     const SYMBOL: &'static str;
     /// Its work-array sizes.
     const WORK: Work;
-    /// Number of parameters in the input `p` (the folded variant ignores the values).
+    /// Number of parameters in the input `p` (the folded and textbook variants ignore the
+    /// values).
     const PARAMS: usize;
+    /// `true`: the inputs are `q1, q2, q1dot, q2dot, p`; `false`: `q = (q1, q2)` and
+    /// `qd = (q1dot, q2dot)` (the textbook formulation, read straight out of a [`State`]).
+    const SPLIT: bool;
     /// Calls the C function with `mem = 0`.
     ///
     /// # Safety
@@ -142,7 +146,9 @@ impl<F: Generated<N>, const N: usize> Evaluator<F, N> {
         let params: Box<[f64]> = p.into();
         let mut out = Box::new(zero_terms::<N>());
         let mut arg = vec![std::ptr::null::<f64>(); work.arg.max(5)];
-        arg[4] = params.as_ptr();
+        if F::SPLIT {
+            arg[4] = params.as_ptr();
+        }
         let mut res = vec![std::ptr::null_mut::<f64>(); work.res.max(9)];
         let t = &mut *out;
         res[..9].copy_from_slice(&[
@@ -169,7 +175,7 @@ impl<F: Generated<N>, const N: usize> Evaluator<F, N> {
 
     /// Every term at `x`; the result stays in the evaluator's output buffer.
     pub fn eval(&mut self, x: &State<N>) -> &Terms<N> {
-        self.arg[..4].copy_from_slice(&[x.q1.as_ptr(), &x.q2, x.q1dot.as_ptr(), &x.q2dot]);
+        Self::point_at(&mut self.arg, x);
         // SAFETY: the tables have the sizes CasADi reported, their first entries point at the
         // inputs (alive for this call) and at the boxed outputs, of exactly the right sizes.
         let rc = unsafe { self.call(self.arg.as_ptr()) };
@@ -193,14 +199,23 @@ impl<F: Generated<N>, const N: usize> Evaluator<F, N> {
         for x in xs {
             let start = tables.len();
             tables.extend_from_slice(&self.arg);
-            tables[start..start + 4].copy_from_slice(&[
-                x.q1.as_ptr(),
-                &x.q2,
-                x.q1dot.as_ptr(),
-                &x.q2dot,
-            ]);
+            Self::point_at(&mut tables[start..], x);
         }
         tables
+    }
+
+    /// Points the first entries of the argument table `arg` at the inputs in `x`.
+    fn point_at(arg: &mut [*const f64], x: &State<N>) {
+        if F::SPLIT {
+            arg[..4].copy_from_slice(&[x.q1.as_ptr(), &x.q2, x.q1dot.as_ptr(), &x.q2dot]);
+        } else {
+            // `State` is `repr(C)` of `Vector<N>` (N contiguous f64) and `f64` fields, so `q1`
+            // and `q2` are the N + 1 entries of `q`, and likewise for `qd`.
+            const { assert!(std::mem::size_of::<State<N>>() == (2 * N + 2) * 8) };
+            let base = (x as *const State<N>).cast::<f64>();
+            // SAFETY: both offsets lie inside `x` (N + 1 <= 2N + 2 entries).
+            arg[..2].copy_from_slice(&[base, unsafe { base.add(N + 1) }]);
+        }
     }
 
     /// Entries per argument table.
@@ -250,8 +265,11 @@ pub struct RaceSystem {
     pub casadi_instructions: usize,
     /// CasADi's instruction count with the default parameters folded in.
     pub casadi_folded_instructions: usize,
+    /// CasADi's instruction count of the textbook formulation.
+    pub casadi_textbook_instructions: usize,
     terms: DynTerms,
     terms_folded: FoldedTerms,
+    terms_textbook: FoldedTerms,
 }
 
 impl RaceSystem {
@@ -289,6 +307,17 @@ impl RaceSystem {
         q2dot: f64,
     ) -> Result<FlatTerms, RaceError> {
         (self.terms_folded)(q1, q2, q1dot, q2dot)
+    }
+
+    /// Every term at one state, from the C of the textbook formulation (`q`, `qd` alone).
+    pub fn terms_textbook(
+        &self,
+        q1: &[f64],
+        q2: f64,
+        q1dot: &[f64],
+        q2dot: f64,
+    ) -> Result<FlatTerms, RaceError> {
+        (self.terms_textbook)(q1, q2, q1dot, q2dot)
     }
 }
 

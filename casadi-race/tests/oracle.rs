@@ -33,14 +33,17 @@ fn compare(c: &FlatTerms, v: &FlatTerms, tol: f64) -> Result<(), String> {
     close("E", &[c.energy], &[v.energy], tol)
 }
 
-fn model(file: &str, type_name: &str) -> CasadiModel {
+fn description(file: &str) -> dynamics_gen::desc::Description {
     let path = format!(
         "{}/../systems/descriptions/{file}.toml",
         env!("CARGO_MANIFEST_DIR")
     );
     let text = std::fs::read_to_string(&path).unwrap();
-    let desc = dynamics_gen::desc::parse(&path, &text).unwrap();
-    CasadiModel::new(&desc, &format!("oracle_{type_name}")).unwrap()
+    dynamics_gen::desc::parse(&path, &text).unwrap()
+}
+
+fn model(file: &str, type_name: &str) -> CasadiModel {
+    CasadiModel::new(&description(file), &format!("oracle_{type_name}")).unwrap()
 }
 
 #[test]
@@ -68,6 +71,12 @@ fn generated_c_equals_casadi_evaluation_at_100_random_states() {
         let m = model(sys.file, sys.type_name);
         assert_eq!(m.n, sys.n);
         assert_eq!(m.default_params(), sys.default_params);
+        let textbook = CasadiModel::textbook(
+            &description(sys.file),
+            &format!("oracle_textbook_{}", sys.type_name),
+            sys.default_params,
+        )
+        .unwrap();
         for _ in 0..100 {
             let q1: Vec<f64> = (0..sys.n).map(|_| rng.gen_range(-3.2..3.2)).collect();
             let q1dot: Vec<f64> = (0..sys.n).map(|_| rng.gen_range(-3.0..3.0)).collect();
@@ -79,6 +88,22 @@ fn generated_c_equals_casadi_evaluation_at_100_random_states() {
                     "{} at q1={q1:?} q2={q2} q1dot={q1dot:?} q2dot={q2dot}: {e}",
                     sys.file
                 );
+            }
+            // The textbook C against CasADi's evaluation of the same function, and against
+            // the split formulation (the same physics by another route: `gradient`, folded
+            // parameters, one input for `q` and one for `qd`).
+            let t = sys.terms_textbook(&q1, q2, &q1dot, q2dot).unwrap();
+            let tv = textbook.terms(&q1, q2, &q1dot, q2dot).unwrap();
+            for (what, a, b) in [
+                ("textbook C vs CasADi", &t, &tv),
+                ("textbook vs split", &t, &v),
+            ] {
+                if let Err(e) = compare(a, b, 1e-12) {
+                    panic!(
+                        "{} ({what}) at q1={q1:?} q2={q2} q1dot={q1dot:?} q2dot={q2dot}: {e}",
+                        sys.file
+                    );
+                }
             }
         }
     }
@@ -140,8 +165,9 @@ fn a_reused_evaluator_equals_a_fresh_one() {
             let p = &casadi_race::$module::DEFAULT_PARAMS;
             seen += check::<$n, casadi_race::$module::Input>($file, p);
             seen += check::<$n, casadi_race::$module::Folded>($file, p);
+            seen += check::<$n, casadi_race::$module::Textbook>($file, p);
         };
     }
     casadi_race::for_each_system!(one);
-    assert_eq!(seen, 2 * SYSTEMS.len());
+    assert_eq!(seen, 3 * SYSTEMS.len());
 }

@@ -175,6 +175,11 @@ cs_sx *cs_sx_jacobian(const cs_sx *f, const cs_sx *x) {
                static_cast<cs_sx *>(nullptr));
 }
 
+cs_sx *cs_sx_gradient(const cs_sx *f, const cs_sx *x) {
+  return guard([&] { return wrap(gradient(deref(f).x, deref(x).x)); },
+               static_cast<cs_sx *>(nullptr));
+}
+
 cs_sx *cs_sx_solve(const cs_sx *a, const cs_sx *b) {
   return guard([&] { return wrap(solve(deref(a).x, deref(b).x)); },
                static_cast<cs_sx *>(nullptr));

@@ -38,6 +38,7 @@ cs_sx *cs_sx_get(const cs_sx *a, int64_t row, int64_t col);
 /* Vertical (vertical != 0) or horizontal concatenation of n expressions. */
 cs_sx *cs_sx_cat(int vertical, const cs_sx *const *xs, int64_t n);
 cs_sx *cs_sx_jacobian(const cs_sx *f, const cs_sx *x);
+cs_sx *cs_sx_gradient(const cs_sx *f, const cs_sx *x);
 cs_sx *cs_sx_solve(const cs_sx *a, const cs_sx *b);
 /* Printed form (caller frees with cs_string_free). */
 char *cs_sx_repr(const cs_sx *x);

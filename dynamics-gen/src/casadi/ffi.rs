@@ -27,6 +27,7 @@ extern "C" {
     pub fn cs_sx_get(a: *const CsSx, row: i64, col: i64) -> *mut CsSx;
     pub fn cs_sx_cat(vertical: c_int, xs: *const *const CsSx, n: i64) -> *mut CsSx;
     pub fn cs_sx_jacobian(f: *const CsSx, x: *const CsSx) -> *mut CsSx;
+    pub fn cs_sx_gradient(f: *const CsSx, x: *const CsSx) -> *mut CsSx;
     pub fn cs_sx_solve(a: *const CsSx, b: *const CsSx) -> *mut CsSx;
     pub fn cs_sx_repr(x: *const CsSx) -> *mut c_char;
 

@@ -11,7 +11,7 @@ mod sx;
 #[cfg(test)]
 mod tests;
 
-pub use model::{CasadiModel, CasadiTerms, CasadiTimings, OUTPUT_NAMES};
+pub use model::{CasadiModel, CasadiTerms, CasadiTimings, Inputs, OUTPUT_NAMES};
 pub use sx::{version, Function, Sx, WorkSizes};
 
 /// A failure reported by CasADi (through the shim) or met while building a model.

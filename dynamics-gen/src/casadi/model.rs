@@ -1,9 +1,11 @@
 //! The dynamics terms of a description, built and differentiated by CasADi.
 //!
-//! Inputs of the CasADi function, in order: `q1` (N), `q2`, `q1dot` (N), `q2dot`, and the
-//! physical parameters `p` (declaration order). Outputs: [`OUTPUT_NAMES`], all dense and
-//! column-major. `h` comes from the Euler-Lagrange equations with CasADi's jacobians:
-//! `h = (d(M qd)/dq) qd - d(1/2 qd' M qd)/dq + dF/dq`.
+//! Two formulations ([`Inputs`]). The split one (as ours: parameters are fields of the
+//! system): inputs `q1` (N), `q2`, `q1dot` (N), `q2dot`, and the physical parameters `p`
+//! (declaration order), `h = (d(M qd)/dq) qd - d(1/2 qd' M qd)/dq + dF/dq` by CasADi's
+//! jacobians. The textbook one: inputs `q = (q1, q2)` and `qd = (q1dot, q2dot)` only, the
+//! parameters folded in, and the two derivatives of scalars by CasADi's `gradient`. Outputs:
+//! [`OUTPUT_NAMES`], all dense and column-major.
 
 use super::{CasadiError, Function, Sx};
 use crate::desc::{Ast, Axis, BinOp, BodyFrame, Description, Func, Inertia};
@@ -55,17 +57,28 @@ impl CasadiTerms {
     }
 }
 
+/// The inputs of a model's function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Inputs {
+    /// `q1, q2, q1dot, q2dot, p`.
+    Split,
+    /// `q, qd` (`q = (q1, q2)`), the parameters folded in.
+    Textbook,
+}
+
 /// A description's dynamics as CasADi expressions, and the CasADi function (with CSE) of them.
 pub struct CasadiModel {
     /// Number of active coordinates.
     pub n: usize,
     /// Parameter names and default values, in input order.
     pub params: Vec<(String, f64)>,
-    /// Symbolic inputs: `q1, q2, q1dot, q2dot, p`.
-    pub inputs: [Sx; 5],
+    /// Which inputs the function takes.
+    pub layout: Inputs,
+    /// Symbolic inputs: `q1, q2, q1dot, q2dot, p` ([`Inputs::Split`]) or `q, qd`.
+    pub inputs: Vec<Sx>,
     /// Outputs in [`OUTPUT_NAMES`] order.
     pub outputs: [Sx; 9],
-    /// `name(q1, q2, q1dot, q2dot, p) -> outputs`, built with the `cse` option.
+    /// `name(inputs) -> outputs`, built with the `cse` option.
     pub function: Function,
     /// Wall-clock time to build the expressions (with CasADi's jacobians), and to make the
     /// `Function` (with `cse`) of them.
@@ -178,7 +191,18 @@ impl CasadiModel {
     /// Builds every term of `desc`, with the parameters as the input `p`; `name` names the
     /// CasADi function (and its generated C).
     pub fn new(desc: &Description, name: &str) -> Result<CasadiModel, CasadiError> {
-        CasadiModel::build(desc, name, None)
+        CasadiModel::build(desc, name, None, Inputs::Split)
+    }
+
+    /// The textbook formulation: a function of `(q, qd)` alone with the parameters fixed to
+    /// `values` (declaration order), `h` with CasADi's `gradient` (see the module docs).
+    pub fn textbook(
+        desc: &Description,
+        name: &str,
+        values: &[f64],
+    ) -> Result<CasadiModel, CasadiError> {
+        check_values(desc, values)?;
+        CasadiModel::build(desc, name, Some(values), Inputs::Textbook)
     }
 
     /// Like [`CasadiModel::new`], but with the parameters fixed to `values` (declaration
@@ -188,42 +212,48 @@ impl CasadiModel {
         name: &str,
         values: &[f64],
     ) -> Result<CasadiModel, CasadiError> {
-        if values.len() != desc.params.len() {
-            return Err(CasadiError::Model(format!(
-                "{}: {} parameter values given, the description declares {}",
-                desc.path,
-                values.len(),
-                desc.params.len()
-            )));
-        }
-        CasadiModel::build(desc, name, Some(values))
+        check_values(desc, values)?;
+        CasadiModel::build(desc, name, Some(values), Inputs::Split)
     }
 
     fn build(
         desc: &Description,
         name: &str,
         fixed: Option<&[f64]>,
+        layout: Inputs,
     ) -> Result<CasadiModel, CasadiError> {
         if let Some(u) = &desc.urdf {
             // CasADi takes a URDF through its equivalent [[body]] description.
             let text = u.equivalent(desc);
             let equivalent = crate::desc::parse(&desc.path, &text)
                 .map_err(|e| CasadiError::Model(format!("{}: {e}", desc.path)))?;
-            return CasadiModel::build(&equivalent, name, fixed);
+            return CasadiModel::build(&equivalent, name, fixed, layout);
         }
         let n = desc.active.len();
         let t0 = Instant::now();
-        let q1 = Sx::sym("q1", n, 1)?;
-        let q2 = Sx::sym(&desc.passive.value, 1, 1)?;
-        let q1dot = Sx::sym("q1dot", n, 1)?;
-        let q2dot = Sx::sym("q2dot", 1, 1)?;
         let p = Sx::sym("p", desc.params.len(), 1)?;
+        let (inputs, q, qd) = match layout {
+            Inputs::Split => {
+                let q1 = Sx::sym("q1", n, 1)?;
+                let q2 = Sx::sym(&desc.passive.value, 1, 1)?;
+                let q1dot = Sx::sym("q1dot", n, 1)?;
+                let q2dot = Sx::sym("q2dot", 1, 1)?;
+                let q = Sx::vertcat(&[&q1, &q2])?;
+                let qd = Sx::vertcat(&[&q1dot, &q2dot])?;
+                (vec![q1, q2, q1dot, q2dot, p.clone()], q, qd)
+            }
+            Inputs::Textbook => {
+                let q = Sx::sym("q", n + 1, 1)?;
+                let qd = Sx::sym("qd", n + 1, 1)?;
+                (vec![q.clone(), qd.clone()], q, qd)
+            }
+        };
 
         let mut names = HashMap::new();
         for (i, c) in desc.active.iter().enumerate() {
-            names.insert(c.value.clone(), q1.get(i, 0)?);
+            names.insert(c.value.clone(), q.get(i, 0)?);
         }
-        names.insert(desc.passive.value.clone(), q2.clone());
+        names.insert(desc.passive.value.clone(), q.get(n, 0)?);
         for (k, param) in desc.params.iter().enumerate() {
             let x = match fixed {
                 Some(values) => Sx::constant(values[k])?,
@@ -242,8 +272,6 @@ impl CasadiModel {
             in_progress: Vec::new(),
         };
 
-        let q = Sx::vertcat(&[&q1, &q2])?;
-        let qd = Sx::vertcat(&[&q1dot, &q2dot])?;
         let mut gravity = Vec::new();
         let m = match &desc.inertia {
             Inertia::Blocks {
@@ -314,11 +342,15 @@ impl CasadiModel {
 
         let mqd = m.mtimes(&qd)?;
         let kinetic = Sx::constant(0.5)?.mul(&qd.t()?.mtimes(&mqd)?)?;
+        let grad = |x: &Sx| match layout {
+            Inputs::Split => x.jacobian(&q)?.t(),
+            Inputs::Textbook => x.gradient(&q),
+        };
         let h = mqd
             .jacobian(&q)?
             .mtimes(&qd)?
-            .sub(&kinetic.jacobian(&q)?.t()?)?
-            .add(&f.jacobian(&q)?.t()?)?;
+            .sub(&grad(&kinetic)?)?
+            .add(&grad(&f)?)?;
 
         let m11 = block(&m, 0..n, 0..n)?;
         let m12 = block(&m, 0..n, n..n + 1)?;
@@ -333,7 +365,6 @@ impl CasadiModel {
         let outputs = [m11, m12, m22, h1, h2, b, a, f, energy].map(|x| x.densify());
         let [m11, m12, m22, h1, h2, b, a, f, energy] = outputs;
         let outputs = [m11?, m12?, m22?, h1?, h2?, b?, a?, f?, energy?];
-        let inputs = [q1, q2, q1dot, q2dot, p];
         let t1 = Instant::now();
         let function = Function::new(
             name,
@@ -348,6 +379,7 @@ impl CasadiModel {
         Ok(CasadiModel {
             timings,
             n,
+            layout,
             params: desc
                 .params
                 .iter()
@@ -364,7 +396,8 @@ impl CasadiModel {
         self.params.iter().map(|(_, v)| *v).collect()
     }
 
-    /// Every term at one state, with the parameters `params` (CasADi's own evaluation).
+    /// Every term at one state, with the parameters `params` (CasADi's own evaluation; the
+    /// textbook formulation ignores them, its parameters are folded in).
     pub fn terms_with(
         &self,
         params: &[f64],
@@ -373,7 +406,14 @@ impl CasadiModel {
         q1dot: &[f64],
         q2dot: f64,
     ) -> Result<CasadiTerms, CasadiError> {
-        let out = self.function.eval(&[q1, &[q2], q1dot, &[q2dot], params])?;
+        let out = match self.layout {
+            Inputs::Split => self.function.eval(&[q1, &[q2], q1dot, &[q2dot], params])?,
+            Inputs::Textbook => {
+                let q: Vec<f64> = q1.iter().copied().chain([q2]).collect();
+                let qd: Vec<f64> = q1dot.iter().copied().chain([q2dot]).collect();
+                self.function.eval(&[&q, &qd])?
+            }
+        };
         Ok(CasadiTerms::from_outputs(out))
     }
 
@@ -387,6 +427,18 @@ impl CasadiModel {
     ) -> Result<CasadiTerms, CasadiError> {
         self.terms_with(&self.default_params(), q1, q2, q1dot, q2dot)
     }
+}
+
+fn check_values(desc: &Description, values: &[f64]) -> Result<(), CasadiError> {
+    if values.len() != desc.params.len() {
+        return Err(CasadiError::Model(format!(
+            "{}: {} parameter values given, the description declares {}",
+            desc.path,
+            values.len(),
+            desc.params.len()
+        )));
+    }
+    Ok(())
 }
 
 /// A body's rotational part of `M`, derived differently from the symbolic core: the

@@ -229,6 +229,16 @@ impl Sx {
         )
     }
 
+    /// `d self / d x` of a scalar `self`, as a column like `x`, by CasADi's `gradient`
+    /// (reverse mode).
+    pub fn gradient(&self, x: &Sx) -> Result<Sx, CasadiError> {
+        // SAFETY: both handles are live; the result is checked for NULL.
+        Sx::from_raw(
+            unsafe { ffi::cs_sx_gradient(self.raw(), x.raw()) },
+            "gradient",
+        )
+    }
+
     /// Solution `X` of `self X = b`.
     pub fn solve(&self, b: &Sx) -> Result<Sx, CasadiError> {
         // SAFETY: both handles are live; the result is checked for NULL.
