@@ -4,13 +4,49 @@
 use dynamics_api::{Matrix, Vector};
 use nalgebra::DMatrix;
 
+/// Solves `m x = b`; `None` when `m` is singular to working precision or the result is not
+/// finite. For `N = 2` by Cramer's rule with one division ([`solve2`]), otherwise by
+/// Gaussian elimination with partial pivoting ([`solve_elimination`]).
+#[inline]
+pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
+    if N == 2 {
+        let x = solve2(
+            [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]],
+            [b[0], b[1]],
+        )?;
+        return Some(Vector::<N>::from_column_slice(&x));
+    }
+    solve_elimination(m, b)
+}
+
+/// `m x = b` for a 2x2 `m` in closed form: `x = adj(m) b / det(m)`, one division instead of
+/// the elimination's three dependent ones. Singular exactly when the elimination would call
+/// it singular: its pivots are `p1 = max(|m00|, |m10|)` and `|det| / p1`, each compared with
+/// `1e-14` times the largest entry. Agrees with [`solve_elimination`] to rounding (about
+/// `1e-16` times the condition number; tested).
+pub fn solve2(m: [[f64; 2]; 2], b: [f64; 2]) -> Option<[f64; 2]> {
+    let [[a, c], [d, e]] = m;
+    let scale = a.abs().max(c.abs()).max(d.abs()).max(e.abs());
+    if !(scale.is_finite() && scale > 0.0) {
+        return None;
+    }
+    let p1 = a.abs().max(d.abs());
+    let det = a * e - c * d;
+    if p1 <= scale * 1e-14 || det.abs() <= p1 * (scale * 1e-14) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let x = [(e * b[0] - c * b[1]) * inv, (a * b[1] - d * b[0]) * inv];
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
 /// Solves `m x = b` by Gaussian elimination with partial pivoting; `None` when `m` is
 /// singular to working precision or the result is not finite.
 ///
 /// On plain arrays with the loops bounded by the constant `N`, so that the compiler can
 /// unroll them and drop the bounds checks (no iterator adaptors in the right-hand side's hot
 /// path); the arithmetic is that of the textbook algorithm, in the same order.
-pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
+pub fn solve_elimination<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
     let mut a = [[0.0f64; N]; N];
     let mut x = [0.0f64; N];
     let mut scale = 0.0f64;
@@ -94,6 +130,49 @@ mod tests {
         assert!(solve(
             &Matrix::<2>::new(1.0, 2.0, 2.0, 4.0),
             &Vector::<2>::new(1.0, 1.0)
+        )
+        .is_none());
+    }
+
+    /// The closed form against the elimination: random 2x2 systems (relative to the
+    /// condition number), the residual, and the same singular verdicts near the threshold.
+    #[test]
+    fn closed_form_2x2_agrees_with_elimination() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..10_000 {
+            let m = Matrix::<2>::new(next(), next(), next(), next());
+            let b = Vector::<2>::new(next(), next());
+            let (Some(x), Some(y)) = (solve(&m, &b), solve_elimination(&m, &b)) else {
+                panic!("a random matrix is singular: {m}");
+            };
+            let cond = m.norm() * m.try_inverse().unwrap().norm();
+            assert!(
+                (x - y).norm() <= 1e-15 * cond * y.norm().max(1.0),
+                "{m} {b}"
+            );
+            assert!((m * x - b).norm() <= 1e-14 * cond * b.norm().max(1.0));
+        }
+        for eps in [0.0, 1e-17, 1e-15, 1e-13, 1e-10] {
+            // Rows (1, 2) and (2, 4 + eps): det = eps, second pivot eps / 2.
+            let m = Matrix::<2>::new(1.0, 2.0, 2.0, 4.0 + eps);
+            let b = Vector::<2>::new(1.0, 1.0);
+            assert_eq!(
+                solve(&m, &b).is_some(),
+                solve_elimination(&m, &b).is_some(),
+                "eps = {eps:e}"
+            );
+        }
+        let zero_column = Matrix::<2>::new(0.0, 1.0, 0.0, 2.0);
+        assert!(solve(&zero_column, &Vector::<2>::new(1.0, 1.0)).is_none());
+        assert!(solve(
+            &Matrix::<2>::new(f64::NAN, 1.0, 0.0, 1.0),
+            &Vector::<2>::zeros()
         )
         .is_none());
     }
