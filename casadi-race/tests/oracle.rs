@@ -6,11 +6,13 @@ use rand::{rngs::SmallRng, Rng, SeedableRng};
 
 /// `|a_i - b_i| <= tol * max(max |a|, max |b|)` for every entry of one output block.
 fn close(what: &str, a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
+    close_floor(what, a, b, tol, f64::MIN_POSITIVE)
+}
+
+/// [`close`] with the block's scale at least `floor`.
+fn close_floor(what: &str, a: &[f64], b: &[f64], tol: f64, floor: f64) -> Result<(), String> {
     assert_eq!(a.len(), b.len(), "{what}: lengths differ");
-    let scale = a
-        .iter()
-        .chain(b)
-        .fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+    let scale = a.iter().chain(b).fold(floor, |m, v| m.max(v.abs()));
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
         if !x.is_finite() || !y.is_finite() || (x - y).abs() > tol * scale {
             return Err(format!(
@@ -19,6 +21,25 @@ fn close(what: &str, a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// [`compare`] for two formulations of the same physics: `h` and `A` are sums that can
+/// cancel, so their scale is at least that of the terms they are made of (`|M| (1 + |qd|^2)`
+/// plus `|F|` for `h`; `|B|` times that times `1 + |M| / |M22|` for `A`).
+fn compare_formulations(c: &FlatTerms, v: &FlatTerms, qd_max: f64, tol: f64) -> Result<(), String> {
+    let max_abs = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let m = max_abs(&c.m11).max(max_abs(&c.m12)).max(c.m22.abs());
+    let h = m * (1.0 + qd_max * qd_max) + c.potential.abs();
+    let a = max_abs(&c.b) * h * (1.0 + m / c.m22.abs());
+    close("M11", &c.m11, &v.m11, tol)?;
+    close("M12", &c.m12, &v.m12, tol)?;
+    close("M22", &[c.m22], &[v.m22], tol)?;
+    close_floor("h1", &c.h1, &v.h1, tol, h)?;
+    close_floor("h2", &[c.h2], &[v.h2], tol, h)?;
+    close("B", &c.b, &v.b, tol)?;
+    close_floor("A", &c.a, &v.a, tol, a)?;
+    close("F", &[c.potential], &[v.potential], tol)?;
+    close("E", &[c.energy], &[v.energy], tol)
 }
 
 fn compare(c: &FlatTerms, v: &FlatTerms, tol: f64) -> Result<(), String> {
@@ -94,11 +115,15 @@ fn generated_c_equals_casadi_evaluation_at_100_random_states() {
             // parameters, one input for `q` and one for `qd`).
             let t = sys.terms_textbook(&q1, q2, &q1dot, q2dot).unwrap();
             let tv = textbook.terms(&q1, q2, &q1dot, q2dot).unwrap();
-            for (what, a, b) in [
-                ("textbook C vs CasADi", &t, &tv),
-                ("textbook vs split", &t, &v),
+            let qd_max = q1dot.iter().fold(q2dot.abs(), |m, v| m.max(v.abs()));
+            for (what, result) in [
+                ("textbook C vs CasADi", compare(&t, &tv, 1e-12)),
+                (
+                    "textbook vs split",
+                    compare_formulations(&t, &v, qd_max, 1e-12),
+                ),
             ] {
-                if let Err(e) = compare(a, b, 1e-12) {
+                if let Err(e) = result {
                     panic!(
                         "{} ({what}) at q1={q1:?} q2={q2} q1dot={q1dot:?} q2dot={q2dot}: {e}",
                         sys.file
