@@ -7,6 +7,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod cache;
 mod cmd;
 mod options;
 mod ranges;

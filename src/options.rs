@@ -37,8 +37,11 @@ pub enum CatchArg {
 /// Switching rules.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SwitchArg {
-    /// |E - Edes| <= eps_E (Edes - min F), passive angle and q1 within their tolerances.
-    ScaleFree,
+    /// Inside the linear law's estimated basin, e' S e <= 0.5 rho (controller::roa), from any mode.
+    Basin,
+    /// The box: |E - Edes| <= eps_E (Edes - min F), passive angle and q1 within their tolerances.
+    #[value(alias = "scale-free")]
+    Box,
     /// The paper's V <= 0.05 and passive angle within 0.05 rad (depends on the gains' scale).
     Paper,
 }
@@ -114,8 +117,11 @@ pub struct SimArgs {
     #[arg(long, value_delimiter = ',')]
     pub lqr_r: Option<Vec<f64>>,
     /// Switching rule.
-    #[arg(long, value_enum, default_value = "scale-free")]
+    #[arg(long, value_enum, default_value = "basin")]
     pub switch: SwitchArg,
+    /// Basin estimate: sample points on its boundary (and half as many inside).
+    #[arg(long, default_value_t = 512)]
+    pub basin_samples: usize,
     #[command(flatten)]
     pub tolerances: SwitchTolerances,
     /// Directory for the time series, event list, summary and figures.
@@ -150,7 +156,8 @@ impl SimArgs {
             catch: CatchArg::Lqr,
             lqr_q: None,
             lqr_r: None,
-            switch: SwitchArg::ScaleFree,
+            switch: SwitchArg::Basin,
+            basin_samples: 512,
             tolerances: SwitchTolerances::default(),
             out: Some(PathBuf::from("out/tiptoebot")),
             json: false,

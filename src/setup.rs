@@ -28,6 +28,8 @@ pub struct Setup<const N: usize> {
     /// The LQR weights, when the linear law is an LQR.
     pub weights: Option<Weights>,
     pub upright: State<N>,
+    /// The catch's basin under the basin rule, and whether it came from the cache.
+    pub basin: Option<(controller::roa::Estimate<N>, bool)>,
 }
 
 fn parse_gains<const N: usize>(text: &str, base: &mut [Vec<f64>; 3], ke: &mut f64) -> Result<()> {
@@ -118,7 +120,7 @@ pub fn energy_target<const N: usize, S: System<N>>(
 }
 
 /// Builds the controller, initial state and configuration for a system.
-pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N>> {
+pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<Setup<N>> {
     let name = s.info().name;
     crate::ranges::check(a)?;
     let d = s.defaults();
@@ -155,7 +157,7 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
     }
     let gains =
         Gains::<N>::new(&g[0], &g[1], &g[2], ke).with_context(|| format!("gains for {name}"))?;
-    let ls = LevelSet::new(gains, e_des)?;
+    let ls = LevelSet::new(gains, e_des)?.about(up_q1);
     let x0 = match (&a.x0, d.and_then(|d| d.initial_state)) {
         (Some(v), _) => State::from_slice(v).with_context(|| {
             format!(
@@ -221,7 +223,8 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
         .or(d.and_then(|d| d.lqr_r.map(|w| w.to_vec())));
     let rule = match a.switch {
         SwitchArg::Paper => SwitchRule::paper(up_q2),
-        SwitchArg::ScaleFree => SwitchRule::for_system(s, up_q1, up_q2, e_des, &tol).context(
+        SwitchArg::Box | SwitchArg::Basin => SwitchRule::for_system(s, up_q1, up_q2, e_des, &tol)
+            .context(
             "the scale-free switching rule (--switch-energy, --switch-angle, --switch-q1)",
         )?,
     };
@@ -234,7 +237,7 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
         match (&lqr_q, &lqr_r) {
             (None, None) => {
                 let r = if rule.energy.is_some() {
-                    rule
+                    rule.clone()
                 } else {
                     SwitchRule::for_system(s, up_q1, up_q2, e_des, &tol)?
                 };
@@ -274,7 +277,34 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
             (Some(law), format!("LQR ({how} weights)"), Some(w))
         }
     };
-    cfg.catch = law.map(|law| Catch { law, rule });
+    let e_swing = match rule.energy {
+        Some(w) => w.e_swing,
+        None => controller::switch::energy_swing(s, e_des),
+    };
+    let e0 = x0.terms(s).energy;
+    if e0.is_finite() {
+        cfg.energy_bound = Some(controller::sim::energy_bound(e_swing, e0 - e_des));
+    }
+    let mut rule = rule;
+    let mut basin = None;
+    if let (SwitchArg::Basin, Some(law)) = (a.switch, &law) {
+        let w = weights.as_ref().map(|w| (w.q.as_slice(), w.r.as_slice()));
+        let cost = controller::basin::cost_matrix(s, law, w)
+            .context("the catch's cost-to-go (--switch basin; --switch box does without)")?;
+        let opts = controller::roa::Options {
+            boundary: a.basin_samples,
+            interior: a.basin_samples / 2,
+            ..Default::default()
+        };
+        let (est, hit) = crate::cache::basin(s, &ls, law, &cost, cfg.torque_limit, &opts)
+            .context("the catch's basin (--switch basin; --switch box does without)")?;
+        rule = SwitchRule::basin(&rule, est.basin.clone(), controller::switch::BASIN_SAFETY);
+        basin = Some((est, hit));
+    }
+    cfg.catch = law.map(|law| Catch {
+        law,
+        rule: rule.clone(),
+    });
     let upright = State::new(up_q1, up_q2, Vector::zeros(), 0.0);
     Ok(Setup {
         ls,
@@ -284,6 +314,7 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
         catch_name,
         weights,
         upright,
+        basin,
     })
 }
 

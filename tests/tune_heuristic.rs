@@ -79,7 +79,8 @@ fn the_heuristic_start_is_feasible_on_every_system_with_an_upright() {
 fn iii_ceiling_rejects_a_margin_no_gains_can_have() {
     let rw = systems::ReactionWheel::default();
     let t = task(&rw, 0.0, 0.05);
-    let c = iii_ceiling(&rw, t.e_des, &t.starts).expect("the hanging solution");
+    let c =
+        iii_ceiling(&rw, t.e_des, &t.catch.law.x_eq.q1, &t.starts).expect("the hanging solution");
     // From 0.1 rad off the bottom at rest: 1 - ((1 + cos 0.1) / 2)^2.
     let want = 1.0 - ((1.0 + 0.1f64.cos()) / 2.0).powi(2);
     assert!((c.most - want).abs() < 1e-9, "{c:?} vs {want}");

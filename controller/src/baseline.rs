@@ -31,7 +31,9 @@ impl<const N: usize> FantoniLozano<N> {
         let kd = Matrix::<N>::from_diagonal(&g.kd);
         let m =
             kd * terms.b + Matrix::<N>::identity() * (g.ke * (terms.energy - self.level_set.e_des));
-        let rhs = -(g.kp.component_mul(&x.q1) + kd * terms.a + self.kdelta.component_mul(&x.q1dot));
+        let rhs = -(g.kp.component_mul(&self.level_set.dq1(x))
+            + kd * terms.a
+            + self.kdelta.component_mul(&x.q1dot));
         crate::linalg::solve(&m, &rhs)
     }
 }

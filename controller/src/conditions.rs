@@ -74,14 +74,19 @@ pub struct ConditionII {
     pub spurious: Vec<Equilibrium>,
     /// Solutions on the level set (`E* = Edes`).
     pub on_level_set: Vec<Equilibrium>,
+    /// The upright's active coordinates, about which `V` is taken.
+    pub q1_up: Vec<f64>,
 }
 
 impl ConditionII {
-    /// Every spurious solution has `q1* = 0`.
+    /// Every spurious solution has `q1*` at the upright's (`q1* = 0` in the paper, whose
+    /// upright has `q1 = 0`).
     pub fn holds(&self) -> bool {
-        self.spurious
-            .iter()
-            .all(|e| e.q1.iter().all(|v| v.abs() < 1e-8))
+        self.spurious.iter().all(|e| {
+            e.q1.iter()
+                .zip(&self.q1_up)
+                .all(|(v, u)| (v - u).abs() < 1e-8)
+        })
     }
 }
 
@@ -118,14 +123,24 @@ pub(crate) fn for_grid<const N: usize>(
     m: usize,
     f: &mut dyn FnMut(&Vector<N>, f64),
 ) {
+    for_grid_about(&Vector::zeros(), half, m, f)
+}
+
+/// [`for_grid`] over `|q1_j - centre_j| <= half_j`.
+pub(crate) fn for_grid_about<const N: usize>(
+    centre: &Vector<N>,
+    half: &[f64; N],
+    m: usize,
+    f: &mut dyn FnMut(&Vector<N>, f64),
+) {
     let total = m.pow(N as u32);
     for idx in 0..total {
-        let mut q1 = Vector::<N>::zeros();
+        let mut q1 = *centre;
         let mut r = idx;
         for (j, h) in half.iter().enumerate() {
             let k = r % m;
             r /= m;
-            q1[j] = -h + 2.0 * h * k as f64 / (m - 1).max(1) as f64;
+            q1[j] += -h + 2.0 * h * k as f64 / (m - 1).max(1) as f64;
         }
         for q2 in grid_axis(Q2_LOW, Q2_HIGH, m) {
             f(&q1, q2);
@@ -211,14 +226,14 @@ pub fn condition_ii<const N: usize, S: System<N>>(
         let f = s.potential(&q1, x[N]);
         let mut r = DVector::zeros(N + 1);
         for i in 0..N {
-            r[i] = g.kp[i] * q1[i] + g.ke * (f - ls.e_des) * g1[i];
+            r[i] = g.kp[i] * (q1[i] - ls.q1_up[i]) + g.ke * (f - ls.e_des) * g1[i];
         }
         r[N] = g2;
         r
     };
     let mut sols: Vec<DVector<f64>> = Vec::new();
     let mut seeds = 0;
-    for_grid(&half, seeds_per_axis, &mut |q1, q2| {
+    for_grid_about(&ls.q1_up, &half, seeds_per_axis, &mut |q1, q2| {
         seeds += 1;
         let mut x = DVector::from_fn(N + 1, |i, _| if i < N { q1[i] } else { q2 });
         for _ in 0..60 {
@@ -254,7 +269,8 @@ pub fn condition_ii<const N: usize, S: System<N>>(
     for x in sols {
         let q1 = Vector::<N>::from_fn(|i, _| x[i]);
         let f = s.potential(&q1, x[N]);
-        let v = 0.5 * (q1.dot(&g.kp.component_mul(&q1)) + g.ke * (f - ls.e_des).powi(2));
+        let dq = q1 - ls.q1_up;
+        let v = 0.5 * (dq.dot(&g.kp.component_mul(&dq)) + g.ke * (f - ls.e_des).powi(2));
         let e = Equilibrium {
             q1: q1.iter().copied().collect(),
             q2: x[N],
@@ -274,6 +290,7 @@ pub fn condition_ii<const N: usize, S: System<N>>(
         seeds,
         spurious,
         on_level_set: on,
+        q1_up: ls.q1_up.iter().copied().collect(),
     }
 }
 

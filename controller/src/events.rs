@@ -94,7 +94,7 @@ impl Active {
 }
 
 /// What the cheap forms need besides the step: the controller's constants.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Constants<const N: usize> {
     /// Diagonals of `Kp`, `Kd`, `Kc`, and `Ke`, `E_des`.
     pub kp: Vector<N>,
@@ -102,6 +102,8 @@ pub struct Constants<const N: usize> {
     pub kc: Vector<N>,
     pub ke: f64,
     pub e_des: f64,
+    /// The upright's active coordinates (`V` penalizes `q1 - q1*`).
+    pub q1_up: Vector<N>,
     /// Release threshold of a non-ideal brake (`None` for the ideal brake).
     pub mu: Option<f64>,
     /// True when the motor torque is the unsaturated law (23a), so that `Vdot = -q1dd' Kc q1dot`
@@ -208,7 +210,8 @@ impl<const N: usize> Constants<N> {
     /// `V` (15) from the state and an energy.
     fn v(&self, x: &State<N>, e: f64) -> f64 {
         let de = e - self.e_des;
-        0.5 * (x.q1.dot(&self.kp.component_mul(&x.q1))
+        let dq = x.q1 - self.q1_up;
+        0.5 * (dq.dot(&self.kp.component_mul(&dq))
             + x.q1dot.dot(&self.kd.component_mul(&x.q1dot))
             + self.ke * de * de)
     }

@@ -66,6 +66,9 @@ pub struct LevelSet<const N: usize> {
     pub gains: Gains<N>,
     /// Desired energy `E_des`.
     pub e_des: f64,
+    /// The upright's active coordinates `q1*`: `V` and the law penalize `q1 - q1*`, so an
+    /// upright with `q1* != 0` is as good as one with `q1* = 0` (the paper's convention).
+    pub q1_up: Vector<N>,
 }
 
 impl<const N: usize> LevelSet<N> {
@@ -78,14 +81,30 @@ impl<const N: usize> LevelSet<N> {
                 why: "must be finite",
             });
         }
-        Ok(Self { gains, e_des })
+        Ok(Self {
+            gains,
+            e_des,
+            q1_up: Vector::zeros(),
+        })
+    }
+
+    /// The same controller about an upright with active coordinates `q1_up`.
+    pub fn about(mut self, q1_up: Vector<N>) -> Self {
+        self.q1_up = q1_up;
+        self
+    }
+
+    /// `q1 - q1*`.
+    pub fn dq1(&self, x: &State<N>) -> Vector<N> {
+        x.q1 - self.q1_up
     }
 
     /// The Lyapunov-like function `V` (15).
     pub fn v(&self, terms: &Terms<N>, x: &State<N>) -> f64 {
         let g = &self.gains;
         let de = terms.energy - self.e_des;
-        0.5 * (x.q1.dot(&g.kp.component_mul(&x.q1))
+        let dq = self.dq1(x);
+        0.5 * (dq.dot(&g.kp.component_mul(&dq))
             + x.q1dot.dot(&g.kd.component_mul(&x.q1dot))
             + g.ke * de * de)
     }
@@ -104,7 +123,7 @@ impl<const N: usize> LevelSet<N> {
             }
             m[(i, i)] += shift;
         }
-        let rhs = -(g.kp.component_mul(&x.q1) + kdc.component_mul(&terms.a));
+        let rhs = -(g.kp.component_mul(&self.dq1(x)) + kdc.component_mul(&terms.a));
         crate::linalg::solve(&m, &rhs)
     }
 
@@ -112,7 +131,7 @@ impl<const N: usize> LevelSet<N> {
     pub fn vdot(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
         let g = &self.gains;
         let q1dd = terms.a + terms.b * u;
-        (g.kp.component_mul(&x.q1)
+        (g.kp.component_mul(&self.dq1(x))
             + g.kd.component_mul(&q1dd)
             + u * (g.ke * (terms.energy - self.e_des)))
             .dot(&x.q1dot)

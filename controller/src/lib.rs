@@ -5,6 +5,7 @@
 //! Khalil (2021).
 
 pub mod baseline;
+pub mod basin;
 pub mod brake;
 pub mod certify;
 pub mod conditions;
@@ -14,7 +15,9 @@ pub mod events;
 pub mod levelset;
 pub mod linalg;
 pub mod lqr;
+pub mod outcome;
 pub mod record;
+pub mod roa;
 pub mod sim;
 pub mod state;
 pub mod switch;
@@ -25,12 +28,15 @@ pub use brake::Brake;
 pub use conventions::check_upright;
 pub use levelset::{Gains, LevelSet};
 
+pub use basin::Basin;
+pub use outcome::Outcome;
+pub use record::End;
 pub use sim::{
     normal_draw, simulate, simulate_plant, Catch, Config, Event, EventKind, Mode, Noise, Run,
     Sample, Stats, Summary, SwingLaw,
 };
 pub use state::{wrap_angle, State};
-pub use switch::{LinearLaw, Outcome, SwitchRule, Tolerances, Weights};
+pub use switch::{LinearLaw, SwitchRule, Tolerances, Weights};
 
 /// Everything that can go wrong in this crate, with where and why.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]

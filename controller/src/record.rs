@@ -47,6 +47,31 @@ impl EventKind {
     }
 }
 
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// At its end time, or `hold` seconds after the switch.
+    Completed,
+    /// After the switch, the state left the catch's basin by more than
+    /// [`crate::Config::lost_ratio`] (or, without a basin, the passive angle fell more than
+    /// `pi/2` from the upright): the linear law lost it, and the run stopped there.
+    Lost,
+    /// The state passed the physical bounds of [`crate::Config::energy_bound`] (a runaway),
+    /// and the run stopped there.
+    Diverged,
+}
+
+impl End {
+    /// Name for reports and CSV files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            End::Completed => "completed",
+            End::Lost => "lost",
+            End::Diverged => "diverged",
+        }
+    }
+}
+
 /// One entry of the event list.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event<const N: usize> {
@@ -125,6 +150,8 @@ pub struct Run<const N: usize> {
     pub steps: usize,
     /// Running numbers.
     pub stats: Stats<N>,
+    /// How the run ended.
+    pub end: End,
 }
 
 /// Numbers that summarize a run.
@@ -140,6 +167,8 @@ pub struct Summary {
     pub t_switch: Option<f64>,
     /// True when the run ends caught, with the switching rule still holding.
     pub caught: bool,
+    /// How the run ended.
+    pub end: End,
     /// Peak `|u_i|` of the motor per active joint.
     pub peak_torque: Vec<f64>,
     /// Peak `|brake torque_i|` per active joint.
@@ -190,13 +219,17 @@ impl<const N: usize> Run<N> {
                 min_cond_i: f64::INFINITY,
                 t_min_cond_i: 0.0,
             },
+            end: End::Completed,
         }
     }
 
-    /// True when the run ends caught with `rule` holding at the last sample.
+    /// True when the run ends caught with `rule` holding at the last sample (for the basin
+    /// rule: inside the basin), and was neither lost nor diverged.
     pub fn caught(&self, rule: Option<&SwitchRule<N>>) -> bool {
         let last = &self.stats.last;
-        last.mode == Mode::Caught && rule.is_some_and(|r| r.holds(last.energy, last.v, &last.x))
+        self.end == End::Completed
+            && last.mode == Mode::Caught
+            && rule.is_some_and(|r| r.holds_caught(last.energy, last.v, &last.x))
     }
 
     /// Summary numbers; `rule` decides whether the end counts as caught.
@@ -208,6 +241,7 @@ impl<const N: usize> Run<N> {
             t_level_set: self.t_level_set,
             t_switch: self.t_switch,
             caught: self.caught(rule),
+            end: self.end,
             peak_torque: st.peak_torque.iter().copied().collect(),
             peak_brake_torque: st.peak_brake_torque.iter().copied().collect(),
             t_final: st.last.t,

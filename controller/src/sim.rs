@@ -19,7 +19,8 @@ use crate::brake::Brake;
 use crate::dopri::{Dopri5, Options, Step};
 use crate::events::{polish, scan, Active, Constants, Dense, EventFn, MAX_ACTIVE};
 use crate::levelset::{brake_jump, LevelSet};
-use crate::state::{State, Q2_HIGH, Q2_LOW};
+use crate::record::End;
+use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
 use crate::switch::{LinearLaw, SwitchRule};
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
@@ -157,6 +158,20 @@ pub struct Config<const N: usize> {
     /// Most samples recorded (with [`Config::record`]); one more stops the run with
     /// [`Error::TooManySamples`].
     pub max_samples: usize,
+    /// After the switch, a state whose basin cost exceeds `lost_ratio rho` (the catch rule's
+    /// basin) ends the run as [`End::Lost`]; without a basin, a passive angle more than
+    /// `pi/2` from the upright does.
+    pub lost_ratio: f64,
+    /// Largest `|E - Edes|` (J) of the plant before the run ends as [`End::Diverged`];
+    /// `None` does not check ([`energy_bound`] gives the default from the system's scale).
+    pub energy_bound: Option<f64>,
+}
+
+/// The default physical bound of a run: `|E - Edes| <= 100 max(E_swing, |E(x0) - Edes|)`,
+/// where `E_swing = Edes - min F` is the energy of the swing-up. Kinetic energy, and so every
+/// speed, is bounded with it; a run past it is a runaway, not a swing-up.
+pub fn energy_bound(e_swing: f64, e0_error: f64) -> f64 {
+    100.0 * e_swing.abs().max(e0_error.abs())
 }
 
 impl<const N: usize> Config<N> {
@@ -179,6 +194,8 @@ impl<const N: usize> Config<N> {
             zeno_window: 0.01,
             record: true,
             max_samples: 2_000_000,
+            lost_ratio: 2.0,
+            energy_bound: None,
         }
     }
 
@@ -186,6 +203,10 @@ impl<const N: usize> Config<N> {
         let pos = crate::positive;
         pos("t_end", self.t_end)?;
         pos("zeno_window", self.zeno_window)?;
+        pos("lost ratio", self.lost_ratio)?;
+        if let Some(b) = self.energy_bound {
+            pos("energy bound", b)?;
+        }
         if let Some(l) = self.torque_limit {
             pos("torque limit", l)?;
         }
@@ -447,10 +468,37 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 }
                 v.push(EventFn::ResetUp);
                 v.push(EventFn::ResetDown);
+                if self.switches_from_braking() && !sampled {
+                    v.push(EventFn::Switch);
+                }
             }
             Mode::Caught => {}
         }
         v
+    }
+
+    /// True when the catch's rule may switch while the brake is engaged (the basin rule
+    /// switches from any mode; the box rules from the swing only, as the paper's).
+    fn switches_from_braking(&self) -> bool {
+        self.cfg.catch.as_ref().is_some_and(|c| c.rule.is_basin())
+    }
+
+    /// How the run must end at `(x, energy)` after an accepted step, if it must.
+    fn end_at(&self, x: &State<N>, energy: f64) -> Option<End> {
+        if let Some(b) = self.cfg.energy_bound {
+            if !((energy - self.ls().e_des).abs() <= b) {
+                return Some(End::Diverged);
+            }
+        }
+        if self.mode != Mode::Caught {
+            return None;
+        }
+        let rule = &self.cfg.catch.as_ref()?.rule;
+        let lost = match &rule.basin {
+            Some(b) => b.basin.ratio(x) > self.cfg.lost_ratio,
+            None => wrap_angle(x.q2 - rule.upright_q2).abs() > 0.5 * PI,
+        };
+        lost.then_some(End::Lost)
     }
 
     /// Braking condition as a function `>= 0` in `Z1` (with `|q1dot| > mu` for a real brake).
@@ -645,7 +693,9 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 x = after;
             }
         }
-        if has(EventFn::Switch) && self.mode == Mode::Swing {
+        let may_switch = self.mode == Mode::Swing
+            || (self.mode == Mode::Braking && self.switches_from_braking());
+        if has(EventFn::Switch) && may_switch {
             if let Some(c) = &self.cfg.catch {
                 let y = seen.copied().unwrap_or(x);
                 let terms = y.terms(self.model);
@@ -700,6 +750,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             Mode::Braking => {
                 if self.cfg.brake.mu() - y.q1dot.norm() >= 0.0 {
                     fired.push(EventFn::Release);
+                }
+                if self.switches_from_braking() {
+                    let c = self.cfg.catch.as_ref().expect("a basin rule has a catch");
+                    if c.rule.holds(terms.energy, self.ls().v(&terms, &y), &y) {
+                        fired.push(EventFn::Switch);
+                    }
                 }
             }
             Mode::Caught => {}
@@ -762,9 +818,10 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
             kc: g.kc,
             ke: g.ke,
             e_des: ls.e_des,
+            q1_up: ls.q1_up,
             mu: (cfg.brake != Brake::Ideal).then(|| cfg.brake.mu()),
             unsaturated: cfg.torque_limit.is_none(),
-            rule: cfg.catch.as_ref().map(|c| c.rule),
+            rule: cfg.catch.as_ref().map(|c| c.rule.clone()),
         },
         mode: Mode::Swing,
         held: None,
@@ -892,6 +949,11 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
             x = step.y1;
             sim.push(t, &x, &aux1)?;
             aux0 = Some(aux1);
+            if let Some(end) = sim.end_at(&x, aux1.energy) {
+                sim.run.end = end;
+                t_end = t;
+                break;
+            }
             let mut jumped = false;
             if sim.pending_brake.is_some_and(|tb| t >= tb) {
                 sim.pending_brake = None;

@@ -13,14 +13,14 @@
 //! potential has its zero). Near the upright the energy window also bounds the
 //! velocities: `1/2 qd' M qd = E - F(q) <= eps_E E_swing + (F_up - F(q))`.
 
+use crate::basin::Basin;
 use crate::levelset::{b_inverse, LevelSet};
 use crate::lqr;
-use crate::sim::{Mode, Run};
 use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
 use nalgebra::{DMatrix, DVector};
-use std::f64::consts::{FRAC_PI_4, PI};
+use std::f64::consts::PI;
 
 /// The relative tolerances of the scale-free switching rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,9 +68,24 @@ pub struct EnergyWindow {
     pub tol: f64,
 }
 
+/// The basin criterion of a switching rule: switch when `e' S e <= level rho`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BasinSwitch<const N: usize> {
+    /// The estimated basin of the linear law ([`crate::roa`]).
+    pub basin: Basin<N>,
+    /// The fraction of `rho` at which to switch (the safety factor); `f64::INFINITY` never
+    /// blocks the switch (the basin then only decides when a caught run is lost).
+    pub level: f64,
+}
+
+/// The default safety factor of the basin rule: switch at `e' S e <= 0.5 rho`, half the level
+/// that passed the sampled checks, so that a state between samples, or measured with noise,
+/// still lies well inside what was checked.
+pub const BASIN_SAFETY: f64 = 0.5;
+
 /// When to switch to the linear law: every criterion that is set must hold. A criterion
 /// set to `f64::INFINITY` (or `None`) is not checked.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SwitchRule<const N: usize> {
     /// The upright active coordinates.
     pub upright_q1: Vector<N>,
@@ -84,6 +99,10 @@ pub struct SwitchRule<const N: usize> {
     pub energy: Option<EnergyWindow>,
     /// Largest `V` at the switch (the paper's rule; depends on the gains' scale).
     pub v_max: Option<f64>,
+    /// False when the energy window is kept for reports only (the basin rule).
+    pub energy_switch: bool,
+    /// The basin criterion, if any; with one the rule may switch from any mode.
+    pub basin: Option<BasinSwitch<N>>,
 }
 
 impl<const N: usize> SwitchRule<N> {
@@ -97,7 +116,49 @@ impl<const N: usize> SwitchRule<N> {
             q1_tol: f64::INFINITY,
             energy: None,
             v_max: Some(0.05),
+            energy_switch: true,
+            basin: None,
         }
+    }
+
+    /// A rule that always holds (for runs that start caught).
+    pub fn always(upright_q1: Vector<N>, upright_q2: f64) -> Self {
+        Self {
+            upright_q1,
+            upright_q2,
+            angle_tol: f64::INFINITY,
+            q1_tol: f64::INFINITY,
+            energy: None,
+            v_max: None,
+            energy_switch: true,
+            basin: None,
+        }
+    }
+
+    /// The basin rule: switch when `e' S e <= level rho` (from any mode), nothing else. The
+    /// energy window of `reports` (if any) is kept for the reports' "near the level set" only.
+    pub fn basin(reports: &Self, basin: Basin<N>, level: f64) -> Self {
+        Self {
+            upright_q1: basin.x_eq.q1,
+            upright_q2: basin.x_eq.q2,
+            angle_tol: f64::INFINITY,
+            q1_tol: f64::INFINITY,
+            energy: reports.energy,
+            v_max: None,
+            energy_switch: false,
+            basin: Some(BasinSwitch { basin, level }),
+        }
+    }
+
+    /// This rule with a basin criterion added.
+    pub fn with_basin(mut self, basin: Basin<N>, level: f64) -> Self {
+        self.basin = Some(BasinSwitch { basin, level });
+        self
+    }
+
+    /// True when the rule is the basin rule (switches on the basin alone, from any mode).
+    pub fn is_basin(&self) -> bool {
+        self.basin.as_ref().is_some_and(|b| b.level.is_finite())
     }
 
     /// The scale-free rule (see the module documentation) with `E_swing` given.
@@ -131,6 +192,8 @@ impl<const N: usize> SwitchRule<N> {
                 tol: tol.energy * e_swing,
             }),
             v_max: None,
+            energy_switch: true,
+            basin: None,
         })
     }
 
@@ -149,12 +212,19 @@ impl<const N: usize> SwitchRule<N> {
     /// The largest of the criteria's ratios `measure / tolerance` (the rule holds when it is
     /// at most 1).
     pub fn ratio(&self, energy: f64, v: f64, x: &State<N>) -> f64 {
-        let mut r = wrap_angle(x.q2 - self.upright_q2).abs() / self.angle_tol;
+        let mut r = if self.angle_tol.is_finite() {
+            wrap_angle(x.q2 - self.upright_q2).abs() / self.angle_tol
+        } else {
+            0.0
+        };
         if self.q1_tol.is_finite() {
             r = r.max((x.q1 - self.upright_q1).amax() / self.q1_tol);
         }
-        if let Some(w) = self.energy {
+        if let Some(w) = self.energy.filter(|_| self.energy_switch) {
             r = r.max((energy - w.e_des).abs() / w.tol);
+        }
+        if let Some(b) = self.basin.as_ref().filter(|b| b.level.is_finite()) {
+            r = r.max(b.basin.ratio(x) / b.level);
         }
         if let Some(v_max) = self.v_max {
             r = r.max(v / v_max);
@@ -171,6 +241,15 @@ impl<const N: usize> SwitchRule<N> {
     /// True when the rule holds.
     pub fn holds(&self, energy: f64, v: f64, x: &State<N>) -> bool {
         self.margin(energy, v, x) >= 0.0
+    }
+
+    /// True when a caught run counts as held at `x`: the rule holds, or for the basin rule,
+    /// the state is inside the basin (`e' S e <= rho`, not only the switching level).
+    pub fn holds_caught(&self, energy: f64, v: f64, x: &State<N>) -> bool {
+        match self.basin.as_ref().filter(|b| b.level.is_finite()) {
+            Some(b) => b.basin.ratio(x) <= 1.0_f64.max(b.level),
+            None => self.holds(energy, v, x),
+        }
     }
 
     /// The energy tolerance (J), if the rule has one.
@@ -566,93 +645,4 @@ pub fn v_at<const N: usize, S: System<N>>(
     let t = x.terms(system);
     let v = ls.v(&t, x);
     (t, v)
-}
-
-/// What a run's swing-up and catch came to, by the scale-free measures of a [`SwitchRule`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct Outcome {
-    /// First time the state is near the level set ([`SwitchRule::near_level_set`]); for a
-    /// rule without an energy window, the run's first `V <= level`.
-    pub t_level_set: Option<f64>,
-    /// Time of the switch to the linear law.
-    pub t_switch: Option<f64>,
-    /// The switch time, when the catch succeeded and held: the run went on for `hold` seconds
-    /// after the switch, the passive angle stayed within `pi/4` of the upright (it did not fall;
-    /// a catch from the edge of the window can overshoot by 0.5 rad, as the paper's LQR does on
-    /// the tiptoebot), and the last sample satisfies the rule.
-    pub t_caught: Option<f64>,
-    /// The largest wrapped passive-angle error after the switch (rad).
-    pub max_angle_caught: f64,
-    /// Brakings (ideal jumps or brake engagements).
-    pub brakings: usize,
-    /// Peak `|u_i|` before the switch, per active joint.
-    pub peak_swing: Vec<f64>,
-    /// Peak `|u_i|` after the switch (the catch), per active joint.
-    pub peak_catch: Vec<f64>,
-    /// Last time of the run.
-    pub t_final: f64,
-}
-
-impl Outcome {
-    /// The outcome of `run` under `rule`; `hold` is the time the run was meant to go on after
-    /// the switch. Needs a recorded run ([`crate::Config::record`]) for the times and peaks.
-    pub fn of<const N: usize, S: System<N>>(
-        system: &S,
-        run: &Run<N>,
-        rule: &SwitchRule<N>,
-        hold: f64,
-    ) -> Self {
-        let mut peak_swing = vec![0.0f64; N];
-        let mut peak_catch = vec![0.0f64; N];
-        let mut t_level_set = if rule.energy.is_none() {
-            run.t_level_set
-        } else {
-            None
-        };
-        let mut max_angle = 0.0f64;
-        let mut last_ratio = f64::INFINITY;
-        for s in &run.samples {
-            let caught = s.mode == Mode::Caught;
-            let peak = if caught {
-                &mut peak_catch
-            } else {
-                &mut peak_swing
-            };
-            for (p, u) in peak.iter_mut().zip(s.u.iter()) {
-                *p = p.max(u.abs());
-            }
-            if t_level_set.is_none() {
-                let t = s.x.terms(system);
-                if rule.near_level_set(&t, &s.x) == Some(true) {
-                    t_level_set = Some(s.t);
-                }
-            }
-            if caught {
-                last_ratio = rule.ratio(s.energy, s.v, &s.x);
-                max_angle = max_angle.max(wrap_angle(s.x.q2 - rule.upright_q2).abs());
-            }
-        }
-        let t_final = run.stats.last.t;
-        let t_caught = run.t_switch.filter(|&ts| {
-            t_final >= ts + hold * (1.0 - 1e-12) && max_angle <= FRAC_PI_4 && last_ratio <= 1.0
-        });
-        Self {
-            t_level_set,
-            t_switch: run.t_switch,
-            t_caught,
-            max_angle_caught: max_angle,
-            brakings: run.stats.brakings,
-            peak_swing,
-            peak_catch,
-            t_final,
-        }
-    }
-
-    /// The largest of the peak torques, swing and catch.
-    pub fn peak(&self) -> f64 {
-        self.peak_swing
-            .iter()
-            .chain(&self.peak_catch)
-            .fold(0.0, |m, v| m.max(*v))
-    }
 }

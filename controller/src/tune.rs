@@ -237,7 +237,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
                 *gm = gm.max(h.abs());
             }
         });
-        let ceiling = iii_ceiling(system, task.e_des, &task.starts);
+        let ceiling = iii_ceiling(system, task.e_des, &task.catch.law.x_eq.q1, &task.starts);
         if let Some(c) = ceiling {
             if task.margin_iii > c.most {
                 return Err(Error::IiiUnreachable {
@@ -275,6 +275,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         let ls = LevelSet {
             gains: *gains,
             e_des: self.task.e_des,
+            q1_up: self.task.catch.law.x_eq.q1,
         };
         condition_ii(self.system, &ls, self.f_range, &self.grad_max, self.seeds)
     }
@@ -314,6 +315,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         let ls = LevelSet {
             gains: *gains,
             e_des: t.e_des,
+            q1_up: t.catch.law.x_eq.q1,
         };
         ev.runs = t.starts.iter().map(|x| self.run(&ls, x)).collect();
         let mut times: Vec<f64> = ev
@@ -381,6 +383,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         let ls = LevelSet {
             gains: *gains,
             e_des: t.e_des,
+            q1_up: t.catch.law.x_eq.q1,
         };
         ev.iii = t
             .starts
@@ -623,6 +626,7 @@ pub fn heuristic_gains<const N: usize, S: System<N>>(s: &S, e_des: f64) -> Gains
             ke,
         },
         e_des,
+        q1_up: Vector::zeros(),
     };
     let m = conditions::points_for::<N>(21, 50_000);
     let ci = conditions::condition_i(s, &ls, m);
@@ -667,7 +671,8 @@ fn gravity_row_sums<const N: usize, S: System<N>>(s: &S, m: usize) -> [f64; N] {
     out
 }
 
-/// The most condition (iii) can have from `starts`, whatever the gains. With `q1* = 0`, the
+/// The most condition (iii) can have from `starts`, whatever the gains, for an upright with
+/// active coordinates `q1_up` (written `0` below, as in the paper). With `q1* = 0`, the
 /// equations of (ii), `Kp q1 + Ke (F - Edes) dF/dq1 = 0` and `dF/dq2 = 0`, do not involve
 /// the gains: every `q2*` with `dF/dq1 = dF/dq2 = 0` at `(0, q2*)` and `F != Edes` is a
 /// spurious solution for every gain set, with `V* = 1/2 Ke (F* - Edes)^2`. And
@@ -679,9 +684,10 @@ fn gravity_row_sums<const N: usize, S: System<N>>(s: &S, m: usize) -> [f64; N] {
 pub fn iii_ceiling<const N: usize, S: System<N>>(
     s: &S,
     e_des: f64,
+    q1_up: &Vector<N>,
     starts: &[State<N>],
 ) -> Option<IiiCeiling> {
-    let q1 = Vector::<N>::zeros();
+    let q1 = *q1_up;
     let grad = |q2: f64| s.terms(&q1, q2, &Vector::zeros(), 0.0);
     let n = 2001;
     let at = |k: usize| Q2_LOW + (Q2_HIGH - Q2_LOW) * k as f64 / (n - 1) as f64;

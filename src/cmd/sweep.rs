@@ -72,8 +72,31 @@ impl Visitor for SweepV {
         let info = s.info();
         let out = a.sim.out.clone().context("sweep needs --out DIR")?;
         let mut sim = a.sim.clone();
-        sim.t_end = Some(sim.t_end.unwrap_or(60.0));
-        let st = setup(s, &sim)?;
+        let given = sim.t_end.is_some();
+        let mut st = setup(s, &sim)?;
+        if !given {
+            // The horizon from the system: three times the time to a held catch from x0 plus
+            // the hold (within [20, 600] s), else 600 s.
+            let mut cfg = st.cfg.clone();
+            cfg.t_end = 600.0;
+            cfg.record = false;
+            let t = match controller::simulate(s, &st.x0, &cfg, None) {
+                Ok(r) if r.caught(Some(&st.rule)) => r
+                    .t_switch
+                    .map(|ts| (3.0 * ts + cfg.hold).clamp(20.0, 600.0)),
+                _ => None,
+            };
+            let h = t.unwrap_or(600.0);
+            eprintln!(
+                "sweep: horizon {h:.1} s ({}; --t-end to set it)",
+                match t {
+                    Some(_) => "three times the time to a held catch from x0, plus the hold",
+                    None => "x0 is not caught within 600 s, so the longest default",
+                }
+            );
+            sim.t_end = Some(h);
+            st.cfg.t_end = h;
+        }
         let axes = spec::parse_axes(info, &a.over, a.samples.is_some())?;
         let design = match a.samples {
             Some(0) => bail!("--samples: at least 1"),

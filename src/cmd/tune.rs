@@ -10,6 +10,7 @@ use controller::tune::{self, Evaluation, Problem, Search, Task};
 use controller::Gains;
 use dynamics_api::{System, Vector, Visitor};
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 
@@ -53,17 +54,30 @@ pub struct Args {
     /// Seed of the search and of the perturbed starts.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Simulated seconds per start.
-    #[arg(long, default_value_t = 15.0)]
-    pub horizon: f64,
+    /// Simulated seconds per start; default: from a run of the starting gains from x0 (twice
+    /// its time to a held catch plus the hold, else three times its time to the level set,
+    /// within [10, 300] s), printed.
+    #[arg(long)]
+    pub horizon: Option<f64>,
+    /// Switching rule of the runs (the basin rule by default, as `simulate`).
+    #[arg(long, value_enum, default_value = "basin")]
+    pub switch: SwitchArg,
+    /// Basin estimate: sample points on its boundary (and half as many inside).
+    #[arg(long, default_value_t = 512)]
+    pub basin_samples: usize,
+    /// Keep the LQR weights as they are (the description's, else Bryson's) instead of choosing
+    /// the scaling of R whose basin is largest.
+    #[arg(long)]
+    pub keep_weights: bool,
     /// Seconds the catch must hold.
     #[arg(long, default_value_t = 2.0)]
     pub hold: f64,
     /// Relative margin of conditions (i)-(iii).
     #[arg(long, default_value_t = 0.05)]
     pub margin: f64,
-    /// Relative margin of condition (iii) alone; default --margin. Near the hanging state
-    /// V(x0)/min V* is close to 1 whatever the gains, which bounds what (iii) can have.
+    /// Relative margin of condition (iii) alone; default --margin, or half of what the starts
+    /// allow when that is less (said in the output). Near the hanging state V(x0)/min V* is
+    /// close to 1 whatever the gains, which bounds what (iii) can have.
     /// Negative relaxes (iii): V(x0) <= (1 - m) min V* with 1 - m > 1 (no guarantee from x0).
     #[arg(long, allow_hyphen_values = true)]
     pub margin_iii: Option<f64>,
@@ -88,16 +102,17 @@ impl Args {
             }
             Ok(())
         };
-        pos("--horizon", self.horizon)?;
+        if let Some(h) = self.horizon {
+            pos("--horizon", h)?;
+            if !(self.hold < h) {
+                bail!("--hold = {}: must be below --horizon = {h}", self.hold);
+            }
+        }
         if let Some(l) = self.torque_limit {
             pos("--torque-limit", l)?;
         }
-        if !(self.hold.is_finite() && self.hold >= 0.0 && self.hold < self.horizon) {
-            bail!(
-                "--hold = {}: must be >= 0 and below --horizon = {}",
-                self.hold,
-                self.horizon
-            );
+        if !(self.hold.is_finite() && self.hold >= 0.0) {
+            bail!("--hold = {}: must be finite and >= 0", self.hold);
         }
         if !(self.margin >= 0.0 && self.margin < 1.0) {
             bail!("--margin = {}: must be in [0, 1)", self.margin);
@@ -132,7 +147,7 @@ impl Args {
             upright: self.upright.clone(),
             energy_target: self.energy_target,
             gains: self.gains.clone(),
-            t_end: Some(self.horizon),
+            t_end: self.horizon,
             hold: self.hold,
             brake: BrakeArg::Ideal,
             brake_limit: 3.4,
@@ -144,7 +159,8 @@ impl Args {
             catch: CatchArg::Lqr,
             lqr_q: None,
             lqr_r: None,
-            switch: SwitchArg::ScaleFree,
+            switch: self.switch,
+            basin_samples: self.basin_samples,
             tolerances: self.tolerances.clone(),
             out: None,
             json: self.json,
@@ -351,17 +367,57 @@ impl Visitor for TuneV {
         };
         let st = setup(s, &sim)?;
         controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
-        let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
+        let mut notes: Vec<String> = Vec::new();
+        let mut st = st;
         let starts = tune::starts(&st.x0, a.starts, a.spread, a.seed);
+        let horizon = match a.horizon {
+            Some(h) => h,
+            None => {
+                let h = default_horizon(s, &st, a.hold);
+                notes.push(h.1);
+                h.0
+            }
+        };
+        if st.basin.is_some() && !a.keep_weights {
+            let note = widest_basin(
+                s,
+                &mut st,
+                a.basin_samples,
+                &starts,
+                horizon,
+                a.hold,
+                a.quantile,
+            )?;
+            notes.push(note);
+        }
+        let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
+        let margin_iii = match (
+            a.margin_iii,
+            tune::iii_ceiling(s, st.ls.e_des, &st.upright.q1, &starts),
+        ) {
+            (Some(m), _) => m,
+            (None, Some(c)) if c.most < a.margin => {
+                let m = 0.5 * c.most;
+                notes.push(format!(
+                    "condition (iii) can have at most {:.3}% from these starts whatever the gains (the spurious solution at q2* = {:.4}), so its margin is half of that, {:.3}%{} (--margin-iii to set it)",
+                    100.0 * c.most,
+                    c.q2,
+                    100.0 * m,
+                    if m < 0.0 { ": (iii) is relaxed and Theorem 2 gives no guarantee from x0" } else { "" }
+                ));
+                m
+            }
+            (None, _) => a.margin,
+        };
         let task = Task {
             e_des: st.ls.e_des,
             catch,
             starts: starts.clone(),
             torque_limit: st.cfg.torque_limit,
-            horizon: a.horizon,
+            horizon,
             hold: a.hold,
             margin: a.margin,
-            margin_iii: a.margin_iii.unwrap_or(a.margin),
+            margin_iii,
             quantile: a.quantile,
         };
         let problem = Problem::new(s, task, initial.ke).context("setting up the tuner")?;
@@ -418,12 +474,20 @@ impl Visitor for TuneV {
             .collect();
         let w = st.weights.clone().context("LQR weights")?;
         let g = &best.gains;
+        let floats = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{}", round4(*x)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let snippet = format!(
-            "[control]\nkp = [{}]\nkd = [{}]\nkc = [{}]\nke = {}\n",
+            "[control]\nkp = [{}]\nkd = [{}]\nkc = [{}]\nke = {}\nlqr_q = [{}]\nlqr_r = [{}]\n",
             list(&g.kp),
             list(&g.kd),
             list(&g.kc),
-            g.ke
+            g.ke,
+            floats(&w.q),
+            floats(&w.r)
         );
         if a.json {
             let mut js = eval_json(&best, &starts);
@@ -438,6 +502,10 @@ impl Visitor for TuneV {
             m.insert("wall_seconds".into(), json!(wall));
             m.insert("control_snippet".into(), json!(snippet));
             m.insert("gains_arg".into(), json!(gains_arg(g)));
+            m.insert("horizon".into(), json!(horizon));
+            m.insert("margin_iii".into(), json!(margin_iii));
+            m.insert("notes".into(), json!(notes));
+            m.insert("basin".into(), crate::report::json::basin_json(&st));
             println!("{}", Value::Object(m.clone()));
         } else {
             let mut o = String::new();
@@ -449,10 +517,13 @@ impl Visitor for TuneV {
                 a.spread,
                 st.cfg.torque_limit.map_or("none".into(), |l| format!("{l} N m")),
                 100.0 * a.margin,
-                100.0 * a.margin_iii.unwrap_or(a.margin),
-                a.horizon,
+                100.0 * margin_iii,
+                horizon,
                 a.hold
             );
+            for n in &notes {
+                let _ = writeln!(o, "note: {n}");
+            }
             let _ = writeln!(
                 o,
                 "search: CMA-ES, seed {}, {} evaluations in {} generations, stopped: {:?}, {:.1} s",
@@ -475,7 +546,207 @@ impl Visitor for TuneV {
             let _ = write!(o, "{snippet}");
             print!("{o}");
         }
-        Ok(())
+        verdict(&best, horizon)
+    }
+}
+
+/// `Err` (a non-zero exit) when the tuned gains are not usable: not certified, or not caught
+/// from x0 within the horizon; a warning on stderr when fewer than half the starts are caught.
+fn verdict<const N: usize>(best: &Evaluation<N>, horizon: f64) -> Result<()> {
+    if !best.feasible {
+        bail!("no gain set satisfies conditions (i)-(iii) with the margins asked: the gains printed are NOT certified (relax --margin / --margin-iii, raise --torque-limit or --budget)");
+    }
+    let caught = best.runs.iter().filter(|r| r.t_caught.is_some()).count();
+    let levels: Vec<f64> = best.runs.iter().filter_map(|r| r.t_level_set).collect();
+    let propose = levels.iter().copied().fold(f64::NAN, f64::max).max(0.0);
+    if caught * 2 < best.runs.len() {
+        eprintln!(
+            "warning: only {caught} of {} starts were caught within the horizon of {horizon} s{}",
+            best.runs.len(),
+            if propose > 0.0 {
+                format!(
+                    "; the level set came by {propose:.1} s at the latest: try --horizon {:.0}",
+                    (3.0 * propose).max(horizon * 2.0)
+                )
+            } else {
+                format!(
+                    "; no start reached the level set: try --horizon {:.0}",
+                    horizon * 4.0
+                )
+            }
+        );
+    }
+    if best.runs.first().is_none_or(|r| r.t_caught.is_none()) {
+        bail!("the tuned gains do not catch x0 within the horizon of {horizon} s: not a usable controller (a longer --horizon, a larger --torque-limit)");
+    }
+    Ok(())
+}
+
+/// Chooses the scaling `c` of the LQR's `R` (`c` in 1e-2 .. 1e2 by decades) whose basin
+/// catches the starting gains' runs soonest: the `quantile` of the times to a held catch from
+/// `starts` within `horizon` under the basin rule (ties, and runs never caught, by the basin's
+/// volume `rho^(n/2) / sqrt(det S)`), and puts its law and basin rule into the set-up. The
+/// weights are rounded to 4 digits first, so that what the `[control]` snippet prints is what
+/// was estimated.
+fn widest_basin<const N: usize, S: System<N> + Sync>(
+    s: &S,
+    st: &mut crate::setup::Setup<N>,
+    samples: usize,
+    starts: &[controller::State<N>],
+    horizon: f64,
+    hold: f64,
+    quantile: f64,
+) -> Result<String> {
+    let w0 = st
+        .weights
+        .clone()
+        .context("the basin search needs LQR weights")?;
+    let up = st.upright;
+    let reports = st.rule.clone();
+    let opts = controller::roa::Options {
+        boundary: samples,
+        interior: samples / 2,
+        ..Default::default()
+    };
+    #[allow(clippy::type_complexity)]
+    let mut best: Option<(
+        f64,
+        (f64, f64),
+        controller::Weights,
+        controller::LinearLaw<N>,
+        controller::roa::Estimate<N>,
+        bool,
+        f64,
+    )> = None;
+    let mut tried = Vec::new();
+    let scalings = [0, -1, -2, -3]
+        .iter()
+        .flat_map(|a| [-1, 0, 1].map(move |d| (10f64.powi(*a), 10f64.powi(d))));
+    for (qa, c) in scalings {
+        let r: Vec<f64> = w0.r.iter().map(|v| round4(v * c)).collect();
+        // The active coordinates' weights (q1 and q1dot) scaled by qa: a basin that is wide
+        // in the directions the swing-up moves most.
+        let q: Vec<f64> =
+            w0.q.iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    round4(if i < N || (N + 1..2 * N + 1).contains(&i) {
+                        v * qa
+                    } else {
+                        *v
+                    })
+                })
+                .collect();
+        let Ok(w) = controller::Weights::new::<N>(&q, &r) else {
+            continue;
+        };
+        let Ok(law) = controller::LinearLaw::lqr(s, up.q1, up.q2, &w.q_matrix(), &w.r_matrix())
+        else {
+            continue;
+        };
+        let Ok(cost) = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r))) else {
+            continue;
+        };
+        let Ok((est, hit)) =
+            crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
+        else {
+            tried.push(format!("Q1 x {qa}, R x {c}: no basin"));
+            continue;
+        };
+        let n = (2 * N + 2) as f64;
+        let logdet: f64 = match cost.clone().cholesky() {
+            Some(ch) => 2.0 * ch.l().diagonal().iter().map(|v| v.ln()).sum::<f64>(),
+            None => continue,
+        };
+        let logvol = 0.5 * n * est.basin.rho.ln() - 0.5 * logdet;
+        let rule = controller::SwitchRule::basin(
+            &reports,
+            est.basin.clone(),
+            controller::switch::BASIN_SAFETY,
+        );
+        let mut cfg = st.cfg.clone();
+        cfg.t_end = horizon;
+        cfg.hold = hold;
+        cfg.record = false;
+        cfg.catch = Some(controller::Catch {
+            law: law.clone(),
+            rule: rule.clone(),
+        });
+        let mut times: Vec<f64> = starts
+            .par_iter()
+            .map(|x| match controller::simulate(s, x, &cfg, None) {
+                Ok(r)
+                    if r.caught(Some(&rule))
+                        && r.stats.last.t
+                            >= r.t_switch.unwrap_or(f64::INFINITY) + hold * (1.0 - 1e-12) =>
+                {
+                    r.t_switch.unwrap_or(f64::INFINITY)
+                }
+                _ => f64::INFINITY,
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let k = ((quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
+        let score = times[k];
+        tried.push(format!(
+            "Q1 x {qa}, R x {c}: {} s, log-volume {logvol:.2}",
+            if score.is_finite() {
+                format!("{score:.2}")
+            } else {
+                "not caught".into()
+            }
+        ));
+        let better = best
+            .as_ref()
+            .is_none_or(|b| score < b.6 || (score == b.6 && logvol > b.0));
+        if better {
+            best = Some((logvol, (qa, c), w, law, est, hit, score));
+        }
+    }
+    let (_, c, w, law, est, hit, _) =
+        best.context("no scaling of the LQR weights has a basin under the torque limit")?;
+    st.rule = controller::SwitchRule::basin(
+        &reports,
+        est.basin.clone(),
+        controller::switch::BASIN_SAFETY,
+    );
+    st.cfg.catch = Some(controller::Catch {
+        law,
+        rule: st.rule.clone(),
+    });
+    st.weights = Some(w);
+    st.basin = Some((est, hit));
+    Ok(format!(
+        "LQR weights: the active coordinates' Q scaled by {}, R by {}: the soonest catch of the starting gains of {} scalings ({})",
+        c.0,
+        c.1,
+        tried.len(),
+        tried.join("; ")
+    ))
+}
+
+/// The horizon from one run of the starting gains from x0 (up to 300 s), and what it saw.
+fn default_horizon<const N: usize, S: System<N>>(
+    s: &S,
+    st: &crate::setup::Setup<N>,
+    hold: f64,
+) -> (f64, String) {
+    let mut cfg = st.cfg.clone();
+    cfg.t_end = 300.0;
+    cfg.hold = hold;
+    cfg.record = false;
+    match controller::simulate(s, &st.x0, &cfg, None) {
+        Ok(r) if r.t_switch.is_some() && r.caught(Some(&st.rule)) => {
+            let ts = r.t_switch.unwrap_or(0.0);
+            let h = (2.0 * ts + hold).clamp(10.0, 300.0);
+            (h, format!("horizon {h:.1} s: the starting gains catch x0 at {ts:.2} s (twice that plus the hold, within [10, 300] s; --horizon to set it)"))
+        }
+        Ok(r) if r.t_level_set.is_some() => {
+            let tl = r.t_level_set.unwrap_or(0.0);
+            let h = (3.0 * tl + hold).clamp(10.0, 300.0);
+            (h, format!("horizon {h:.1} s: the starting gains reach the level set from x0 at {tl:.2} s but are not caught in 300 s (three times that plus the hold; --horizon to set it)"))
+        }
+        _ => (60.0, "horizon 60 s: the starting gains do not reach the level set from x0 within 300 s (--horizon to set it)".to_string()),
     }
 }
 

@@ -44,8 +44,11 @@ pub fn summary_json<const N: usize, S: System<N>>(
         "max_angle_after_switch": out.max_angle_caught,
         "closed_loop_poles": poles,
         "lqr_weights": st.weights.as_ref().map(|w| json!({"q": w.q, "r": w.r})),
+        "basin": basin_json(st),
+        "end": sum.end.name(),
         "switch_rule": {
-            "angle_tol": st.rule.angle_tol,
+            "kind": if st.rule.is_basin() { "basin" } else if st.rule.v_max.is_some() { "paper" } else { "box" },
+            "angle_tol": if st.rule.angle_tol.is_finite() { json!(st.rule.angle_tol) } else { Value::Null },
             "q1_tol": if st.rule.q1_tol.is_finite() { json!(st.rule.q1_tol) } else { Value::Null },
             "energy_tol": opt(st.rule.energy_tol()),
             "v_max": opt(st.rule.v_max),
@@ -69,4 +72,24 @@ pub fn summary_json<const N: usize, S: System<N>>(
         "rhs_evals": run.rhs_evals,
         "steps": run.steps,
     })
+}
+
+/// The basin estimate of a set-up, or null.
+pub fn basin_json<const N: usize>(st: &Setup<N>) -> Value {
+    match &st.basin {
+        None => Value::Null,
+        Some((e, hit)) => json!({
+            "rho": e.basin.rho,
+            "rho_decrease": e.rho_decrease,
+            "switch_level": controller::switch::BASIN_SAFETY,
+            "samples": e.samples,
+            "levels": e.levels,
+            "simulations": e.simulations,
+            "horizon": e.horizon,
+            "seconds": e.seconds,
+            "cached": hit,
+            "limited_by": e.limited_by,
+            "half_widths": e.basin.half_widths(),
+        }),
+    }
 }

@@ -36,6 +36,9 @@ pub fn summary_text<const N: usize, S: System<N>>(
     }
     let _ = writeln!(o, "  switch to {}: {}", st.catch_name, fmt_t(sum.t_switch));
     let _ = writeln!(o, "  switching rule: {}", rule_text(&st.rule));
+    if let Some(line) = basin_text(st) {
+        let _ = writeln!(o, "  {line}");
+    }
     if let Some(c) = &st.cfg.catch {
         if let Some(w) = &st.weights {
             let f = |v: &[f64]| {
@@ -70,6 +73,14 @@ pub fn summary_text<const N: usize, S: System<N>>(
         );
     }
     let _ = writeln!(o, "  caught and held at the end: {}", sum.caught);
+    if sum.end != controller::End::Completed {
+        let _ = writeln!(
+            o,
+            "  the run ended early: {} at t = {:.3} s",
+            sum.end.name(),
+            sum.t_final
+        );
+    }
     let _ = writeln!(
         o,
         "  caught and held {} s (passive angle within pi/4 throughout): {}",
@@ -179,6 +190,13 @@ pub fn compare_table(rows: &[(String, &Summary)]) -> String {
 
 /// One line describing a switching rule.
 pub fn rule_text<const N: usize>(r: &SwitchRule<N>) -> String {
+    if let Some(b) = r.basin.as_ref().filter(|b| b.level.is_finite()) {
+        return format!(
+            "inside the catch's basin, e' S e <= {} rho = {:.4e} (from any mode)",
+            b.level,
+            b.level * b.basin.rho
+        );
+    }
     let mut parts = vec![format!("|q2 - q2_up| <= {}", r.angle_tol)];
     if r.q1_tol.is_finite() {
         parts.push(format!("|q1 - q1_up| <= {}", r.q1_tol));
@@ -195,4 +213,23 @@ pub fn rule_text<const N: usize>(r: &SwitchRule<N>) -> String {
         parts.push(format!("V <= {v}"));
     }
     parts.join(", ")
+}
+
+/// One line on the basin estimate: `rho`, how it was checked and what it took.
+pub fn basin_text<const N: usize>(st: &Setup<N>) -> Option<String> {
+    let (e, hit) = st.basin.as_ref()?;
+    let w = e.basin.half_widths();
+    Some(format!(
+        "basin: rho = {:.4e}, every sampled run held ({} sampled points, {} levels, {} simulations of {:.2} s, {:.2} s{}; limited by {}); passive-angle half-width {:.3} rad; cost falls at every sample up to {:.4e}",
+        e.basin.rho,
+        e.samples,
+        e.levels,
+        e.simulations,
+        e.horizon,
+        e.seconds,
+        if *hit { ", from the cache" } else { "" },
+        e.limited_by,
+        w[N],
+        e.rho_decrease
+    ))
 }

@@ -145,7 +145,12 @@ pub fn run_one<const N: usize, S: System<N>>(plan: &Plan<N>, model: &S, i: usize
     match r {
         Ok(run) => {
             let sum = run.summary(plan.rule.as_ref());
-            let kind = if sum.caught { "caught" } else { "not-caught" };
+            let kind = match sum.end {
+                controller::End::Lost => "lost",
+                controller::End::Diverged => "diverged",
+                controller::End::Completed if sum.caught => "caught",
+                controller::End::Completed => "not-caught",
+            };
             let peak = sum.peak_torque.iter().copied().fold(0.0, f64::max);
             row(
                 plan,

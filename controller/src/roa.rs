@@ -1,0 +1,285 @@
+//! An inner estimate of the region of attraction of the linear law at the top, under the
+//! torque limit, as a sublevel set `e' S e <= rho` of its cost-to-go ([`crate::basin`]).
+//!
+//! **What it certifies (sampled, not a proof).** For a seeded set of `boundary` unit
+//! directions `u_k` in the metric of `S` (standard normal draws, normalized), the points on
+//! the level set `e = sqrt(rho) L^-T u_k` (`S = L L'`), and `interior` more points at radii
+//! drawn uniformly in the ellipsoid's volume, a level `rho` passes when
+//! from every point, the hybrid simulator ([`crate::simulate`]) with the linear law from
+//! `t = 0` and the torque limit keeps `e' S e` below `lost_ratio rho` and ends its horizon
+//! with `e' S e <= rho / 20` (caught and held). The estimate `rho` is the largest level that
+//! passes, by decades and then bisection in `log rho`; the passive angle's half-width is kept
+//! at most `pi/2` (the cost wraps the angle).
+//!
+//! Reported beside it, `rho_decrease <= rho`: the largest level at which also
+//! `d/dt (e' S e) = 2 e' S f(x, sat(u(x))) < 0` at every sample, for the full nonlinear model
+//! with the saturated law (a sampled Lyapunov certificate: the smaller set is not left). The
+//! switch uses `rho` (runs that leave the ellipsoid for a while and come back are caught and
+//! held all the same); a run that goes past `lost_ratio rho` is lost. It is
+//! deterministic for a seed and the number of threads does not change it (each sample is a
+//! pure function of its index). Between samples nothing is checked: the default 512 boundary
+//! and 256 interior points in `2N + 2` dimensions are dense in the sense of a Monte Carlo
+//! estimate, not of a covering.
+
+use crate::basin::Basin;
+use crate::levelset::LevelSet;
+use crate::sim::{normal_draw, simulate, Catch, Config, SwingLaw};
+use crate::state::State;
+use crate::switch::{LinearLaw, SwitchRule};
+use crate::Error;
+use dynamics_api::{System, Vector};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// How densely and how long the basin is checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Points on the level set.
+    pub boundary: usize,
+    /// Points inside it.
+    pub interior: usize,
+    /// Seed of the directions.
+    pub seed: u64,
+    /// Simulated seconds from each boundary point; `None`: from the slowest closed-loop pole,
+    /// `3 ln(20) / (2 sigma)` clamped to `[1, 30]` s.
+    pub horizon: Option<f64>,
+    /// Bisection steps in `log10 rho` after the decades.
+    pub bisections: usize,
+    /// A run whose cost exceeds `lost_ratio rho` is lost.
+    pub lost_ratio: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            boundary: 512,
+            interior: 256,
+            seed: 1,
+            horizon: None,
+            bisections: 14,
+            lost_ratio: 2.0,
+        }
+    }
+}
+
+/// The estimate and what it took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate<const N: usize> {
+    /// The basin at the largest level whose sampled runs were all caught and held.
+    pub basin: Basin<N>,
+    /// The largest level (at most `basin.rho`) at which the cost also falls at every sample:
+    /// a sampled Lyapunov certificate, so the set `e' S e <= rho_decrease` is (at the
+    /// samples) never left. 0 when no level passed.
+    pub rho_decrease: f64,
+    /// Sample points per level checked (boundary + interior).
+    pub samples: usize,
+    /// Levels checked.
+    pub levels: usize,
+    /// Simulations run in all.
+    pub simulations: usize,
+    /// The horizon of each simulation (s).
+    pub horizon: f64,
+    /// Wall time (s).
+    pub seconds: f64,
+    /// What stopped `rho` from growing: `"simulation"` (a sampled run was not held) or
+    /// `"angle"` (the passive angle's half-width reached `pi/2`).
+    pub limited_by: &'static str,
+}
+
+/// Unit directions in `2N + 2` dimensions and interior radii, seeded.
+fn directions<const N: usize>(opts: &Options) -> Vec<(Vec<f64>, f64)> {
+    let n = 2 * N + 2;
+    let total = opts.boundary + opts.interior;
+    (0..total)
+        .map(|k| {
+            let mut u: Vec<f64> = (0..n)
+                .map(|i| normal_draw(opts.seed, k as u64, i as u64))
+                .collect();
+            let norm = u.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+            u.iter_mut().for_each(|v| *v /= norm);
+            let r = if k < opts.boundary {
+                1.0
+            } else {
+                // Uniform in volume: r = U^(1/n), U from one more draw mapped to (0, 1).
+                let z = normal_draw(opts.seed ^ 0x5eed, k as u64, 0);
+                let p = 0.5 * (1.0 + erf(z / std::f64::consts::SQRT_2));
+                p.clamp(1e-6, 1.0).powf(1.0 / n as f64)
+            };
+            (u, r)
+        })
+        .collect()
+}
+
+/// The error function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7: only maps a normal
+/// draw to a uniform one).
+fn erf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+    let y = 1.0
+        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
+            + 0.254_829_592)
+            * t
+            * (-x * x).exp();
+    y.copysign(x)
+}
+
+/// The largest level `rho` of the cost-to-go `S` of `law` that passes the checks of the
+/// module documentation, with `torque_limit` on every motor torque. `ls` only fills the
+/// simulator's configuration (the runs start caught).
+pub fn estimate<const N: usize, S: System<N> + Sync>(
+    system: &S,
+    ls: &LevelSet<N>,
+    law: &LinearLaw<N>,
+    s: &DMatrix<f64>,
+    torque_limit: Option<f64>,
+    opts: &Options,
+) -> Result<Estimate<N>, Error> {
+    let started = Instant::now();
+    if opts.boundary == 0 {
+        return Err(Error::BadParameter {
+            name: "basin boundary samples",
+            value: 0.0,
+            why: "must be at least 1",
+        });
+    }
+    crate::positive("basin lost ratio", opts.lost_ratio)?;
+    let n = 2 * N + 2;
+    let unit = Basin::new(law.x_eq, s, 1.0)?;
+    let chol = unit
+        .s()
+        .cholesky()
+        .ok_or_else(|| Error::Linear("basin: S is not positive definite".into()))?;
+    // e = L^-T u for S = L L' has e' S e = u' u = 1.
+    let lt = chol.l().transpose();
+    let dirs: Vec<Vec<f64>> = directions::<N>(opts)
+        .into_iter()
+        .map(|(u, r)| {
+            let e = lt
+                .clone()
+                .solve_upper_triangular(&nalgebra::DVector::from_vec(u))
+                .expect("L is invertible");
+            e.iter().map(|v| v * r).collect()
+        })
+        .collect();
+    let sigma = {
+        let (a, b) = crate::switch::linear_model(system, &law.x_eq, &law.u_eq);
+        (a - b * &law.k)
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| -c.re)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let horizon = opts
+        .horizon
+        .unwrap_or_else(|| (3.0 * 20f64.ln() / (2.0 * sigma)).clamp(1.0, 30.0));
+    crate::positive("basin horizon", horizon)?;
+    let widths = unit.half_widths();
+    let rho_angle = (std::f64::consts::FRAC_PI_2 / widths[N]).powi(2);
+
+    let mut cfg = Config::new(SwingLaw::LevelSet(*ls), horizon);
+    cfg.torque_limit = torque_limit;
+    cfg.record = false;
+    cfg.hold = horizon;
+    cfg.solver.max_steps = 200_000;
+    cfg.catch = Some(Catch {
+        law: law.clone(),
+        rule: SwitchRule::always(law.x_eq.q1, law.x_eq.q2),
+    });
+    let sat = |u: Vector<N>| match torque_limit {
+        Some(l) => u.map(|v| v.clamp(-l, l)),
+        None => u,
+    };
+    let point = |d: &[f64], rho: f64| -> State<N> {
+        let k = rho.sqrt();
+        let mut v = law.x_eq.to_vec();
+        for i in 0..n {
+            v[i] += k * d[i];
+        }
+        State::from_slice(&v).expect("length 2N + 2")
+    };
+    let simulations = std::sync::atomic::AtomicUsize::new(0);
+    // Every sample's run is caught and held (boundary and interior).
+    let held = |rho: f64| -> bool {
+        let basin = unit.with_rho(rho);
+        let mut c = cfg.clone();
+        if let Some(catch) = &mut c.catch {
+            catch.rule = SwitchRule::always(law.x_eq.q1, law.x_eq.q2)
+                .with_basin(basin.clone(), f64::INFINITY);
+        }
+        c.lost_ratio = opts.lost_ratio;
+        dirs.par_iter().all(|d| {
+            simulations.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            match simulate(system, &point(d, rho), &c, None) {
+                Ok(run) => {
+                    run.end == crate::record::End::Completed
+                        && basin.cost(&run.stats.last.x) <= rho / 20.0
+                }
+                Err(_) => false,
+            }
+        })
+    };
+    // The cost falls at every sample.
+    let decreasing = |rho: f64| -> bool {
+        let basin = unit.with_rho(rho);
+        dirs.par_iter().all(|d| {
+            let x = point(d, rho);
+            let t = x.terms(system);
+            if !t.is_finite() {
+                return false;
+            }
+            let (q1dd, q2dd) = t.accelerations(&sat(law.input(&x)));
+            let xdot = State::new(x.q1dot, x.q2dot, q1dd, q2dd);
+            let rate = basin.cost_rate(&x, &xdot);
+            rate.is_finite() && rate < 0.0
+        })
+    };
+    let mut levels = 0usize;
+    // The largest level in [.., hi] that passes `ok`: decades down from `hi`, then bisection
+    // in log10; `None` when 16 decades down still fail.
+    let mut largest = |hi: f64, ok: &dyn Fn(f64) -> bool| -> Option<(f64, bool)> {
+        levels += 1;
+        if ok(hi) {
+            return Some((hi, true));
+        }
+        let mut up = hi.log10();
+        let mut lo = None;
+        for d in 1..=16 {
+            let l = hi.log10() - d as f64;
+            levels += 1;
+            if ok(10f64.powf(l)) {
+                lo = Some(l);
+                break;
+            }
+            up = l;
+        }
+        let mut lo = lo?;
+        for _ in 0..opts.bisections {
+            let mid = 0.5 * (lo + up);
+            levels += 1;
+            if ok(10f64.powf(mid)) {
+                lo = mid;
+            } else {
+                up = mid;
+            }
+        }
+        Some((10f64.powf(lo), false))
+    };
+    let (rho, capped) = largest(rho_angle, &held).ok_or_else(|| {
+        Error::Linear(format!(
+            "no basin: the linear law does not hold the runs from the level set e' S e = {:.3e} (16 decades below the angle cap) under the torque limit",
+            rho_angle * 1e-16
+        ))
+    })?;
+    let rho_decrease = largest(rho, &decreasing).map_or(0.0, |r| r.0);
+    let limited_by = if capped { "angle" } else { "simulation" };
+    Ok(Estimate {
+        basin: unit.with_rho(rho),
+        rho_decrease,
+        samples: dirs.len(),
+        levels,
+        simulations: simulations.into_inner(),
+        horizon,
+        seconds: started.elapsed().as_secs_f64(),
+        limited_by,
+    })
+}
