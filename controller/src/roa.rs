@@ -57,7 +57,7 @@ impl Default for Options {
             interior: 256,
             seed: 1,
             horizon: None,
-            bisections: 14,
+            bisections: 10,
             lost_ratio: 2.0,
         }
     }

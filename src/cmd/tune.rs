@@ -391,25 +391,7 @@ impl Visitor for TuneV {
             notes.push(note);
         }
         let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
-        let margin_iii = match (
-            a.margin_iii,
-            tune::iii_ceiling(s, st.ls.e_des, &st.upright.q1, &starts),
-        ) {
-            (Some(m), _) => m,
-            (None, Some(c)) if c.most < a.margin => {
-                let m = 0.5 * c.most;
-                notes.push(format!(
-                    "condition (iii) can have at most {:.3}% from these starts whatever the gains (the spurious solution at q2* = {:.4}), so its margin is half of that, {:.3}%{} (--margin-iii to set it)",
-                    100.0 * c.most,
-                    c.q2,
-                    100.0 * m,
-                    if m < 0.0 { ": (iii) is relaxed and Theorem 2 gives no guarantee from x0" } else { "" }
-                ));
-                m
-            }
-            (None, _) => a.margin,
-        };
-        let task = Task {
+        let mut task = Task {
             e_des: st.ls.e_des,
             catch,
             starts: starts.clone(),
@@ -417,19 +399,55 @@ impl Visitor for TuneV {
             horizon,
             hold: a.hold,
             margin: a.margin,
-            margin_iii,
+            // (iii) relaxed for the probe: the starting gains are repaired for (i) and (ii).
+            margin_iii: -1e6,
             quantile: a.quantile,
         };
-        let problem = Problem::new(s, task, initial.ke).context("setting up the tuner")?;
-        // The heuristic's scales are estimates: double Kd or Kp until (i) and (ii) hold.
-        let initial = if heuristic {
-            problem
-                .feasible_start(&initial)
-                .context("the heuristic starting gains (pass --gains to start elsewhere)")?
-                .0
-        } else {
-            initial
+        let probe = Problem::new(s, task.clone(), initial.ke).context("setting up the tuner")?;
+        let (initial, doublings) = probe
+            .feasible_start(&initial)
+            .context("the starting gains (pass --gains to start elsewhere)")?;
+        if doublings > 0 {
+            notes.push(format!(
+                "the starting gains were repaired for (i) and (ii) with the margin by {doublings} doubling(s) of Kd or Kp"
+            ));
+        }
+        let start_iii = probe
+            .constraints(&initial)
+            .iii
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let relax = |m: f64| if m > 0.0 { 0.5 * m } else { 1.5 * m };
+        let ceiling = tune::iii_ceiling(s, st.ls.e_des, &st.upright.q1, &starts);
+        let margin_iii = match (a.margin_iii, ceiling) {
+            (Some(m), _) => m,
+            (None, Some(c)) if c.most < a.margin && c.most <= start_iii => {
+                let m = relax(c.most);
+                notes.push(format!(
+                    "condition (iii) can have at most {:.3}% from these starts whatever the gains (the spurious solution at q2* = {:.4}), so its margin is set to {:.3}%{} (--margin-iii to set it)",
+                    100.0 * c.most,
+                    c.q2,
+                    100.0 * m,
+                    if m < 0.0 { ": (iii) is relaxed and Theorem 2 gives no guarantee from x0" } else { "" }
+                ));
+                m
+            }
+            (None, _) if start_iii < a.margin => {
+                let m = relax(start_iii);
+                notes.push(format!(
+                    "condition (iii) has {:.3}% at the worst start with the starting gains, below the {:.1}% asked, so its margin is set to {:.3}%{} (--margin-iii to set it)",
+                    100.0 * start_iii,
+                    100.0 * a.margin,
+                    100.0 * m,
+                    if m < 0.0 { ": (iii) is relaxed and Theorem 2 gives no guarantee from x0" } else { "" }
+                ));
+                m
+            }
+            (None, _) => a.margin,
         };
+        task.margin_iii = margin_iii;
+        let problem = Problem::new(s, task, initial.ke).context("setting up the tuner")?;
         let search = Search {
             budget: a.budget,
             seed: a.seed,
@@ -603,10 +621,18 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         .context("the basin search needs LQR weights")?;
     let up = st.upright;
     let reports = st.rule.clone();
-    let opts = controller::roa::Options {
+    // The candidates are compared on a quarter of the samples; the chosen one is estimated
+    // again with all of them.
+    let full = controller::roa::Options {
         boundary: samples,
         interior: samples / 2,
         ..Default::default()
+    };
+    let opts = controller::roa::Options {
+        boundary: (samples / 4).max(32),
+        interior: (samples / 8).max(16),
+        bisections: 8,
+        ..full
     };
     #[allow(clippy::type_complexity)]
     let mut best: Option<(
@@ -703,8 +729,10 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
             best = Some((logvol, (qa, c), w, law, est, hit, score));
         }
     }
-    let (_, c, w, law, est, hit, _) =
+    let (_, c, w, law, _, _, _) =
         best.context("no scaling of the LQR weights has a basin under the torque limit")?;
+    let cost = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r)))?;
+    let (est, hit) = crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &full)?;
     st.rule = controller::SwitchRule::basin(
         &reports,
         est.basin.clone(),

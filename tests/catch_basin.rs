@@ -1,0 +1,251 @@
+//! The catch's basin (controller::roa), the basin switch, the lost and diverged ends of a
+//! run, and the controller about an upright with `q1* != 0`.
+
+use controller::basin::cost_matrix;
+use controller::roa::{estimate, Options};
+use controller::switch::{default_catch, BASIN_SAFETY};
+use controller::{
+    simulate, Catch, Config, End, Gains, LevelSet, LinearLaw, Mode, State, SwingLaw, SwitchRule,
+    Tolerances,
+};
+use dynamics_api::{Defaults, Linearization, System, SystemInfo, Terms, Vector};
+use systems::RotaryPendulum;
+
+const LIMIT: f64 = 0.3;
+
+struct Fixture {
+    sys: RotaryPendulum,
+    ls: LevelSet<1>,
+    law: LinearLaw<1>,
+    rule_box: SwitchRule<1>,
+    weights: controller::Weights,
+}
+
+fn fixture() -> Fixture {
+    let sys = RotaryPendulum::default();
+    let d = sys.defaults().expect("defaults");
+    let ls = LevelSet::new(Gains::from_defaults(&d).expect("gains"), d.energy_target)
+        .expect("level set");
+    let rule_box = SwitchRule::for_system(
+        &sys,
+        d.upright_q1,
+        d.upright_q2,
+        d.energy_target,
+        &Tolerances::default(),
+    )
+    .expect("rule");
+    let (weights, law) = default_catch(&sys, &rule_box, Some(LIMIT)).expect("LQR");
+    Fixture {
+        sys,
+        ls,
+        law,
+        rule_box,
+        weights,
+    }
+}
+
+fn small() -> Options {
+    Options {
+        boundary: 96,
+        interior: 48,
+        bisections: 8,
+        ..Default::default()
+    }
+}
+
+/// A point at `e' S e = level` along a direction the estimate did not sample.
+fn at_level(law: &LinearLaw<1>, s: &nalgebra::DMatrix<f64>, dir: [f64; 4], level: f64) -> State<1> {
+    let d = nalgebra::DVector::from_column_slice(&dir);
+    let c = (d.transpose() * s * &d)[(0, 0)];
+    let e = d * (level / c).sqrt();
+    let mut v = law.x_eq.to_vec();
+    for i in 0..4 {
+        v[i] += e[i];
+    }
+    State::from_slice(&v).expect("state")
+}
+
+#[test]
+fn basin_holds_inside_and_the_switch_refuses_outside() {
+    let f = fixture();
+    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
+    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
+    // For the LQR, S is the Riccati solution: (A - BK)'S + S(A - BK) = -(Q + K'RK).
+    let est = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    let rho = est.basin.rho;
+    assert!(
+        rho > 0.0 && est.rho_decrease <= rho * (1.0 + 1e-12),
+        "{est:?}"
+    );
+    assert!(est.simulations > 0 && est.samples == 144);
+    // Deterministic for a seed.
+    let again = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    assert_eq!(again.basin.rho, rho);
+
+    // Starts inside, off the sampled directions, are caught and held under the limit.
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 8.0);
+    cfg.torque_limit = Some(LIMIT);
+    cfg.hold = 8.0;
+    cfg.record = false;
+    let rule = SwitchRule::basin(&f.rule_box, est.basin.clone(), BASIN_SAFETY);
+    cfg.catch = Some(Catch {
+        law: f.law.clone(),
+        rule: rule.clone(),
+    });
+    for dir in [
+        [0.3, -0.7, 0.2, 0.5],
+        [-0.9, 0.1, 0.4, -0.2],
+        [0.05, 0.6, -0.8, 0.1],
+    ] {
+        let x0 = at_level(&f.law, &s, dir, 0.45 * rho);
+        assert!(
+            rule.holds(f64::NAN, f64::NAN, &x0),
+            "inside the switching level"
+        );
+        let run = simulate(&f.sys, &x0, &cfg, None).expect("run");
+        assert_eq!(run.t_switch, Some(0.0));
+        assert_eq!(run.end, End::Completed);
+        assert!(run.caught(Some(&rule)), "caught from {x0}");
+        assert!(est.basin.cost(&run.stats.last.x) < 1e-3 * rho);
+    }
+
+    // Well outside (ten times the level), the rule does not switch.
+    let far = at_level(&f.law, &s, [0.3, -0.7, 0.2, 0.5], 10.0 * rho);
+    assert!(!rule.holds(f64::NAN, f64::NAN, &far));
+    let mut swing = cfg.clone();
+    swing.t_end = 0.05;
+    let run = simulate(&f.sys, &far, &swing, None).expect("run");
+    assert_ne!(run.t_switch, Some(0.0));
+    assert_ne!(run.stats.last.mode, Mode::Caught);
+}
+
+#[test]
+fn a_catch_forced_outside_its_basin_is_lost_at_once() {
+    let f = fixture();
+    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
+    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
+    let est = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    // The passive angle 1.2 rad from the upright, at rest: 0.3 N m cannot hold it.
+    let mut x0 = f.law.x_eq;
+    x0.q2 += 1.2;
+    assert!(est.basin.ratio(&x0) > 2.0);
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 30.0);
+    cfg.torque_limit = Some(LIMIT);
+    cfg.hold = 30.0;
+    cfg.record = false;
+    let rule =
+        SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2).with_basin(est.basin, f64::INFINITY);
+    cfg.catch = Some(Catch {
+        law: f.law.clone(),
+        rule,
+    });
+    let run = simulate(&f.sys, &x0, &cfg, None).expect("run");
+    assert_eq!(run.end, End::Lost);
+    assert!(run.stats.last.t < 5.0, "ended at {}", run.stats.last.t);
+    assert!(!run.caught(cfg.catch.as_ref().map(|c| &c.rule)));
+}
+
+#[test]
+fn a_runaway_ends_diverged() {
+    let f = fixture();
+    // The LQR gain with its sign flipped, no torque limit: the upright is driven away and the
+    // energy grows without bound.
+    let bad =
+        LinearLaw::from_gain(&f.sys, f.law.x_eq.q1, f.law.x_eq.q2, -f.law.k.clone()).expect("law");
+    let mut x0 = f.law.x_eq;
+    x0.q2 += 0.01;
+    let e_swing = f.rule_box.energy.expect("window").e_swing;
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 60.0);
+    cfg.hold = 60.0;
+    cfg.record = false;
+    cfg.lost_ratio = f64::MAX;
+    cfg.energy_bound = Some(controller::sim::energy_bound(e_swing, 0.0));
+    cfg.catch = Some(Catch {
+        law: bad,
+        rule: SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2),
+    });
+    let run = simulate(&f.sys, &x0, &cfg, None).expect("run");
+    assert_eq!(run.end, End::Diverged);
+    let e = run.stats.last.energy;
+    assert!((e - f.ls.e_des).abs() > 100.0 * e_swing, "E = {e}");
+    assert!(run.stats.last.t < 60.0);
+}
+
+/// The rotary pendulum with its arm angle measured from `phi = c`: `phi' = phi + c`.
+#[derive(Clone)]
+struct Shifted(RotaryPendulum, f64);
+
+impl System<1> for Shifted {
+    fn info(&self) -> &'static SystemInfo {
+        self.0.info()
+    }
+    fn terms(&self, q1: &Vector<1>, q2: f64, q1dot: &Vector<1>, q2dot: f64) -> Terms<1> {
+        self.0.terms(&q1.add_scalar(-self.1), q2, q1dot, q2dot)
+    }
+    fn potential(&self, q1: &Vector<1>, q2: f64) -> f64 {
+        self.0.potential(&q1.add_scalar(-self.1), q2)
+    }
+    fn defaults(&self) -> Option<Defaults<1>> {
+        let mut d = self.0.defaults()?;
+        d.upright_q1 = d.upright_q1.add_scalar(self.1);
+        if let Some(x) = &mut d.initial_state {
+            x.q1 = x.q1.add_scalar(self.1);
+        }
+        Some(d)
+    }
+    fn linearize(
+        &self,
+        q1: &Vector<1>,
+        q2: f64,
+        q1dot: &Vector<1>,
+        q2dot: f64,
+        u: &Vector<1>,
+    ) -> Linearization<1> {
+        self.0
+            .linearize(&q1.add_scalar(-self.1), q2, q1dot, q2dot, u)
+    }
+}
+
+fn run_about<S: System<1>>(sys: &S) -> (controller::Run<1>, LevelSet<1>) {
+    let d = sys.defaults().expect("defaults");
+    let ls = LevelSet::new(Gains::from_defaults(&d).expect("gains"), d.energy_target)
+        .expect("ls")
+        .about(d.upright_q1);
+    let rule = SwitchRule::for_system(
+        sys,
+        d.upright_q1,
+        d.upright_q2,
+        d.energy_target,
+        &Tolerances::default(),
+    )
+    .expect("rule");
+    let (_, law) = default_catch(sys, &rule, Some(LIMIT)).expect("LQR");
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 40.0);
+    cfg.torque_limit = Some(LIMIT);
+    cfg.catch = Some(Catch { law, rule });
+    let x0 = State::from(d.initial_state.expect("x0"));
+    (simulate(sys, &x0, &cfg, None).expect("run"), ls)
+}
+
+#[test]
+fn an_upright_with_q1_away_from_zero_gives_the_same_runs() {
+    let base = RotaryPendulum::default();
+    let c = 1.3;
+    let (a, _) = run_about(&base);
+    let (b, ls) = run_about(&Shifted(base.clone(), c));
+    assert_eq!(ls.q1_up[0], c);
+    assert!(a.stats.brakings > 0 && a.t_switch.is_some());
+    assert_eq!(a.stats.brakings, b.stats.brakings);
+    let (ta, tb) = (a.t_switch.expect("switch"), b.t_switch.expect("switch"));
+    assert!((ta - tb).abs() < 1e-6, "{ta} vs {tb}");
+    let (xa, xb) = (a.stats.last.x, b.stats.last.x);
+    assert!((xa.q1[0] + c - xb.q1[0]).abs() < 1e-6, "{xa} vs {xb}");
+    assert!((xa.q2 - xb.q2).abs() < 1e-6 && (xa.q2dot - xb.q2dot).abs() < 1e-6);
+    // And V itself: the same at corresponding states.
+    let mut y = xa;
+    y.q1[0] += c;
+    let unshifted = ls.about(Vector::zeros());
+    let va = unshifted.v(&xa.terms(&base), &xa);
+    let vb = ls.v(&y.terms(&Shifted(base.clone(), c)), &y);
+    assert!((va - vb).abs() < 1e-12, "{va} vs {vb}");
+}
