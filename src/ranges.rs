@@ -59,6 +59,7 @@ pub fn check(a: &SimArgs) -> Result<()> {
         within("--t-end", t, T_END)?;
     }
     within("--hold", a.hold, HOLD)?;
+    count("--basin-samples", a.basin_samples, (1, 100_000))?;
     if let Some(l) = a.torque_limit {
         within("--torque-limit", l, TORQUE)?;
     }
