@@ -35,7 +35,10 @@ fn bench_system<const N: usize, S: System<N> + Sync>(
     let (_, law) = default_catch(s, &rule, Some(limit)).unwrap();
     let task = Task {
         e_des: d.energy_target,
-        catch: Catch { law, rule },
+        catch: Catch {
+            law,
+            rule: rule.clone(),
+        },
         starts: starts(&x0, 8, 0.01, 1),
         torque_limit: Some(limit),
         horizon: 15.0,

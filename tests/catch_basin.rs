@@ -222,7 +222,10 @@ fn run_about<S: System<1>>(sys: &S) -> (controller::Run<1>, LevelSet<1>) {
     let (_, law) = default_catch(sys, &rule, Some(LIMIT)).expect("LQR");
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 40.0);
     cfg.torque_limit = Some(LIMIT);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     let x0 = State::from(d.initial_state.expect("x0"));
     (simulate(sys, &x0, &cfg, None).expect("run"), ls)
 }

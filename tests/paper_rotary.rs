@@ -28,7 +28,7 @@ fn setup(
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 600.0);
     cfg.catch = Some(Catch {
         law: tau_s(&s),
-        rule,
+        rule: rule.clone(),
     });
     cfg.brake = brake;
     (s, ls, x0, cfg, rule)

@@ -27,7 +27,10 @@ fn setup() -> (Tiptoebot, LevelSet<2>, State<2>, Config<2>, SwitchRule<2>) {
     .unwrap();
     let rule = SwitchRule::paper(d.upright_q2);
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 20_000.0);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     (s, ls, x0, cfg, rule)
 }
 

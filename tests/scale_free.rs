@@ -30,14 +30,17 @@ fn run<const N: usize, S: System<N>>(s: &S, factor: f64, scale_free: bool, t_end
     )
     .unwrap();
     let rule = if scale_free {
-        free
+        free.clone()
     } else {
         SwitchRule::paper(d.upright_q2)
     };
     let (_, law) = default_catch(s, &free, None).unwrap();
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), t_end);
     cfg.level = rule.v_level(&ls);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     let x0 = State::from(
         d.initial_state
             .expect("the description gives an initial state"),

@@ -27,7 +27,10 @@ fn task<const N: usize, S: System<N>>(s: &S, spread: f64, margin_iii: f64) -> Ta
     let (_, law) = default_catch(s, &rule, None).unwrap();
     Task {
         e_des: d.energy_target,
-        catch: Catch { law, rule },
+        catch: Catch {
+            law,
+            rule: rule.clone(),
+        },
         starts: starts(&x0, 8, spread, 1),
         torque_limit: None,
         horizon: 5.0,

@@ -774,5 +774,8 @@ impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
 
 /// The linear law of a task, unchanged by the gains (so it is computed once).
 pub fn catch_of<const N: usize>(law: LinearLaw<N>, rule: SwitchRule<N>) -> Catch<N> {
-    Catch { law, rule }
+    Catch {
+        law,
+        rule: rule.clone(),
+    }
 }

@@ -61,7 +61,10 @@ fn tiptoebot_fixture_swings_up_and_lqr_catches() {
     )
     .unwrap();
     let rule = SwitchRule::paper(d.upright_q2);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     let run = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
     check_run(&s, &run, &ls);
     let sum = run.summary(Some(&rule));
@@ -85,7 +88,10 @@ fn rotary_fixture_ideal_braking_reaches_the_homoclinic_level_and_tau_s_catches()
     assert!(p.iter().all(|z| z.0 < 0.0));
     let rule = SwitchRule::paper(d.upright_q2);
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 300.0);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     let run = simulate(&s, &common::x0(&s), &cfg, None).unwrap();
     check_run(&s, &run, &ls);
     let sum = run.summary(Some(&rule));
@@ -102,7 +108,10 @@ fn summary_only_runs_give_the_recorded_runs_numbers() {
     let law = LinearLaw::from_gain(&s, d.upright_q1, d.upright_q2, k).unwrap();
     let rule = SwitchRule::paper(d.upright_q2);
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 30.0);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     for limit in [None, Some(0.3)] {
         cfg.torque_limit = limit;
         cfg.record = true;

@@ -33,7 +33,10 @@ fn plan() -> Plan<2> {
     .unwrap();
     let rule = SwitchRule::paper(d.upright_q2);
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 20.0);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     let names: Vec<String> = spec::state_names(s.info());
     let over = format!("{}=2.6:3.1 {}=2.6:3.1", names[0], names[1]);
     let axes = spec::parse_axes(s.info(), &over, true).unwrap();

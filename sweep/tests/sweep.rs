@@ -19,7 +19,10 @@ fn plan(over: &str, mismatch: &str) -> Plan<1> {
     let law = LinearLaw::from_gain(&s, d.upright_q1, d.upright_q2, k).unwrap();
     let rule = SwitchRule::paper(d.upright_q2);
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 15.0);
-    cfg.catch = Some(Catch { law, rule });
+    cfg.catch = Some(Catch {
+        law,
+        rule: rule.clone(),
+    });
     let axes = spec::parse_axes(s.info(), over, false).unwrap();
     let fl = FantoniLozano::new(ls, ls.gains.kc.as_slice()).unwrap();
     Plan {

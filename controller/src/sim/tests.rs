@@ -67,6 +67,7 @@ fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
             kc: ls.gains.kc,
             ke: ls.gains.ke,
             e_des: ls.e_des,
+            q1_up: ls.q1_up,
             mu: None,
             unsaturated: true,
             rule: None,
