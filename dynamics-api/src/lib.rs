@@ -232,6 +232,80 @@ pub struct Drawing {
     pub origin: &'static str,
 }
 
+/// Viscous damping and Coulomb friction of every coordinate: the plant's equations become
+/// `M qdd + h + D qd + f sgn(qd) = [u; 0]` with `D = diag(damping)` and `f = diag(friction)`.
+///
+/// Friction is smoothed: `sgn(v) = tanh(v / v_s)` with [`Dissipation::SMOOTHING`], so that
+/// the right-hand side stays continuous for the adaptive integrator; a joint at rest under a
+/// torque below `f` creeps at a speed of order `v_s` instead of sticking (see
+/// docs/guide/your-robot.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dissipation<const N: usize> {
+    /// Viscous damping of the active coordinates (N m s/rad, or N s/m).
+    pub damping_q1: Vector<N>,
+    /// Viscous damping of the passive coordinate (N m s/rad).
+    pub damping_q2: f64,
+    /// Coulomb friction of the active coordinates (N m, or N).
+    pub friction_q1: Vector<N>,
+    /// Coulomb friction of the passive coordinate (N m).
+    pub friction_q2: f64,
+}
+
+impl<const N: usize> Dissipation<N> {
+    /// The speed `v_s` (rad/s or m/s) of the smoothed sign, `tanh(v / v_s)`.
+    pub const SMOOTHING: f64 = 1e-3;
+
+    /// No dissipation.
+    pub fn none() -> Self {
+        Self {
+            damping_q1: Vector::zeros(),
+            damping_q2: 0.0,
+            friction_q1: Vector::zeros(),
+            friction_q2: 0.0,
+        }
+    }
+
+    /// True when every coefficient is zero.
+    pub fn is_none(&self) -> bool {
+        *self == Self::none()
+    }
+
+    /// The generalized dissipative forces `(D qd + f sgn(qd))`, active and passive parts.
+    pub fn forces(&self, q1dot: &Vector<N>, q2dot: f64) -> (Vector<N>, f64) {
+        let sgn = |v: f64| (v / Self::SMOOTHING).tanh();
+        let active = self.damping_q1.component_mul(q1dot)
+            + Vector::<N>::from_fn(|i, _| self.friction_q1[i] * sgn(q1dot[i]));
+        let passive = self.damping_q2 * q2dot + self.friction_q2 * sgn(q2dot);
+        (active, passive)
+    }
+
+    /// The power dissipated, `qd' (D qd + f sgn(qd)) >= 0`: the rate at which the
+    /// mechanical energy decays with `u = 0`.
+    pub fn power(&self, q1dot: &Vector<N>, q2dot: f64) -> f64 {
+        let (a, p) = self.forces(q1dot, q2dot);
+        a.dot(q1dot) + p * q2dot
+    }
+
+    /// Adds the dissipation to the open-loop dynamics: the accelerations of
+    /// `M qdd + h + D qd + f sgn(qd) = [u; 0]`, from the terms of `M qdd + h = [u; 0]`
+    /// (its `h1`, `h2` shifted by the forces; `B` unchanged).
+    pub fn accelerations(
+        &self,
+        t: &Terms<N>,
+        q1dot: &Vector<N>,
+        q2dot: f64,
+        u: &Vector<N>,
+    ) -> (Vector<N>, f64) {
+        let (f1, f2) = self.forces(q1dot, q2dot);
+        // A = B (M12 h2 / M22 - h1): shifting h1 by f1 and h2 by f2 shifts A by
+        // B (M12 f2 / M22 - f1).
+        let a = t.a + t.b * (t.m12 * (f2 / t.m22) - f1);
+        let q1dd = a + t.b * u;
+        let q2dd = -(t.m12.dot(&q1dd) + t.h2 + f2) / t.m22;
+        (q1dd, q2dd)
+    }
+}
+
 /// A mechanical system with `N` active coordinates and one passive revolute coordinate.
 ///
 /// Implemented by the generated code; all methods are allocation-free.
@@ -276,6 +350,23 @@ pub trait System<const N: usize> {
     fn points_into(&self, q1: &Vector<N>, q2: f64, out: &mut [Point]) -> usize {
         let _ = (q1, q2, out);
         0
+    }
+
+    /// Viscous damping and Coulomb friction per coordinate, when the description has them
+    /// (a URDF's `<dynamics>`, a `[dissipation]` table); `None`: the conservative model.
+    fn dissipation(&self) -> Option<Dissipation<N>> {
+        None
+    }
+
+    /// The `[urdf]` parameters whose file values the description's `[parameters]` replace.
+    fn overridden(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// How the system is computed, when not by generated code (the interpreted model says
+    /// so, with its cost): for the command line's output.
+    fn evaluation(&self) -> Option<String> {
+        None
     }
 
     /// Jacobians of the open-loop accelerations with respect to state and input.

@@ -14,8 +14,21 @@ use crate::expr::Id;
 use crate::model::{Model, Rng};
 use nalgebra::DMatrix;
 
-/// Relative size below which a gradient, a singular value or an energy difference is zero.
+/// Relative size below which a singular value or an energy difference is zero.
 const TOL: f64 = 1e-9;
+
+/// The default of `[control] equilibrium_tolerance`: the largest `|dF/dq_i|` at the upright,
+/// relative to the largest `|dF/dq_i|` over sampled configurations (the scale of the system's
+/// gravity torques), at which the upright counts as an equilibrium.
+pub const EQUILIBRIUM_TOLERANCE: f64 = 1e-9;
+
+/// Largest step of the Newton iteration towards the nearest equilibrium, in any coordinate
+/// (rad or m): beyond it the upright is not near one.
+const NEAR: f64 = 0.5;
+
+/// Differences below this (rad or m) look like noise in the data (a centre of mass a few
+/// micrometres off its axis), larger ones like an angle measured from another origin.
+const NOISE: f64 = 1e-3;
 
 /// Sampled states for the scales of `F` and its gradient.
 const SCALE_SAMPLES: usize = 32;
@@ -55,7 +68,7 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
     // Scales: |F| and |grad F| over sampled states.
     let mut v = model.default_values();
     let mut rng = Rng::new(0xC0_4E7);
-    let (mut f_scale, mut g_scale) = (0.0f64, 0.0f64);
+    let (mut f_scale, mut g_scale) = (0.0f64, f64::MIN_POSITIVE);
     for _ in 0..SCALE_SAMPLES {
         let qs: Vec<f64> = (0..n)
             .map(|_| rng.uniform(-std::f64::consts::PI, std::f64::consts::PI))
@@ -70,20 +83,64 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
 
     // 1. An equilibrium.
     let g_up = model.graph.eval_many(&grad, &v);
-    let floor = TOL * g_scale.max(f64::MIN_POSITIVE);
+    let rel_tol = c.equilibrium_tolerance.unwrap_or(EQUILIBRIUM_TOLERANCE);
+    let floor = rel_tol * g_scale;
     if let Some((i, gi)) = g_up
         .iter()
         .enumerate()
-        .find(|(_, g)| !g.is_finite() || g.abs() > floor.max(1e-12))
+        .find(|(_, g)| !g.is_finite() || g.abs() > floor)
     {
+        let near = nearest_equilibrium(model, &grad, &hess, &c.upright, g_scale);
+        let (detail, hint) = match near {
+            Some(q) => {
+                let diffs: Vec<String> = names
+                    .iter()
+                    .zip(q.iter().zip(&c.upright))
+                    .map(|(n, (a, b))| format!("{n} {:+.3e}", a - b))
+                    .collect();
+                let largest = q
+                    .iter()
+                    .zip(&c.upright)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                let paste = q.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>();
+                let cause = if largest < NOISE {
+                    let noise = small_parameters(model);
+                    format!(
+                        "the difference is tiny, as from noise in the data{}: override such values under [parameters], or paste the equilibrium, or allow the offset with `equilibrium_tolerance = {:.1e}` in [control] (relative |dF/dq|; default {EQUILIBRIUM_TOLERANCE:e})",
+                        if noise.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" (parameters much smaller than their peers: {})", noise.join(", "))
+                        },
+                        (gi.abs() / g_scale * 2.0).max(rel_tol)
+                    )
+                } else {
+                    "the difference is large: an angle is probably measured from another origin than the upright assumes (see the README's Conventions), else paste the equilibrium".to_string()
+                };
+                (
+                    format!(
+                        "; the nearest equilibrium is `upright = [{}]` ({})",
+                        paste.join(", "),
+                        diffs.join(", ")
+                    ),
+                    cause,
+                )
+            }
+            None => (
+                String::new(),
+                "no equilibrium is near it; the upright is where gravity exerts no torque on any coordinate: check where each angle is measured from (see the README's Conventions)".to_string(),
+            ),
+        };
         return Err(located(
             c.spans.upright,
             format!(
-                "the upright ({}) is not an equilibrium: dF/d{} = {gi:.6e} there, against {g_scale:.3e} elsewhere",
+                "the upright ({}) is not an equilibrium: dF/d{} = {gi:.6e} there, against {g_scale:.3e} elsewhere (relative {:.2e} > equilibrium_tolerance {rel_tol:e}){detail}",
                 at(&c.upright),
-                names[i]
+                names[i],
+                gi.abs() / g_scale,
             ),
-            "the upright is where gravity exerts no torque on any coordinate; check where each angle is measured from (see the README's Conventions)",
+            &hint,
         ));
     }
 
@@ -155,4 +212,59 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
         }
     }
     Ok(())
+}
+
+/// The equilibrium nearest to `q0` by Newton's method on `grad F = 0`, when it converges
+/// within [`NEAR`] of `q0` in every coordinate.
+fn nearest_equilibrium(
+    model: &Model,
+    grad: &[Id],
+    hess: &[Vec<Id>],
+    q0: &[f64],
+    g_scale: f64,
+) -> Option<Vec<f64>> {
+    let n = q0.len();
+    let mut v = model.default_values();
+    let flat: Vec<Id> = hess.iter().flatten().copied().collect();
+    let mut q = q0.to_vec();
+    for _ in 0..50 {
+        model.set_state(&mut v, &q, &vec![0.0; n]);
+        let g = nalgebra::DVector::from_vec(model.graph.eval_many(grad, &v));
+        if g.amax() <= 1e-15 * g_scale {
+            break;
+        }
+        let h = DMatrix::from_row_slice(n, n, &model.graph.eval_many(&flat, &v));
+        let step = h.lu().solve(&g)?;
+        if !step.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        for (qi, s) in q.iter_mut().zip(step.iter()) {
+            *qi -= s;
+        }
+        if q.iter().zip(q0).any(|(a, b)| (a - b).abs() > NEAR) {
+            return None;
+        }
+    }
+    model.set_state(&mut v, &q, &vec![0.0; n]);
+    let g = model.graph.eval_many(grad, &v);
+    g.iter().all(|x| x.abs() <= 1e-12 * g_scale).then_some(q)
+}
+
+/// Nonzero parameters a thousand times smaller than the largest of the same unit (the centre
+/// of mass a few micrometres off an axis that CAD exports give), as `name = value`.
+fn small_parameters(model: &Model) -> Vec<String> {
+    model
+        .params
+        .iter()
+        .filter(|p| {
+            let peers = model
+                .params
+                .iter()
+                .filter(|o| o.unit == p.unit)
+                .map(|o| o.value.abs())
+                .fold(0.0, f64::max);
+            p.value != 0.0 && p.value.abs() < 1e-3 * peers
+        })
+        .map(|p| format!("{} = {:e}", p.name, p.value))
+        .collect()
 }

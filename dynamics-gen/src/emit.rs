@@ -587,13 +587,30 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
         m_full: lower_all(&mut em, &raw.m_full),
         jac: lower_all(&mut em, &raw.jac),
     };
+    // Damping, then friction, per coordinate: only for a model that has some, so that the
+    // code of every other model stays as it was.
+    let dissipation: Vec<Id> = if model.has_dissipation() {
+        let roots = cat_ids(&[&model.damping, &model.friction]);
+        lower_all(&mut em, &roots)
+    } else {
+        Vec::new()
+    };
     // Reciprocals exist as nodes, so that a divisor shared by several products can be
     // inverted once (see `Emitter::block`).
-    let every: Vec<Id> = [&l.m11, &l.m12, &l.h1, &l.b, &l.a, &l.m_full, &l.jac]
-        .iter()
-        .flat_map(|v| v.iter().copied())
-        .chain([l.m22, l.h2, l.f, l.e])
-        .collect();
+    let every: Vec<Id> = [
+        &l.m11,
+        &l.m12,
+        &l.h1,
+        &l.b,
+        &l.a,
+        &l.m_full,
+        &l.jac,
+        &dissipation,
+    ]
+    .iter()
+    .flat_map(|v| v.iter().copied())
+    .chain([l.m22, l.h2, l.f, l.e])
+    .collect();
     for id in em.g.topo(&every) {
         if let Node::Mul(fs) = em.g.node(id).clone() {
             for &(b, e) in fs.iter() {
@@ -857,10 +874,58 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
         });
     }
 
+    let mut trait_items = TokenStream::new();
+    if !dissipation.is_empty() {
+        let mut named = FastMap::default();
+        let mut taken = FastSet::default();
+        let labels: Vec<String> = ["damping", "friction"]
+            .iter()
+            .flat_map(|k| (0..n).map(move |i| format!("{k}_{i}")))
+            .collect();
+        let blk = em.block(&dissipation, &labels, &mut named, &mut taken, Scope::Method);
+        stats.functions.push(FnStats {
+            name: "dissipation".into(),
+            ops_before: before(&em.g, &cat_ids(&[&model.damping, &model.friction])),
+            ops_after: blk.ops,
+        });
+        let x = &blk.exprs;
+        let (d1, d2, f1, f2) = (&x[..na], &x[na], &x[n..n + na], &x[n + na]);
+        let stmts = blk.stmts;
+        methods.push(quote! {
+            /// Viscous damping and Coulomb friction per coordinate (see
+            /// [`dynamics_api::Dissipation`]).
+            pub fn dissipation(&self) -> dynamics_api::Dissipation<#nlit> {
+                #(#stmts)*
+                dynamics_api::Dissipation {
+                    damping_q1: Vector::<#nlit>::from_row_slice(&[#(#d1),*]),
+                    damping_q2: #d2,
+                    friction_q1: Vector::<#nlit>::from_row_slice(&[#(#f1),*]),
+                    friction_q2: #f2,
+                }
+            }
+        });
+        trait_items.extend(quote! {
+            fn dissipation(&self) -> Option<dynamics_api::Dissipation<#nlit>> {
+                Some(#ty::dissipation(self))
+            }
+        });
+    }
+    if !model.overridden.is_empty() {
+        let names = &model.overridden;
+        trait_items.extend(quote! {
+            fn overridden(&self) -> &'static [&'static str] {
+                &[#(#names),*]
+            }
+        });
+    }
     let drawing = points::emit(&mut em, &nlit);
     methods.extend(drawing.methods.iter().cloned());
-    let code = assemble(&em, &ty, &nlit, methods, &drawing);
+    let code = assemble(&em, &ty, &nlit, methods, &drawing, &trait_items);
     Emitted { code, stats }
+}
+
+fn cat_ids(parts: &[&[Id]]) -> Vec<Id> {
+    parts.iter().flat_map(|p| p.iter().copied()).collect()
 }
 
 /// A simple method: name, doc, lowered roots, roots before lowering, whether it takes the

@@ -16,6 +16,7 @@ pub mod cse;
 pub mod desc;
 pub mod diff;
 pub mod drawing;
+pub mod drawn;
 pub mod emit;
 pub mod eval;
 pub mod expand;
@@ -24,6 +25,7 @@ pub mod hash;
 pub mod hoist;
 pub mod model;
 pub mod num;
+pub mod pipeline;
 pub mod trig;
 pub mod urdf;
 

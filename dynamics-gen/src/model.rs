@@ -55,6 +55,8 @@ pub struct ControlDef {
     pub lqr_q: Option<Vec<f64>>,
     pub lqr_r: Option<Vec<f64>>,
     pub torque_limit: Option<f64>,
+    /// The equilibrium check's relative tolerance, when the table gives one.
+    pub equilibrium_tolerance: Option<f64>,
     /// Where the table's checks point: the header, `upright` and `energy_target`.
     pub spans: ControlSpans,
     /// The file says why `energy_target` is not `F(upright)`.
@@ -115,7 +117,20 @@ pub struct Model {
     pub bodies: Vec<RigidBody>,
     pub control: Option<ControlDef>,
     /// How to draw the mechanism, when the description says (see [`crate::drawing`]).
-    pub drawing: Option<crate::drawing::DrawingDef>,
+    pub drawing: Option<crate::drawn::DrawingDef>,
+    /// Viscous damping `D` (diagonal) and Coulomb friction `f` per coordinate `[q1.., q2]`,
+    /// expressions of the parameters; zero where the description gives none.
+    pub damping: Vec<Id>,
+    pub friction: Vec<Id>,
+    /// The `[urdf]` parameters whose file values `[parameters]` replaces.
+    pub overridden: Vec<String>,
+}
+
+/// Where the entries of `M` and the parts of `F` are given, for located errors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spans {
+    pub m: Vec<Vec<Span>>,
+    pub f: Vec<(Id, Span)>,
 }
 
 /// Number of sampled states for the positive-definiteness and periodicity checks.
@@ -267,11 +282,15 @@ pub struct Lowered {
     /// Span of the `[potential]` header.
     pub potential_span: Span,
     pub control: Option<ControlDef>,
+    /// Damping and friction per coordinate (see [`Model::damping`]), with their spans.
+    pub damping: Vec<Id>,
+    pub friction: Vec<Id>,
+    pub dissipation_spans: Vec<Span>,
+    pub overridden: Vec<String>,
 }
 
 /// Lowers a parsed description into the graph (no derivation yet).
 pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
-    crate::check::check_size(desc)?;
     let mut lw = Lowerer {
         path: &desc.path,
         text: &desc.text,
@@ -365,6 +384,7 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
             lqr_q: c.lqr_q.as_ref().map(|x| x.value.clone()),
             lqr_r: c.lqr_r.as_ref().map(|x| x.value.clone()),
             torque_limit: c.torque_limit.as_ref().map(|x| x.value),
+            equilibrium_tolerance: c.equilibrium_tolerance.as_ref().map(|x| x.value),
             spans: ControlSpans {
                 header: c.span,
                 upright: c.upright.span,
@@ -374,7 +394,24 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
         }),
         None => None,
     };
+    let n = q.len();
+    let zero = lw.graph.num(Num::ZERO);
+    let (mut damping, mut friction) = (vec![zero; n], vec![zero; n]);
+    let mut dissipation_spans = vec![Span::default(); n];
+    for d in &desc.dissipation {
+        if let Some(e) = &d.damping {
+            damping[d.coord] = lw.lower(e)?;
+        }
+        if let Some(e) = &d.friction {
+            friction[d.coord] = lw.lower(e)?;
+        }
+        dissipation_spans[d.coord] = d.span;
+    }
     Ok(Lowered {
+        damping,
+        friction,
+        dissipation_spans,
+        overridden: desc.overridden.clone(),
         graph: lw.graph,
         path: desc.path.clone(),
         text: desc.text.clone(),
@@ -398,32 +435,13 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
 }
 
 impl Model {
-    /// Lowers a parsed description, derives the dynamics, and checks `M` (symmetry,
-    /// positive definiteness at sampled states) and Assumption 1 (periodicity in `q2`).
-    pub fn from_description(desc: &Description) -> Result<Model, DescError> {
-        Model::from_description_with(desc, true)
-    }
-
-    /// [`Model::from_description`]; `one_division` false derives `B` and `A` for one or two
-    /// active coordinates in the textbook order (`1 / M22`, then `S^-1`), for comparisons.
-    pub fn from_description_with(
-        desc: &Description,
+    /// Derives the dynamics of a lowered system with the checks that need no other module
+    /// (masses, inertias, periodicity, positive definiteness, dissipation); returns the spans
+    /// of `M`'s entries and of `F`'s parts for the checks of [`crate::pipeline`].
+    pub(crate) fn derive_unchecked(
+        low: Lowered,
         one_division: bool,
-    ) -> Result<Model, DescError> {
-        let mut model = Model::derive_with(lower(desc)?, one_division)?;
-        model.drawing = crate::drawing::derive(&mut model, desc)?;
-        Ok(model)
-    }
-
-    /// Derives the dynamics of a lowered system and checks it: masses nonnegative, body
-    /// inertias symmetric positive semidefinite, `M` positive definite at sampled states,
-    /// Assumption 1 (periodicity in `q2`).
-    pub fn derive(low: Lowered) -> Result<Model, DescError> {
-        Model::derive_with(low, true)
-    }
-
-    /// [`Model::derive`], with the choice of [`Model::from_description_with`].
-    pub fn derive_with(low: Lowered, one_division: bool) -> Result<Model, DescError> {
+    ) -> Result<(Model, Spans), DescError> {
         let Lowered {
             mut graph,
             path,
@@ -444,6 +462,10 @@ impl Model {
             gravity,
             potential_span,
             control,
+            damping,
+            friction,
+            dissipation_spans,
+            overridden,
         } = low;
         let n = q1.len() + 1;
         let q: Vec<Sym> = q1.iter().copied().chain([q2]).collect();
@@ -541,7 +563,7 @@ impl Model {
 
         let (s, r, b, a) = partition::schur_b_a(g, &m, &h, one_division);
 
-        let mut model = Model {
+        let model = Model {
             graph,
             path,
             text,
@@ -566,18 +588,20 @@ impl Model {
             bodies,
             control,
             drawing: None,
+            damping,
+            friction,
+            overridden,
         };
+        model.check_dissipation(&dissipation_spans)?;
         model.check_periodic(&m_spans, &f_spans)?;
         model.check_positive_definite(&m_spans)?;
-        crate::check::check_model(
-            &model,
-            &crate::check::Spans {
-                m: &m_spans,
-                f: &f_spans,
+        Ok((
+            model,
+            Spans {
+                m: m_spans,
+                f: f_spans,
             },
-        )?;
-        crate::conventions::check(&mut model)?;
-        Ok(model)
+        ))
     }
 
     /// Lowers an expression of `desc` (already checked by the parser) into this model's
@@ -692,6 +716,40 @@ impl Model {
         let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         self.set_state(values, &q, &qd);
         q
+    }
+
+    /// True when some coordinate has damping or friction.
+    pub fn has_dissipation(&self) -> bool {
+        let zero = Some(Num::ZERO);
+        self.damping
+            .iter()
+            .chain(&self.friction)
+            .any(|&e| self.graph.as_num(e) != zero)
+    }
+
+    /// Damping and friction are finite and nonnegative at the default parameters.
+    fn check_dissipation(&self, spans: &[Span]) -> Result<(), DescError> {
+        let v = self.default_values();
+        let names = self.coords();
+        for (i, span) in spans.iter().enumerate() {
+            for (what, e) in [("damping", self.damping[i]), ("friction", self.friction[i])] {
+                let x = self.graph.eval(e, &v);
+                if !(x.is_finite() && x >= 0.0) {
+                    return Err(DescError::new(
+                        ErrorKind::InvalidValue,
+                        &self.path,
+                        &self.text,
+                        *span,
+                        format!(
+                            "the {what} of `{}` is {x} with the default parameters",
+                            self.graph.name(names[i])
+                        ),
+                        "dissipation opposes motion: give a finite, nonnegative value",
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     fn check_positive_definite(&self, spans: &[Vec<Span>]) -> Result<(), DescError> {

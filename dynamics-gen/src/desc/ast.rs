@@ -235,6 +235,24 @@ pub struct Description {
     pub urdf: Option<Box<crate::urdf::Source>>,
     /// The optional `[drawing]` table.
     pub drawing: Option<DrawingDesc>,
+    /// The `[urdf]` parameters whose file values `[parameters]` replaces, in file order.
+    pub overridden: Vec<String>,
+    /// Viscous damping and Coulomb friction per coordinate, from a URDF's `<dynamics>` and
+    /// the `[dissipation]` table (which takes precedence); empty when there is none.
+    pub dissipation: Vec<Dissipation>,
+}
+
+/// The dissipation of one coordinate: `d qdot + f sign(qdot)` opposes its motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dissipation {
+    /// Index of the coordinate in `[q1.., q2]`.
+    pub coord: usize,
+    /// Viscous damping `d` (N m s/rad, or N s/m), an expression of the parameters.
+    pub damping: Option<Ast>,
+    /// Coulomb friction `f` (N m, or N), an expression of the parameters.
+    pub friction: Option<Ast>,
+    /// Where it is given (the `[dissipation]` entry, or the `[urdf]` file name).
+    pub span: Span,
 }
 
 /// One named point of a `[drawing]` table: its position as expressions of the coordinates.
@@ -285,6 +303,9 @@ pub struct Control {
     pub lqr_r: Option<Spanned<Vec<f64>>>,
     /// The actuators' torque (or force) limit.
     pub torque_limit: Option<Spanned<f64>>,
+    /// The equilibrium check's tolerance on `|dF/dq|`, relative to its scale over the
+    /// configurations (default [`crate::conventions::EQUILIBRIUM_TOLERANCE`]).
+    pub equilibrium_tolerance: Option<Spanned<f64>>,
     /// Span of the `[control]` header.
     pub span: Span,
 }

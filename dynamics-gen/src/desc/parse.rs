@@ -12,6 +12,7 @@ use std::ops::Range;
 
 mod bodies;
 mod control;
+mod dissipation;
 mod drawing;
 
 type TStr = toml::Spanned<String>;
@@ -38,6 +39,7 @@ struct RawFile {
     control: Option<toml::Spanned<control::RawControl>>,
     urdf: Option<toml::Spanned<urdf::RawUrdf>>,
     drawing: Option<toml::Spanned<drawing::RawDrawing>>,
+    dissipation: Option<Table<dissipation::RawDissipation>>,
 }
 
 #[derive(Deserialize)]
@@ -354,6 +356,9 @@ impl<'a> Cx<'a> {
             .drawing
             .map(|d| self.drawing(d, &active, &passive, &names))
             .transpose()?;
+        let coords: Vec<&Spanned<String>> = active.iter().chain([&passive]).collect();
+        let dissipation =
+            self.dissipation(raw.dissipation, &coords, &names, &[], Span::default())?;
         Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
@@ -369,6 +374,8 @@ impl<'a> Cx<'a> {
             control,
             urdf: None,
             drawing,
+            overridden: Vec::new(),
+            dissipation,
         })
     }
 

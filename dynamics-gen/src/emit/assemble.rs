@@ -11,6 +11,7 @@ pub(super) fn assemble(
     n: &proc_macro2::Literal,
     methods: Vec<TokenStream>,
     drawing: &points::Items,
+    extra_impl: &TokenStream,
 ) -> String {
     let (drawing_static, drawing_impl) = (&drawing.statics, &drawing.trait_items);
     let model = em.model;
@@ -262,6 +263,8 @@ pub(super) fn assemble(
             }
 
             #drawing_impl
+
+            #extra_impl
         }
     };
     let parsed: syn::File = match syn::parse2(file.clone()) {

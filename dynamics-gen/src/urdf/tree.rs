@@ -75,6 +75,9 @@ pub struct Joint {
     pub axis: Vector3<f64>,
     /// Index of the joint's coordinate in `[q1.., q2]`, for a moving joint.
     pub coord: Option<usize>,
+    /// `<dynamics damping friction>` (0 when absent).
+    pub damping: f64,
+    pub friction: f64,
     /// The `<joint ...>` start tag in the URDF text.
     pub span: Span,
 }
@@ -610,6 +613,8 @@ impl Tree {
                 axis_raw: axis,
                 axis: axis_unit,
                 coord: coord_joints.iter().position(|&c| c == ji),
+                damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
+                friction: j.dynamics.as_ref().map_or(0.0, |d| d.friction),
                 span,
             });
         }
@@ -737,6 +742,14 @@ impl Tree {
         self.coords
             .iter()
             .map(|&j| self.joints[j].ident.clone())
+            .collect()
+    }
+
+    /// The `<dynamics damping friction>` of each coordinate's joint, in `[q1.., q2]` order.
+    pub fn dissipation(&self) -> Vec<(f64, f64)> {
+        self.coords
+            .iter()
+            .map(|&j| (self.joints[j].damping, self.joints[j].friction))
             .collect()
     }
 

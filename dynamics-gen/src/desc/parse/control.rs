@@ -17,6 +17,7 @@
 //! lqr_q = [1, 1, 1, 1]                     # LQR weights (diagonals): 2 (n + 1) and n entries
 //! lqr_r = [2]
 //! torque_limit = 11.0                      # N m (or N), for the catch's default weights
+//! equilibrium_tolerance = 1e-9             # |dF/dq| at the upright, relative to its scale
 //! ```
 
 use super::{span, Allow, Cx, Decl, Numbers, Result, TStr};
@@ -40,6 +41,7 @@ pub(super) struct RawControl {
     lqr_q: Option<Numbers>,
     lqr_r: Option<Numbers>,
     torque_limit: Option<toml::Spanned<f64>>,
+    equilibrium_tolerance: Option<toml::Spanned<f64>>,
 }
 
 impl Cx<'_> {
@@ -126,6 +128,7 @@ impl Cx<'_> {
             lqr_q,
             lqr_r,
             torque_limit: positive(c.torque_limit, "torque_limit")?,
+            equilibrium_tolerance: positive(c.equilibrium_tolerance, "equilibrium_tolerance")?,
             span: self.header(at),
         })
     }

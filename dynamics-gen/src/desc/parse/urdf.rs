@@ -133,9 +133,37 @@ impl Cx<'_> {
                 unit: at_file(unit.to_string()),
             })
             .collect();
+        let from_file = params.len();
+        let mut overridden = Vec::new();
         if let Some(p) = raw.parameters {
-            params.extend(self.params(p)?);
+            for given in self.params(p)? {
+                let Some(i) = params[..from_file]
+                    .iter()
+                    .position(|f| f.name.value == given.name.value)
+                else {
+                    params.push(given);
+                    continue;
+                };
+                if params[i].unit.value != given.unit.value {
+                    return Err(self.err(
+                        ErrorKind::InvalidValue,
+                        given.unit.span,
+                        format!(
+                            "`{}` overrides the URDF's parameter, which is in {}, not {}",
+                            given.name.value, params[i].unit.value, given.unit.value
+                        ),
+                        format!(
+                            "give the value in {} (units are not converted)",
+                            params[i].unit.value
+                        ),
+                    ));
+                }
+                overridden.push((i, given.name.value.clone()));
+                params[i] = given;
+            }
         }
+        overridden.sort();
+        let overridden = overridden.into_iter().map(|(_, n)| n).collect();
         let lumped_raw = raw
             .lumped
             .map_or(Ok(Vec::new()), |l| self.lumped_names(l))?;
@@ -171,6 +199,14 @@ impl Cx<'_> {
             .control
             .map(|c| self.control(c, na, &decls))
             .transpose()?;
+        let coords: Vec<&Spanned<String>> = active.iter().chain([&passive]).collect();
+        let dissipation = self.dissipation(
+            raw.dissipation,
+            &coords,
+            &decls,
+            &tree.dissipation(),
+            file_span,
+        )?;
         Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
@@ -188,6 +224,8 @@ impl Cx<'_> {
             potential,
             control,
             drawing: None,
+            overridden,
+            dissipation,
             urdf: Some(Box::new(Source {
                 path,
                 text,
