@@ -61,7 +61,8 @@ pub struct SwitchTolerances {
 /// Options shared by `simulate`, `compare` and `check-gains`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct SimArgs {
-    /// System name (see `underactuated systems`).
+    /// System name (see `underactuated systems`), or a description file (`.toml`, `[urdf]`
+    /// ones too), run through the interpreted symbolic model with no build.
     pub system: String,
     /// Initial state q1.., q2, q1dot.., q2dot (comma-separated); default: the paper's.
     #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
@@ -100,6 +101,14 @@ pub struct SimArgs {
     /// Controller rate (Hz) with zero-order hold; default continuous-time.
     #[arg(long)]
     pub rate: Option<f64>,
+    /// Turn off the plant's damping and friction (the description's `[dissipation]` or the
+    /// URDF's `<dynamics>`): run the conservative model.
+    #[arg(long)]
+    pub no_dissipation: bool,
+    /// Add the active joints' damping torque `D1 q1dot` to the controller's (the law keeps
+    /// the paper's conservative model).
+    #[arg(long)]
+    pub compensate_damping: bool,
     /// Limit on each motor torque (N m); default: the description's `[control] torque_limit`.
     #[arg(long)]
     pub torque_limit: Option<f64>,
@@ -146,6 +155,8 @@ impl SimArgs {
             controller: ControllerArg::LevelSet,
             kdelta: None,
             rate: None,
+            no_dissipation: false,
+            compensate_damping: false,
             torque_limit: None,
             catch: CatchArg::Lqr,
             lqr_q: None,

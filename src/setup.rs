@@ -192,6 +192,8 @@ pub fn setup<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Setup<N
         },
     };
     cfg.rate = a.rate;
+    cfg.dissipation = !a.no_dissipation;
+    cfg.compensate_damping = a.compensate_damping;
     cfg.solver.max_steps = a.max_steps;
     cfg.torque_limit = a.torque_limit.or(d.and_then(|d| d.torque_limit));
     let tol = Tolerances {

@@ -157,6 +157,11 @@ pub struct Config<const N: usize> {
     /// Most samples recorded (with [`Config::record`]); one more stops the run with
     /// [`Error::TooManySamples`].
     pub max_samples: usize,
+    /// The plant's damping and friction ([`System::dissipation`]) act; `false` runs the
+    /// conservative plant.
+    pub dissipation: bool,
+    /// The motor adds `D1 q1dot` (the model's active damping) to the law's torque.
+    pub compensate_damping: bool,
 }
 
 impl<const N: usize> Config<N> {
@@ -179,6 +184,8 @@ impl<const N: usize> Config<N> {
             zeno_window: 0.01,
             record: true,
             max_samples: 2_000_000,
+            dissipation: true,
+            compensate_damping: false,
         }
     }
 
@@ -307,6 +314,19 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         }
     }
 
+    /// The plant's damping and friction, when it has some and they are on.
+    fn plant_dissipation(&self) -> Option<dynamics_api::Dissipation<N>> {
+        self.plant.dissipation().filter(|_| self.cfg.dissipation)
+    }
+
+    /// The torque `D1 q1dot` that compensates the model's active damping, when asked.
+    fn compensation(&self, x: &State<N>) -> Vector<N> {
+        match self.model.dissipation() {
+            Some(m) if self.cfg.compensate_damping => m.damping_q1.component_mul(&x.q1dot),
+            _ => Vector::zeros(),
+        }
+    }
+
     /// The model's terms and the plant's energy at `x` (`None` if either is not finite).
     fn terms_at(&self, x: &State<N>) -> Option<(Terms<N>, f64)> {
         let tm = x.terms(self.model);
@@ -335,7 +355,15 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         } else {
             (Vector::repeat(f64::NAN), Vector::zeros())
         };
-        let (q1dd, q2dd) = tp.accelerations(&(u + b));
+        // The plant's dissipation: M qdd + h + D qd + f sgn(qd) = [u; 0].
+        let u = u + self.compensation(x);
+        let (q1dd, q2dd) = match self.plant_dissipation() {
+            None => tp.accelerations(&(u + b)),
+            Some(d) => d.accelerations(tp, &x.q1dot, x.q2dot, &(u + b)),
+        };
+        let loss = self
+            .plant_dissipation()
+            .map_or(0.0, |d| d.power(&x.q1dot, x.q2dot));
         let ok = q2dd.is_finite()
             && q1dd.iter().all(|v| v.is_finite())
             && tp.energy.is_finite()
@@ -352,7 +380,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         self.aux.set(Some(Aux {
             terms: tm,
             energy: tp.energy,
-            edot: (u + b).dot(&x.q1dot),
+            edot: (u + b).dot(&x.q1dot) - loss,
             u,
             b,
         }));
@@ -416,10 +444,14 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             state: x.to_string(),
         })?;
         let (u, b) = self.inputs(t, &terms, x)?;
+        let u = u + self.compensation(x);
+        let loss = self
+            .plant_dissipation()
+            .map_or(0.0, |d| d.power(&x.q1dot, x.q2dot));
         let a = Aux {
             terms,
             energy,
-            edot: (u + b).dot(&x.q1dot),
+            edot: (u + b).dot(&x.q1dot) - loss,
             u,
             b,
         };

@@ -23,6 +23,7 @@ pub mod expand;
 pub mod expr;
 pub mod hash;
 pub mod hoist;
+pub mod interpreted;
 pub mod model;
 pub mod num;
 pub mod pipeline;

@@ -37,7 +37,10 @@ fn cleaned_tree() -> Tree {
     let mut tree = Tree::parse(&text, "joint1", &["joint2"]).expect("the URDF parses");
     for l in &mut tree.links {
         if l.moving {
-            l.inertial.as_mut().expect("moving links have inertials").com[1] = 0.0;
+            l.inertial
+                .as_mut()
+                .expect("moving links have inertials")
+                .com[1] = 0.0;
         }
     }
     tree
@@ -91,7 +94,10 @@ fn without_the_overrides_the_error_gives_the_nearest_equilibrium_and_the_noise()
     assert_eq!(e.kind, ErrorKind::Convention);
     let msg = e.to_string();
     assert!(msg.contains("nearest equilibrium is `upright = ["), "{msg}");
-    assert!(msg.contains("noise") && msg.contains("link1_com_y = 2.1727e-6"), "{msg}");
+    assert!(
+        msg.contains("noise") && msg.contains("link1_com_y = 2.1727e-6"),
+        "{msg}"
+    );
     // The equilibrium it gives is one: the independent RNEA with the file's values has no
     // gravity torque there, and has one at the upright.
     let start = msg.find("upright = [").unwrap() + "upright = [".len();
@@ -105,7 +111,10 @@ fn without_the_overrides_the_error_gives_the_nearest_equilibrium_and_the_noise()
     let dy = Dynamics::new(&tree, [0.0, 0.0, -9.81]);
     let at_upright = dy.bias(&[0.0, 0.0], &[0.0, 0.0]).amax();
     let at_nearest = dy.bias(&q, &[0.0, 0.0]).amax();
-    assert!(at_upright > 1e-6 && at_nearest < 1e-12 * at_upright.max(1.0), "{q:?}");
+    assert!(
+        at_upright > 1e-6 && at_nearest < 1e-12 * at_upright.max(1.0),
+        "{q:?}"
+    );
     assert!(q.iter().all(|x| x.abs() < 1e-3 && *x != 0.0), "{q:?}");
 }
 
@@ -120,7 +129,9 @@ fn equilibrium_tolerance_accepts_the_noise_when_asked() {
     load_edited(edit).unwrap_or_else(|e| panic!("{e}"));
     // A wrong angle convention is not noise: the hint says so.
     let flipped = |t: &str| t.replace("upright = [0.0, 0.0]", "upright = [0.3, 0.0]");
-    let msg = load_edited(flipped).expect_err("not an equilibrium").to_string();
+    let msg = load_edited(flipped)
+        .expect_err("not an equilibrium")
+        .to_string();
     assert!(msg.contains("another origin"), "{msg}");
 }
 
@@ -141,12 +152,18 @@ fn the_dissipation_table_replaces_the_urdf_and_is_checked() {
     fn table(entry: &'static str) -> impl Fn(&str) -> String {
         move |t: &str| format!("{t}\n[dissipation]\n{entry}\n")
     }
-    let m = load_edited(table("joint2 = { damping = \"2 * link2_mass\", friction = \"0.01\" }"))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let m = load_edited(table(
+        "joint2 = { damping = \"2 * link2_mass\", friction = \"0.01\" }",
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
     let v = m.default_values();
     assert!((m.graph.eval(m.damping[0], &v) - 2.0 * 0.33238).abs() < 1e-15);
     assert_eq!(m.graph.eval(m.friction[0], &v), 0.01);
-    assert_eq!(m.graph.eval(m.damping[1], &v), 0.05, "joint1 keeps the URDF's");
+    assert_eq!(
+        m.graph.eval(m.damping[1], &v),
+        0.05,
+        "joint1 keeps the URDF's"
+    );
     let e = load_edited(table("elbow = { damping = \"0.1\" }")).expect_err("no such coordinate");
     assert_eq!(e.kind, ErrorKind::UnknownIdentifier);
     assert!(e.to_string().contains("joint2, joint1"), "{e}");

@@ -153,5 +153,5 @@ fn report_json<const N: usize, S: System<N>>(
 /// `check-gains SYSTEM ...`.
 pub fn run(a: Args) -> Result<()> {
     let name = a.sim.system.clone();
-    systems::visit(&name, CheckV(a.sim, a.grid)).ok_or_else(|| super::unknown(&name))?
+    super::visit(&name, CheckV(a.sim, a.grid))?
 }

@@ -67,5 +67,5 @@ impl Visitor for CompareV {
 /// `compare SYSTEM ...`.
 pub fn run(a: SimArgs) -> Result<()> {
     let name = a.system.clone();
-    systems::visit(&name, CompareV(a)).ok_or_else(|| super::unknown(&name))?
+    super::visit(&name, CompareV(a))?
 }

@@ -31,6 +31,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "// {} parameter-only constants computed once per parameter set; {} graph nodes\n",
         g.stats.precomputed, g.stats.nodes
     );
+    if !g.model.overridden.is_empty() {
+        text += &format!(
+            "// [parameters] overrides the URDF's values of: {}\n",
+            g.model.overridden.join(", ")
+        );
+    }
+    if g.model.has_dissipation() {
+        text += "// dissipation: damping and friction per coordinate, in `dissipation()`\n";
+    }
     if args.timings {
         eprintln!(
             "generation: parse {:?}, derive {:?}, emit {:?}",

@@ -58,6 +58,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .file_name()
         .map_or(path.clone(), |f| f.to_string_lossy().into_owned());
     let out = import::description(&tree, [gx, gy, gz], &file, &command);
+    let found = import::dissipation(&tree);
+    if found.is_empty() {
+        eprintln!("dissipation: the URDF's joints give no <dynamics damping friction>");
+    } else {
+        let list: Vec<String> = found
+            .iter()
+            .map(|(n, d, f)| format!("{n}: damping {d}, friction {f}"))
+            .collect();
+        eprintln!(
+            "dissipation: from the URDF's <dynamics>, in [dissipation]: {}",
+            list.join("; ")
+        );
+    }
     match std::io::stdout().lock().write_all(out.as_bytes()) {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         r => Ok(r?),

@@ -101,7 +101,7 @@ impl Visitor for SimulateV {
 /// `simulate SYSTEM ...`.
 pub fn run(a: Args) -> Result<()> {
     let name = a.sim.system.clone();
-    systems::visit(&name, SimulateV(a, false)).ok_or_else(|| super::unknown(&name))?
+    super::visit(&name, SimulateV(a, false))?
 }
 
 /// The default run: the tiptoebot of Sect. 5; CSV files, figures and `report.html` in

@@ -209,7 +209,7 @@ impl Visitor for SweepV {
 /// Runs the sweep.
 pub fn run(a: Args) -> Result<()> {
     let name = a.sim.system.clone();
-    systems::visit(&name, SweepV(a)).ok_or_else(|| super::unknown(&name))?
+    super::visit(&name, SweepV(a))?
 }
 
 /// Options of `merge`.

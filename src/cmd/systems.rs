@@ -25,6 +25,14 @@ impl Visitor for ListV {
             let _ = write!(o, " {} = {} {};", p.name, p.default, p.unit);
         }
         o.push('\n');
+        if !s.overridden().is_empty() {
+            let _ = writeln!(
+                o,
+                "  overridden URDF values ([parameters]): {}",
+                s.overridden().join(", ")
+            );
+        }
+        o.push_str(&dissipation_line(s.dissipation(), i));
         match s.defaults() {
             Some(d) => {
                 let _ = writeln!(
@@ -79,4 +87,27 @@ pub fn run() -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// What a system's dissipation is, one line: per coordinate with any, its damping and friction.
+pub fn dissipation_line<const N: usize>(
+    d: Option<dynamics_api::Dissipation<N>>,
+    i: &dynamics_api::SystemInfo,
+) -> String {
+    let Some(d) = d else {
+        return "  dissipation: none (conservative)\n".to_string();
+    };
+    let mut parts = Vec::new();
+    let coords = i.active.iter().copied().chain([i.passive]);
+    let damping = d.damping_q1.iter().copied().chain([d.damping_q2]);
+    let friction = d.friction_q1.iter().copied().chain([d.friction_q2]);
+    for ((c, dv), fv) in coords.zip(damping).zip(friction) {
+        if dv != 0.0 || fv != 0.0 {
+            parts.push(format!("{c}: damping {dv} N m s/rad, friction {fv} N m"));
+        }
+    }
+    format!(
+        "  dissipation (plant; `simulate --no-dissipation` turns it off): {}\n",
+        parts.join("; ")
+    )
 }

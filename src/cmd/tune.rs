@@ -140,6 +140,8 @@ impl Args {
             controller: ControllerArg::LevelSet,
             kdelta: None,
             rate: None,
+            no_dissipation: false,
+            compensate_damping: false,
             torque_limit: self.torque_limit,
             catch: CatchArg::Lqr,
             lqr_q: None,
@@ -483,5 +485,5 @@ impl Visitor for TuneV {
 pub fn run(a: Args) -> Result<()> {
     a.validate()?;
     let name = a.system.clone();
-    systems::visit(&name, TuneV(a)).ok_or_else(|| super::unknown(&name))?
+    super::visit(&name, TuneV(a))?
 }

@@ -315,5 +315,29 @@ pub fn description_with(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    let found = dissipation(tree);
+    if !found.is_empty() {
+        out += "\n[dissipation]   # the joints' <dynamics damping friction>\n";
+        for (name, d, f) in &found {
+            let mut items = Vec::new();
+            if *d != 0.0 {
+                items.push(format!("damping = {}", quoted(&number(*d))));
+            }
+            if *f != 0.0 {
+                items.push(format!("friction = {}", quoted(&number(*f))));
+            }
+            out += &format!("{name} = {{ {} }}\n", items.join(", "));
+        }
+    }
     out
+}
+
+/// The coordinates whose joints have `<dynamics damping friction>`, with the two values.
+pub fn dissipation(tree: &Tree) -> Vec<(String, f64, f64)> {
+    tree.coord_names()
+        .into_iter()
+        .zip(tree.dissipation())
+        .filter(|(_, (d, f))| *d != 0.0 || *f != 0.0)
+        .map(|(n, (d, f))| (n, d, f))
+        .collect()
 }

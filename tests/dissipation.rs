@@ -1,0 +1,162 @@
+//! Dissipation in the plant, `M qdd + h + D qd + f sgn(qd) = [u; 0]`: with `u = 0` the
+//! energy decays at the rate `qd' D qd + qd' f sgn(qd)` (the integrated energy against the
+//! integral of the rate, by an independent integration), and the simulator's bookkeeping
+//! (`Edot = u' q1dot - loss`) agrees with the energy it records.
+
+use controller::dopri::{Dopri5, Options};
+use controller::{Config, Gains, LevelSet, State, SwingLaw};
+use dynamics_api::{System, Vector};
+
+/// Integrates the free plant (u = 0) to `t_end`: returns `E(t_end) - E(0)` and the integral
+/// of the dissipated power (Simpson's rule on each step's interpolant).
+fn free_decay<const N: usize, S: System<N>>(s: &S, x0: State<N>, t_end: f64) -> (f64, f64) {
+    let d = s.dissipation().expect("the system has dissipation");
+    let mut f = |_t: f64, x: &State<N>| {
+        let tm = x.terms(s);
+        let (q1dd, q2dd) = d.accelerations(&tm, &x.q1dot, x.q2dot, &Vector::zeros());
+        Ok(State::new(x.q1dot, x.q2dot, q1dd, q2dd))
+    };
+    let opts = Options {
+        rtol: 1e-11,
+        atol: 1e-12,
+        h_max: 0.002,
+        ..Options::default()
+    };
+    let mut stepper = Dopri5::new(0.0, x0, opts, &mut f).unwrap();
+    let power = |x: &State<N>| d.power(&x.q1dot, x.q2dot);
+    let (mut t, mut lost, mut x) = (0.0, 0.0, x0);
+    while t < t_end {
+        let step = stepper.step(t_end, &mut f).unwrap();
+        let mid = step.eval(0.5 * (step.t0 + step.t1));
+        lost += (step.t1 - step.t0) / 6.0 * (power(&x) + 4.0 * power(&mid) + power(&step.y1));
+        (t, x) = (step.t1, step.y1);
+    }
+    (x.terms(s).energy - x0.terms(s).energy, lost)
+}
+
+#[test]
+fn with_u_zero_the_energy_decays_at_the_dissipated_power() {
+    // The URDF's damping (0.05 N m s/rad on both joints), generated code.
+    let dp = systems::DoublePendulum::default();
+    let x0 = State::new(Vector::<1>::new(0.4), -2.5, Vector::<1>::new(1.0), 2.0);
+    let (de, lost) = free_decay(&dp, x0, 3.0);
+    assert!(
+        lost > 0.05 * x0.terms(&dp).energy.abs(),
+        "the damping takes energy: {lost}"
+    );
+    assert!(
+        (de + lost).abs() < 1e-7 * lost,
+        "dE = {de}, dissipated {lost}"
+    );
+    // Damping and Coulomb friction from a [dissipation] table, interpreted.
+    let path = format!(
+        "{}/systems/descriptions/double-pendulum.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[dissipation]\njoint2 = { damping = \"0.02\", friction = \"0.003\" }\njoint1 = { friction = \"0.001\" }\n";
+    let m = dynamics_gen::model::load(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    let s = dynamics_gen::interpreted::Interpreted::<1>::new(&m).unwrap();
+    let d = s.dissipation().unwrap();
+    assert_eq!((d.damping_q1[0], d.damping_q2), (0.02, 0.05));
+    assert_eq!((d.friction_q1[0], d.friction_q2), (0.003, 0.001));
+    let (de, lost) = free_decay(&s, x0, 3.0);
+    assert!(
+        (de + lost).abs() < 1e-6 * lost,
+        "dE = {de}, dissipated {lost}"
+    );
+}
+
+#[test]
+fn the_simulator_books_the_dissipated_energy() {
+    let dp = systems::DoublePendulum::default();
+    let up = dp.potential(&Vector::<1>::zeros(), 0.0);
+    let gains = Gains::<1>::new(&[1.0], &[0.05], &[0.01], 0.01).unwrap();
+    let ls = LevelSet::new(gains, up).unwrap();
+    let x0 = State::new(Vector::<1>::zeros(), -3.0, Vector::<1>::zeros(), 0.0);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 2.0);
+    cfg.solver.h_max = 0.001;
+    let run = controller::simulate(&dp, &x0, &cfg).unwrap();
+    let conservative = {
+        let mut c = cfg.clone();
+        c.dissipation = false;
+        controller::simulate(&dp, &x0, &c).unwrap()
+    };
+    let end = run.events.first().map_or(f64::INFINITY, |e| e.t);
+    let d = dp.dissipation().unwrap();
+    let samples: Vec<_> = run.samples.iter().take_while(|s| s.t < end).collect();
+    assert!(
+        samples.len() > 100,
+        "{} samples before the first event",
+        samples.len()
+    );
+    let rate = |s: &controller::Sample<1>| {
+        (s.u + s.brake).dot(&s.x.q1dot) - d.power(&s.x.q1dot, s.x.q2dot)
+    };
+    let (mut integral, mut lost) = (0.0, 0.0);
+    for w in samples.windows(2) {
+        let h = w[1].t - w[0].t;
+        integral += 0.5 * h * (rate(w[0]) + rate(w[1]));
+        lost +=
+            0.5 * h * (d.power(&w[0].x.q1dot, w[0].x.q2dot) + d.power(&w[1].x.q1dot, w[1].x.q2dot));
+    }
+    let de = samples.last().unwrap().energy - samples[0].energy;
+    assert!(lost > 1e-4, "energy was dissipated: {lost}");
+    assert!(
+        (de - integral).abs() < 1e-3 * lost,
+        "dE = {de}, booked {integral}, lost {lost}"
+    );
+    let last = |r: &controller::Run<1>| r.samples.iter().rev().find(|s| s.t < end).unwrap().energy;
+    assert!(
+        last(&conservative) > last(&run),
+        "--no-dissipation keeps more energy"
+    );
+}
+
+fn simulate(s: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_underactuated"))
+        .args(s)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("underactuated-damped-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let desc = format!(
+        "{}/systems/descriptions/double-pendulum.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let gains = "kp=1 kd=0.05 kc=0.01 ke=0.01";
+    let out = simulate(&[
+        "simulate", &desc, "--gains", gains, "--t-end", "2", "--json",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("interpreted") && err.contains("us each"),
+        "{err}"
+    );
+    let out = simulate(&[
+        "sweep",
+        "double-pendulum",
+        "--gains",
+        gains,
+        "--over",
+        "joint1=-3.1:-2.9:2 joint2=-0.1:0.1:2",
+        "--t-end",
+        "2",
+        "--threads",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
