@@ -76,14 +76,14 @@ fn the_simulator_books_the_dissipated_energy() {
     let x0 = State::new(Vector::<1>::zeros(), -3.0, Vector::<1>::zeros(), 0.0);
     let mut cfg = Config::new(SwingLaw::LevelSet(ls), 2.0);
     cfg.solver.h_max = 0.001;
-    let run = controller::simulate(&dp, &x0, &cfg).unwrap();
+    let run = controller::simulate(&dp, &x0, &cfg, None).unwrap();
     let conservative = {
         let mut c = cfg.clone();
         c.dissipation = false;
-        controller::simulate(&dp, &x0, &c).unwrap()
+        controller::simulate(&dp, &x0, &c, None).unwrap()
     };
     let end = run.events.first().map_or(f64::INFINITY, |e| e.t);
-    let d = dp.dissipation().unwrap();
+    let d = dp.dissipation();
     let samples: Vec<_> = run.samples.iter().take_while(|s| s.t < end).collect();
     assert!(
         samples.len() > 100,

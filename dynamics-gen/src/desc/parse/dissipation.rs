@@ -7,8 +7,8 @@
 //! shoulder = { damping = "0.05" }
 //! ```
 //!
-//! With `[urdf]`, the joints' `<dynamics damping friction>` come first and an entry here
-//! replaces the values of its coordinate.
+//! With `[urdf]`, the joints' `<dynamics damping friction>` come first; a key given here
+//! replaces the file's value of its coordinate (the other key keeps the file's).
 
 use super::{span, Allow, Cx, Decl, Result, TStr, Table};
 use crate::desc::{Ast, Dissipation, ErrorKind, Spanned};
@@ -82,14 +82,15 @@ impl Cx<'_> {
                 e.map(|e| self.expr(&e, names, Allow::Constants(what)))
                     .transpose()
             };
-            let entry = Dissipation {
+            let (damping, friction) = (expr(r.damping)?, expr(r.friction)?);
+            let file = out.iter().position(|d| d.coord == coord).map(|i| out.remove(i));
+            let (file_d, file_f) = file.map_or((None, None), |d| (d.damping, d.friction));
+            out.push(Dissipation {
                 coord,
-                damping: expr(r.damping)?,
-                friction: expr(r.friction)?,
+                damping: damping.or(file_d),
+                friction: friction.or(file_f),
                 span: at,
-            };
-            out.retain(|d| d.coord != coord);
-            out.push(entry);
+            });
         }
         out.sort_by_key(|d| d.coord);
         Ok(out)
