@@ -83,7 +83,10 @@ impl Cx<'_> {
                     .transpose()
             };
             let (damping, friction) = (expr(r.damping)?, expr(r.friction)?);
-            let file = out.iter().position(|d| d.coord == coord).map(|i| out.remove(i));
+            let file = out
+                .iter()
+                .position(|d| d.coord == coord)
+                .map(|i| out.remove(i));
             let (file_d, file_f) = file.map_or((None, None), |d| (d.damping, d.friction));
             out.push(Dissipation {
                 coord,
