@@ -165,6 +165,11 @@ pub struct Config<const N: usize> {
     /// Largest `|E - Edes|` (J) of the plant before the run ends as [`End::Diverged`];
     /// `None` does not check ([`energy_bound`] gives the default from the system's scale).
     pub energy_bound: Option<f64>,
+    /// The plant's damping and friction ([`System::dissipation`]) act; `false` runs the
+    /// conservative plant.
+    pub dissipation: bool,
+    /// The motor adds `D1 q1dot` (the model's active damping) to the law's torque.
+    pub compensate_damping: bool,
 }
 
 /// The default physical bound of a run: `|E - Edes| <= 100 max(E_swing, |E(x0) - Edes|)`,
@@ -196,6 +201,8 @@ impl<const N: usize> Config<N> {
             max_samples: 2_000_000,
             lost_ratio: 2.0,
             energy_bound: None,
+            dissipation: true,
+            compensate_damping: false,
         }
     }
 
@@ -328,6 +335,19 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         }
     }
 
+    /// The plant's damping and friction, when it has some and they are on.
+    fn plant_dissipation(&self) -> Option<dynamics_api::Dissipation<N>> {
+        self.plant.dissipation().filter(|_| self.cfg.dissipation)
+    }
+
+    /// The torque `D1 q1dot` that compensates the model's active damping, when asked.
+    fn compensation(&self, x: &State<N>) -> Vector<N> {
+        match self.model.dissipation() {
+            Some(m) if self.cfg.compensate_damping => m.damping_q1.component_mul(&x.q1dot),
+            _ => Vector::zeros(),
+        }
+    }
+
     /// The model's terms and the plant's energy at `x` (`None` if either is not finite).
     fn terms_at(&self, x: &State<N>) -> Option<(Terms<N>, f64)> {
         let tm = x.terms(self.model);
@@ -356,7 +376,15 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         } else {
             (Vector::repeat(f64::NAN), Vector::zeros())
         };
-        let (q1dd, q2dd) = tp.accelerations(&(u + b));
+        // The plant's dissipation: M qdd + h + D qd + f sgn(qd) = [u; 0].
+        let u = u + self.compensation(x);
+        let (q1dd, q2dd) = match self.plant_dissipation() {
+            None => tp.accelerations(&(u + b)),
+            Some(d) => d.accelerations(tp, &x.q1dot, x.q2dot, &(u + b)),
+        };
+        let loss = self
+            .plant_dissipation()
+            .map_or(0.0, |d| d.power(&x.q1dot, x.q2dot));
         let ok = q2dd.is_finite()
             && q1dd.iter().all(|v| v.is_finite())
             && tp.energy.is_finite()
@@ -373,7 +401,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         self.aux.set(Some(Aux {
             terms: tm,
             energy: tp.energy,
-            edot: (u + b).dot(&x.q1dot),
+            edot: (u + b).dot(&x.q1dot) - loss,
             u,
             b,
         }));
@@ -437,10 +465,14 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             state: x.to_string(),
         })?;
         let (u, b) = self.inputs(t, &terms, x)?;
+        let u = u + self.compensation(x);
+        let loss = self
+            .plant_dissipation()
+            .map_or(0.0, |d| d.power(&x.q1dot, x.q2dot));
         let a = Aux {
             terms,
             energy,
-            edot: (u + b).dot(&x.q1dot),
+            edot: (u + b).dot(&x.q1dot) - loss,
             u,
             b,
         };

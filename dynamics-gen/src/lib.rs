@@ -16,14 +16,17 @@ pub mod cse;
 pub mod desc;
 pub mod diff;
 pub mod drawing;
+pub mod drawn;
 pub mod emit;
 pub mod eval;
 pub mod expand;
 pub mod expr;
 pub mod hash;
 pub mod hoist;
+pub mod interpreted;
 pub mod model;
 pub mod num;
+pub mod pipeline;
 pub mod trig;
 pub mod urdf;
 

@@ -65,6 +65,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             dynamics_gen::MAX_FILE_BYTES
         );
     }
+    let found = import::dissipation(&tree);
+    if found.is_empty() {
+        eprintln!("dissipation: the URDF's joints give no <dynamics damping friction>");
+    } else {
+        let list: Vec<String> = found
+            .iter()
+            .map(|(n, d, f)| format!("{n:?}: damping {d}, friction {f}"))
+            .collect();
+        eprintln!(
+            "dissipation: from the URDF's <dynamics>, in [dissipation]: {}",
+            list.join("; ")
+        );
+    }
     match std::io::stdout().lock().write_all(out.as_bytes()) {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         r => Ok(r?),
