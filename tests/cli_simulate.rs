@@ -142,7 +142,14 @@ fn cli_bad_input_is_a_clear_error() {
 #[test]
 fn cli_default_run_writes_the_tiptoebot_figures() {
     let dir = std::env::temp_dir().join(format!("underactuated-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // A workspace root as far as the main job can tell, so that it writes the README's GIF.
+    std::fs::create_dir_all(dir.join("assets")).unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::copy(
+        root.join("assets/DejaVuSans.ttf"),
+        dir.join("assets/DejaVuSans.ttf"),
+    )
+    .unwrap();
     let out = bin().current_dir(&dir).output().unwrap();
     assert!(
         out.status.success(),
@@ -175,6 +182,51 @@ fn cli_default_run_writes_the_tiptoebot_figures() {
     );
     let ev = std::fs::read_to_string(o.join("events.csv")).unwrap();
     assert!(ev.lines().nth(1).unwrap().contains(",braking,"));
+    // The best controller: its files, its catch, and the side-by-side.
+    let b = dir.join("out/tiptoebot-best");
+    for f in [
+        "timeseries.csv",
+        "events.csv",
+        "fig2.png",
+        "report.html",
+        "tiptoebot-best.gif",
+    ] {
+        let m = std::fs::metadata(b.join(f)).unwrap_or_else(|_| panic!("best: {f} missing"));
+        assert!(m.len() > 1000, "best: {f} is too small");
+    }
+    let best: Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
+    let t = best["t_caught"].as_f64().expect("the best run is caught");
+    assert!(t < 4.0, "best run caught at {t} s");
+    assert!(best["peak_torque"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|u| u.as_f64().unwrap() <= 11.0 + 1e-9));
+    let table = &text[text
+        .find("against the project's best controller")
+        .expect("side-by-side")..];
+    for row in [
+        "near the level set",
+        "caught",
+        "brakings",
+        "peak |u| swing",
+        "peak |u| catch",
+        "Theorem 2",
+    ] {
+        assert!(table.contains(row), "side-by-side lacks {row}:\n{table}");
+    }
+    assert!(
+        table.contains("2471.06 s") && table.contains(&format!("{t:.2} s")),
+        "{table}"
+    );
+    // The README's picture is what the main job draws now.
+    let gif = std::fs::read(dir.join("assets/tiptoebot-best.gif"))
+        .expect("assets/tiptoebot-best.gif written");
+    assert!(
+        gif == std::fs::read(root.join("assets/tiptoebot-best.gif")).unwrap_or_default(),
+        "assets/tiptoebot-best.gif is stale: run `cargo run --release` at the workspace's root and commit it"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -1,12 +1,13 @@
-//! `simulate SYSTEM`, and the default run (the tiptoebot case of Sect. 5).
+//! `simulate SYSTEM`, and the main job: the tiptoebot case of Sect. 5 next to the project's
+//! best tiptoebot controller.
 
-use crate::options::SimArgs;
+use crate::options::{SimArgs, SwitchTolerances};
 use crate::report;
 use crate::setup::{run_with_progress, setup};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use controller::conditions;
 use dynamics_api::{System, Visitor};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `simulate`: the shared simulation options and the outputs only this command writes.
 #[derive(clap::Args, Clone, Debug)]
@@ -31,15 +32,33 @@ fn report_grid(n: usize) -> usize {
     }
 }
 
-struct SimulateV(Args, bool);
+/// How a run is reported.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Job {
+    /// `simulate SYSTEM ...`.
+    Command,
+    /// A run of the main job: the summary and Theorem 2 report printed (`verbose`) or not,
+    /// `report.html` written into `--out`.
+    Main { verbose: bool },
+}
+
+/// What the main job's side-by-side shows of one run.
+struct Row {
+    summary: serde_json::Value,
+    theorem: Option<[bool; 3]>,
+}
+
+struct SimulateV(Args, Job);
 
 impl Visitor for SimulateV {
-    type Output = Result<()>;
+    type Output = Result<Row>;
     fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(
         self,
         s: &S,
-    ) -> Result<()> {
-        let (args, default_run) = (self.0, self.1);
+    ) -> Result<Row> {
+        let (args, job) = (self.0, self.1);
+        let default_run = job != Job::Command;
+        let verbose = job != (Job::Main { verbose: false });
         let a = &args.sim;
         let st = setup(s, a)?;
         if let Some(dir) = &a.out {
@@ -55,7 +74,7 @@ impl Visitor for SimulateV {
         let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
         if a.json {
             println!("{js}");
-        } else {
+        } else if verbose {
             print!("{}", report::text::summary_text(s, &st, &run, &sum));
         }
         let html = args.html.clone().or_else(|| {
@@ -68,7 +87,7 @@ impl Visitor for SimulateV {
             let grid = if default_run { 41 } else { report_grid(N) };
             conditions::check(s, &st.ls, &st.x0, grid, Some(tr))
         });
-        if default_run {
+        if default_run && verbose {
             if let Some(rep) = &theorem {
                 println!("{rep}");
             }
@@ -94,23 +113,156 @@ impl Visitor for SimulateV {
                 println!("wrote {} ({frames} frames)", path.display());
             }
         }
-        Ok(())
+        Ok(Row {
+            summary: js,
+            theorem: theorem.map(|r| [r.i.pointwise_holds(), r.ii.holds(), r.iii_holds()]),
+        })
     }
 }
 
 /// `simulate SYSTEM ...`.
 pub fn run(a: Args) -> Result<()> {
     let name = a.sim.system.clone();
-    systems::visit(&name, SimulateV(a, false)).ok_or_else(|| super::unknown(&name))?
+    systems::visit(&name, SimulateV(a, Job::Command))
+        .ok_or_else(|| super::unknown(&name))?
+        .map(drop)
 }
 
-/// The default run: the tiptoebot of Sect. 5; CSV files, figures and `report.html` in
-/// `out/tiptoebot/`.
+/// The gains of the project's best tiptoebot controller: what `tune` found with the 0.2 rad
+/// switching window under 11 N m (docs/results/tuning.md), caught at 3.41 s from (37).
+pub const BEST_TIPTOEBOT_GAINS: &str = "kp=29.85,15.02 kd=4.963,1.042 kc=1.547,0.02841 ke=2.2";
+
+/// Where the main job copies the best run's GIF: the README's picture.
+pub const BEST_TIPTOEBOT_GIF: &str = "assets/tiptoebot-best.gif";
+
+/// The project's best tiptoebot controller, as the main job runs it: [`BEST_TIPTOEBOT_GAINS`]
+/// under an 11 N m limit, the scale-free switch with 0.2 rad windows on the passive angle and
+/// on `q1`, the default Bryson LQR catch held 5 s; output in `out/tiptoebot-best/`. Its
+/// command line: `underactuated simulate tiptoebot --gains "<BEST_TIPTOEBOT_GAINS>"
+/// --torque-limit 11 --switch-angle 0.2 --switch-q1 0.2 --out out/tiptoebot-best`.
+pub fn best_tiptoebot() -> SimArgs {
+    SimArgs {
+        gains: Some(BEST_TIPTOEBOT_GAINS.into()),
+        torque_limit: Some(11.0),
+        tolerances: SwitchTolerances {
+            switch_energy: None,
+            switch_angle: Some(0.2),
+            switch_q1: Some(0.2),
+        },
+        out: Some(PathBuf::from("out/tiptoebot-best")),
+        ..SimArgs::tiptoebot()
+    }
+}
+
+/// The main job: the tiptoebot of Sect. 5 with the paper's gains (summary and Theorem 2
+/// report printed; CSV files, figures and `report.html` in `out/tiptoebot/`), then the
+/// project's best controller for it ([`best_tiptoebot`], the same files in
+/// `out/tiptoebot-best/` plus its GIF, copied to [`BEST_TIPTOEBOT_GIF`] when run from the
+/// workspace's root), then the two side by side.
 pub fn default_run() -> Result<()> {
-    let args = Args {
+    let paper = Args {
         sim: SimArgs::tiptoebot(),
         html: None,
         gif: None,
     };
-    systems::visit("tiptoebot", SimulateV(args, true)).ok_or_else(|| super::unknown("tiptoebot"))?
+    let paper = systems::visit("tiptoebot", SimulateV(paper, Job::Main { verbose: true }))
+        .ok_or_else(|| super::unknown("tiptoebot"))??;
+    let sim = best_tiptoebot();
+    let gif = sim.out.as_ref().map(|d| d.join("tiptoebot-best.gif"));
+    let best = Args {
+        sim,
+        html: None,
+        gif: gif.clone(),
+    };
+    let best = systems::visit("tiptoebot", SimulateV(best, Job::Main { verbose: false }))
+        .ok_or_else(|| super::unknown("tiptoebot"))??;
+    if let Some(gif) = &gif {
+        copy_to_assets(gif)?;
+    }
+    print!("{}", side_by_side(&paper, &best));
+    Ok(())
+}
+
+/// Copies the best run's GIF to [`BEST_TIPTOEBOT_GIF`] when the current directory is the
+/// workspace's root (it has `assets/DejaVuSans.ttf`); never through a symbolic link.
+fn copy_to_assets(gif: &Path) -> Result<()> {
+    let target = Path::new(BEST_TIPTOEBOT_GIF);
+    let root = Path::new("assets/DejaVuSans.ttf");
+    let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
+    if !root.is_file() || is_link(Path::new("assets")) {
+        return Ok(());
+    }
+    if is_link(target) {
+        anyhow::bail!("{BEST_TIPTOEBOT_GIF} is a symbolic link: not written; remove it");
+    }
+    std::fs::copy(gif, target)
+        .with_context(|| format!("cannot copy {} to {BEST_TIPTOEBOT_GIF}", gif.display()))?;
+    println!("wrote {BEST_TIPTOEBOT_GIF}");
+    Ok(())
+}
+
+/// The main job's closing table: the paper's gains against the best controller.
+fn side_by_side(paper: &Row, best: &Row) -> String {
+    let num = |v: &serde_json::Value, unit: &str| match v.as_f64() {
+        Some(x) => format!("{x:.2}{unit}"),
+        None => "never".to_string(),
+    };
+    let peaks = |v: &serde_json::Value| match v.as_array() {
+        Some(xs) => xs
+            .iter()
+            .map(|x| x.as_f64().map_or("-".into(), |x| format!("{x:.2}")))
+            .collect::<Vec<_>>()
+            .join(", "),
+        None => "-".into(),
+    };
+    let conds = |t: &Option<[bool; 3]>| match t {
+        Some(c) => c
+            .iter()
+            .zip(["(i)", "(ii)", "(iii)"])
+            .map(|(ok, n)| format!("{n} {}", if *ok { "holds" } else { "fails" }))
+            .collect::<Vec<_>>()
+            .join(", "),
+        None => "-".into(),
+    };
+    let (p, b) = (&paper.summary, &best.summary);
+    let rows: [(&str, String, String); 6] = [
+        (
+            "near the level set",
+            num(&p["t_near_level_set"], " s"),
+            num(&b["t_near_level_set"], " s"),
+        ),
+        (
+            "caught (switch of a held catch)",
+            num(&p["t_caught"], " s"),
+            num(&b["t_caught"], " s"),
+        ),
+        (
+            "brakings",
+            p["brakings"].to_string(),
+            b["brakings"].to_string(),
+        ),
+        (
+            "peak |u| swing (N m)",
+            peaks(&p["peak_torque_swing"]),
+            peaks(&b["peak_torque_swing"]),
+        ),
+        (
+            "peak |u| catch (N m)",
+            peaks(&p["peak_torque_catch"]),
+            peaks(&b["peak_torque_catch"]),
+        ),
+        ("Theorem 2", conds(&paper.theorem), conds(&best.theorem)),
+    ];
+    let mut out = String::from(
+        "\nthe tiptoebot from (37): the paper's gains (38), against the project's best controller\n",
+    );
+    out += &format!(
+        "  {:<32} {:<38} {}\n",
+        "", "paper (38), no limit", "best, 11 N m, 0.2 rad window"
+    );
+    for (what, a, b) in rows {
+        out += &format!("  {what:<32} {a:<38} {b}\n");
+    }
+    out += "  (out/tiptoebot/ and out/tiptoebot-best/: CSV, figures, report.html)\n";
+    out
 }
