@@ -7,6 +7,8 @@
 
 use clap::{Parser, Subcommand};
 
+#[cfg(test)]
+mod cli_reference;
 mod cmd;
 mod options;
 mod ranges;

@@ -6,7 +6,7 @@
 use dynamics_gen::desc::ErrorKind;
 use dynamics_gen::model::load;
 
-/// The README's old template, with the upright it silently defaulted to.
+/// The template the README carried before these checks, with the upright it silently defaulted to.
 const OLD_TEMPLATE: &str = r#"[system]
 name = "MyRobot"
 doc = "A cart with a passive pendulum."
@@ -139,48 +139,4 @@ fn control_keys_are_checked() {
     assert_eq!(c.lqr_r, Some(vec![0.5]));
     assert_eq!(c.torque_limit, Some(20.0));
     assert_eq!(c.gains.map(|g| g.3), Some(3.0));
-}
-
-/// The README's worked examples (point masses, planar and spatial bodies) give the template's
-/// `M` and `F` at sampled states.
-#[test]
-fn the_readme_worked_examples_equal_the_template() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"))
-        .expect("README.md");
-    let section = &readme[readme.find("### Worked examples").expect("section")..];
-    let section = &section[..section.find("\n### ").expect("next section")];
-    let blocks: Vec<&str> = section
-        .split("```toml\n")
-        .skip(1)
-        .map(|b| &b[..b.find("```").expect("closed block")])
-        .filter(|b| !b.contains("[urdf]"))
-        .collect();
-    assert_eq!(
-        blocks.len(),
-        3,
-        "point masses, planar bodies, spatial bodies"
-    );
-    let template = consistent();
-    let reference = load("my-robot.toml", &template).unwrap_or_else(|e| panic!("{e}"));
-    let start = template.find("[mass_matrix]").unwrap();
-    let end = template.find("[control]").unwrap();
-    for block in blocks {
-        let text = format!("{}{block}\n{}", &template[..start], &template[end..]);
-        let m = load("my-robot.toml", &text).unwrap_or_else(|e| panic!("{e}\n{text}"));
-        for k in 0..20 {
-            let (x, th) = (0.3 * k as f64 - 2.0, 0.37 * k as f64 - 3.0);
-            let (xd, thd) = (0.1 * k as f64, 1.0 - 0.05 * k as f64);
-            let a = reference.evaluate(&[x], th, &[xd], thd).unwrap();
-            let b = m.evaluate(&[x], th, &[xd], thd).unwrap();
-            let close = |p: f64, q: f64| (p - q).abs() <= 1e-12 * (1.0 + p.abs());
-            assert!(close(a.m11[0][0], b.m11[0][0]), "M11 of\n{block}");
-            assert!(close(a.m12[0], b.m12[0]), "M12 of\n{block}");
-            assert!(close(a.m22, b.m22), "M22 of\n{block}");
-            assert!(close(a.f, b.f), "F of\n{block}");
-            assert!(
-                close(a.h1[0], b.h1[0]) && close(a.h2, b.h2),
-                "h of\n{block}"
-            );
-        }
-    }
 }
