@@ -1,7 +1,7 @@
 //! Every shell block marked runnable (info string `sh runnable`) in README.md and docs/ runs
 //! with `bash -euo pipefail` from the workspace root and succeeds. It builds and runs the
 //! release binary, so it is slow: ignored in `cargo test`, run by `.ci/docs` (called by
-//! `.ci/run`) as `cargo test --release --test docs_shell -- --ignored`. Files a block adds to
+//! `.ci/run`) as `cargo test --test docs_shell -- --ignored`. Files a block adds to
 //! `systems/descriptions/` are removed afterwards, passing or failing.
 
 use std::collections::BTreeSet;
