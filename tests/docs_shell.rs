@@ -37,7 +37,11 @@ fn runnable() -> Vec<(String, String)> {
     let mut out = Vec::new();
     for page in pages() {
         let text = std::fs::read_to_string(&page).expect("page");
-        let name = page.strip_prefix(root()).unwrap_or(&page).display().to_string();
+        let name = page
+            .strip_prefix(root())
+            .unwrap_or(&page)
+            .display()
+            .to_string();
         let mut open: Option<(usize, bool, String)> = None;
         for (i, line) in text.lines().enumerate() {
             let t = line.trim_start();
@@ -107,5 +111,7 @@ fn every_runnable_shell_block_succeeds() {
 
 #[test]
 fn runnable_blocks_are_found() {
-    assert!(runnable().iter().any(|(at, s)| at.starts_with("README.md") && s.contains("tune my-robot")));
+    assert!(runnable()
+        .iter()
+        .any(|(at, s)| at.starts_with("README.md") && s.contains("tune my-robot")));
 }

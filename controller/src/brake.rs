@@ -14,12 +14,20 @@ pub enum Brake {
     Ideal,
     /// High-gain feedback `u = -B^-1 q1dot / time_constant` (it decelerates the active
     /// joints with that time constant), released when `|q1dot| <= mu`.
-    HighGain { time_constant: f64, mu: f64 },
+    HighGain {
+        /// Time constant of the deceleration (s).
+        time_constant: f64,
+        /// Release threshold on `|q1dot|` (rad/s).
+        mu: f64,
+    },
     /// A friction brake: the same stiff feedback, each joint's torque clamped to
     /// `+-limit` (the holding limit), released when `|q1dot| <= mu`.
     Friction {
+        /// Time constant of the deceleration (s).
         time_constant: f64,
+        /// Holding limit of each joint (N m).
         limit: f64,
+        /// Release threshold on `|q1dot|` (rad/s).
         mu: f64,
     },
 }

@@ -50,6 +50,7 @@ pub struct Lipschitz {
     pub g: Vec<f64>,
     /// Lower and upper ends of the box per coordinate.
     pub lo: Vec<f64>,
+    /// Upper ends of the box.
     pub hi: Vec<f64>,
     /// `Edes`.
     pub e_des: f64,

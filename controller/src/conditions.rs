@@ -25,17 +25,21 @@ use std::fmt;
 pub struct ConditionI {
     /// Points per axis of the grid and the total.
     pub points_per_axis: usize,
+    /// Total number of grid points.
     pub points: usize,
     /// `max_q lambda_max(B^-1(q))` and where.
     pub lambda_max_binv: f64,
+    /// Where the maximum is.
     pub at_q: Vec<f64>,
     /// `min F` on the grid.
     pub min_f: f64,
     /// `lambda_min(Kd) / Ke` and `(Edes - min F) lambda_max(B^-1)`.
     pub bound_lhs: f64,
+    /// `(Edes - min F) lambda_max(B^-1)`, the bound's right-hand side.
     pub bound_rhs: f64,
     /// `min_q lambda_min(Kd + Ke (F(q) - Edes) B^-1(q))` and where.
     pub pointwise_min: f64,
+    /// Where the minimum is.
     pub pointwise_at: Vec<f64>,
 }
 

@@ -98,9 +98,13 @@ impl Active {
 pub struct Constants<const N: usize> {
     /// Diagonals of `Kp`, `Kd`, `Kc`, and `Ke`, `E_des`.
     pub kp: Vector<N>,
+    /// Diagonal of `Kd`.
     pub kd: Vector<N>,
+    /// Diagonal of `Kc`.
     pub kc: Vector<N>,
+    /// `Ke`.
     pub ke: f64,
+    /// `E_des`.
     pub e_des: f64,
     /// Release threshold of a non-ideal brake (`None` for the ideal brake).
     pub mu: Option<f64>,
@@ -132,6 +136,7 @@ pub struct Point<const N: usize> {
     pub q1dd: Vector<N>,
     /// Energy and its rate.
     pub e: f64,
+    /// Energy rate `u' q1dot`.
     pub edot: f64,
 }
 

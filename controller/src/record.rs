@@ -60,9 +60,11 @@ pub struct Event<const N: usize> {
     pub after: State<N>,
     /// Energy before and after.
     pub e_before: f64,
+    /// Energy after.
     pub e_after: f64,
     /// `V` before and after.
     pub v_before: f64,
+    /// `V` after.
     pub v_after: f64,
 }
 
@@ -96,14 +98,17 @@ pub struct Stats<const N: usize> {
     pub last: Sample<N>,
     /// Brakings (ideal jumps or brake engagements) and resets.
     pub brakings: usize,
+    /// Resets (20).
     pub resets: usize,
     /// Peak `|u_i|` of the motor and of the brake per active joint.
     pub peak_torque: Vector<N>,
+    /// Peak `|brake torque_i|` per active joint.
     pub peak_brake_torque: Vector<N>,
     /// Largest increase of `V` between consecutive samples before the switch.
     pub max_v_increase: f64,
     /// Smallest eigenvalue of condition (i) over the samples, and when.
     pub min_cond_i: f64,
+    /// When that smallest eigenvalue was seen.
     pub t_min_cond_i: f64,
 }
 
@@ -146,6 +151,7 @@ pub struct Summary {
     pub peak_brake_torque: Vec<f64>,
     /// Final time and state.
     pub t_final: f64,
+    /// Final state.
     pub final_state: Vec<f64>,
     /// Final `V`.
     pub v_final: f64,
@@ -153,6 +159,7 @@ pub struct Summary {
     pub max_v_increase: f64,
     /// Smallest eigenvalue of condition (i) seen along the run, and when.
     pub min_cond_i: f64,
+    /// When that smallest eigenvalue was seen.
     pub t_min_cond_i: f64,
     /// Energy jumps of the brakings (empty unless events are recorded).
     pub braking_de: Vec<f64>,

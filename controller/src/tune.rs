@@ -480,6 +480,7 @@ pub struct Tuned<const N: usize> {
     pub initial: Evaluation<N>,
     /// Candidates evaluated and generations.
     pub evaluations: usize,
+    /// CMA-ES generations.
     pub generations: usize,
     /// Why it stopped.
     pub stop: Stop,

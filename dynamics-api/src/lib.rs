@@ -11,6 +11,15 @@
 //! ```
 //!
 //! The generated code implements [`System`]; the controller is generic over it.
+//!
+//! [`trig`] holds the `sin_cos` the generated code calls once per angle:
+//!
+//! ```
+//! let (s, c) = dynamics_api::trig::sin_cos(0.5);
+//! assert!((s - 0.5f64.sin()).abs() < 1e-15 && (c - 0.5f64.cos()).abs() < 1e-15);
+//! ```
+
+#![warn(missing_docs)]
 
 use nalgebra::{SMatrix, SVector};
 
@@ -147,10 +156,13 @@ pub struct Defaults<const N: usize> {
     /// Tolerances of the scale-free switching rule: `|E - Edes|` relative, the passive angle
     /// and `q1` from the upright (rad or m).
     pub switch_energy: Option<f64>,
+    /// The passive angle tolerance (rad).
     pub switch_angle: Option<f64>,
+    /// The tolerance on each `q1` (rad or m).
     pub switch_q1: Option<f64>,
     /// Diagonals of the catch's LQR weights `Q` (`2N + 2` entries) and `R` (`N`).
     pub lqr_q: Option<&'static [f64]>,
+    /// Diagonal of `R`, one weight per active coordinate.
     pub lqr_r: Option<&'static [f64]>,
     /// The actuators' torque (or force) limit.
     pub torque_limit: Option<f64>,
@@ -178,18 +190,26 @@ impl<const N: usize> Defaults<N> {
 /// An initial state `(q1, q2, q1dot, q2dot)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Start<const N: usize> {
+    /// Active positions.
     pub q1: Vector<N>,
+    /// Passive angle (rad).
     pub q2: f64,
+    /// Active velocities.
     pub q1dot: Vector<N>,
+    /// Passive velocity (rad/s).
     pub q2dot: f64,
 }
 
 /// Diagonals of the gain matrices `Kp`, `Kd`, `Kc`, and the gain `Ke`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DefaultGains<const N: usize> {
+    /// Diagonal of `Kp`.
     pub kp: Vector<N>,
+    /// Diagonal of `Kd`.
     pub kd: Vector<N>,
+    /// Diagonal of `Kc`.
     pub kc: Vector<N>,
+    /// `Ke`.
     pub ke: f64,
 }
 
@@ -211,6 +231,7 @@ pub enum PointKind {
 pub struct PointInfo {
     /// Name, from the description (`base`, the mass parameter, or the `[drawing]` name).
     pub name: &'static str,
+    /// What the point stands for.
     pub kind: PointKind,
 }
 
@@ -220,6 +241,7 @@ pub struct PointInfo {
 pub struct Drawing {
     /// 2 for a planar mechanism (x, y; `z = 0`), 3 for a spatial one.
     pub dim: usize,
+    /// The named points, in the order of [`System::points_into`].
     pub points: &'static [PointInfo],
     /// Pairs of indices into `points`.
     pub segments: &'static [[usize; 2]],

@@ -3,6 +3,43 @@
 //! Pipeline: [`desc`] parses a TOML description into a spanned AST, [`model`] lowers it
 //! into the hash-consed expression DAG of [`expr`] and derives the dynamics terms, and
 //! [`emit`] writes Rust for them.
+//!
+//! A description read and derived directly (what `underactuated eval FILE` does); a cart
+//! with a pole measured from the horizontal, as in the guide's template:
+//!
+//! ```
+//! let text = r#"
+//! [system]
+//! name = "CartPole"
+//! doc = "A cart with a passive pole."
+//! source = "a doctest"
+//!
+//! [coordinates]
+//! active = ["x"]
+//! passive = "th"
+//!
+//! [parameters]
+//! mc = { value = 1.0, unit = "kg" }
+//! mp = { value = 0.2, unit = "kg" }
+//! l = { value = 0.5, unit = "m" }
+//! g = { value = 9.81, unit = "m/s^2" }
+//!
+//! [[point_mass]]
+//! mass = "mc"
+//! position = ["x", "0"]
+//!
+//! [[point_mass]]
+//! mass = "mp"
+//! position = ["x + l * cos(th)", "l * sin(th)"]
+//!
+//! [potential]
+//! gravity = ["0", "-g"]
+//! "#;
+//! let model = dynamics_gen::model::load("cart-pole.toml", text).unwrap();
+//! let t = model.evaluate(&[0.0], 0.3, &[0.0], 0.0).unwrap();
+//! assert!((t.m11[0][0] - 1.2).abs() < 1e-12);                    // mc + mp
+//! assert!((t.f - 0.2 * 9.81 * 0.5 * 0.3f64.sin()).abs() < 1e-12); // mp g l sin(th)
+//! ```
 
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]

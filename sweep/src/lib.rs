@@ -11,6 +11,22 @@
 //!   torn last line and continues after the last complete row.
 //! - **Sharded.** Shard `K/N` runs the indices `i` with `i mod N = K`; [`merge`] joins shard
 //!   directories into exactly the files an unsharded run writes.
+//!
+//! The starts of a sweep over the rotary pendulum (a dev-dependency here), as
+//! `--over "theta=-3.0:0.0:4 theta_dot=-2:2:3"` gives them:
+//!
+//! ```
+//! use dynamics_api::System;
+//! let pendulum = systems::RotaryPendulum::default();
+//! let axes = sweep::spec::parse_axes(pendulum.info(), "theta=-3.0:0.0:4 theta_dot=-2:2:3", false)
+//!     .unwrap();
+//! let starts = sweep::spec::points(&axes, sweep::spec::Design::Grid, 1);
+//! assert_eq!(starts.len(), 12);
+//! assert_eq!(starts[0], [-3.0, -2.0]);
+//! assert_eq!(starts[11], [0.0, 2.0]);
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod maps;
 pub mod spec;
@@ -33,7 +49,9 @@ pub enum Error {
     /// Reading or writing the sweep's files.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// What went wrong.
         source: std::io::Error,
     },
     /// A sweep directory that does not fit what was asked (resume, merge).
@@ -46,6 +64,7 @@ pub enum Error {
 pub struct Plan<const N: usize> {
     /// The axes and one value per axis for each start.
     pub axes: Vec<Axis>,
+    /// One value per axis for each start.
     pub starts: Vec<Vec<f64>>,
     /// The laws each start is run with (one, or both laws of Remark 6), with their names.
     pub laws: Vec<(String, SwingLaw<N>)>,

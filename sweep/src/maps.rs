@@ -20,9 +20,11 @@ pub struct HeatMap {
     pub law: String,
     /// Axis names (x is the first `--over` axis, y the second).
     pub x_label: String,
+    /// The y axis's name.
     pub y_label: String,
     /// Grid values.
     pub xs: Vec<f64>,
+    /// Grid values along y.
     pub ys: Vec<f64>,
     /// `cells[iy][ix]`.
     pub cells: Vec<Vec<Cell>>,

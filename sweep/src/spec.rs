@@ -23,6 +23,7 @@ pub struct Axis {
     pub target: Target,
     /// Ends (absolute values).
     pub from: f64,
+    /// Upper end.
     pub to: f64,
     /// Grid points (ignored by sampled designs).
     pub points: usize,
@@ -200,7 +201,10 @@ pub enum Design {
     /// The full grid, the last axis varying fastest.
     Grid,
     /// `n` points of a Latin hypercube over the axes' ranges, seeded.
-    LatinHypercube { n: usize },
+    LatinHypercube {
+        /// Number of points.
+        n: usize,
+    },
 }
 
 /// A 64-bit mix (SplitMix64 finalizer): every draw of a sweep is a pure function of the
