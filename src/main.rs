@@ -8,6 +8,8 @@
 use clap::{Parser, Subcommand};
 
 mod cache;
+#[cfg(test)]
+mod cli_reference;
 mod cmd;
 mod options;
 mod ranges;

@@ -167,7 +167,9 @@ impl SimArgs {
             catch: CatchArg::Lqr,
             lqr_q: None,
             lqr_r: None,
-            switch: SwitchArg::Basin,
+            // The paper's case as the paper switches (the box of the scale-free rule at its
+            // defaults switches at the paper's instant, see controller::switch).
+            switch: SwitchArg::Box,
             basin_samples: 512,
             tolerances: SwitchTolerances::default(),
             out: Some(PathBuf::from("out/tiptoebot")),

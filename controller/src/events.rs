@@ -98,9 +98,13 @@ impl Active {
 pub struct Constants<const N: usize> {
     /// Diagonals of `Kp`, `Kd`, `Kc`, and `Ke`, `E_des`.
     pub kp: Vector<N>,
+    /// Diagonal of `Kd`.
     pub kd: Vector<N>,
+    /// Diagonal of `Kc`.
     pub kc: Vector<N>,
+    /// `Ke`.
     pub ke: f64,
+    /// `E_des`.
     pub e_des: f64,
     /// The upright's active coordinates (`V` penalizes `q1 - q1*`).
     pub q1_up: Vector<N>,
@@ -134,6 +138,7 @@ pub struct Point<const N: usize> {
     pub q1dd: Vector<N>,
     /// Energy and its rate.
     pub e: f64,
+    /// Energy rate `u' q1dot`.
     pub edot: f64,
 }
 
