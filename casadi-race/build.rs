@@ -183,7 +183,7 @@ pub mod {module} {{
     pub const CASADI_TEXTBOOK_INSTRUCTIONS: usize = {textbook_instructions};
 {raw_fns}
     /// Every term at one state with the parameters `p`, computed by CasADi's generated C
-    /// (a fresh [`crate::Evaluator`] per call: for tests, not for speed).
+    /// (a fresh `crate::Evaluator` per call: for tests, not for speed).
     pub fn terms_with(p: &[f64; {k}], q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {{
         crate::Evaluator::<Input, N>::new(p).expect("sizes fixed at build time").terms(q1, q2, q1dot, q2dot)
     }}

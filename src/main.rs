@@ -35,7 +35,7 @@ enum Command {
     CheckGains(cmd::check_gains::Args),
     /// Compare the level-set law with braking and the Fantoni-Lozano law (Remark 6).
     Compare(options::SimArgs),
-    /// Print the description a URDF file becomes, with [[body]] entries, to read and edit.
+    /// Print the description a URDF file becomes, with `[[body]]` entries, to read and edit.
     Import(cmd::import::Args),
     /// List the generated systems with coordinates, parameters and the paper's gains.
     Systems,

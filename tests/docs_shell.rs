@@ -1,6 +1,6 @@
 //! Every shell block marked runnable (info string `sh runnable`) in README.md and docs/ runs
 //! with `bash -euo pipefail` from the workspace root and succeeds. It builds and runs the
-//! release binary, so it is slow: ignored in `cargo test`, run by `.ci/docs` (called by
+//! release binary, so it is slow: ignored in `cargo test`, run by hand (not by
 //! `.ci/run`) as `cargo test --test docs_shell -- --ignored`. Files a block adds to
 //! `systems/descriptions/` are removed afterwards, passing or failing.
 
@@ -88,7 +88,7 @@ impl Drop for Restore {
 }
 
 #[test]
-#[ignore = "slow (builds and runs the release binary): run by .ci/docs"]
+#[ignore = "slow (builds the release binary, tunes a new system): run by hand, cargo test --test docs_shell -- --ignored"]
 fn every_runnable_shell_block_succeeds() {
     let blocks = runnable();
     assert!(!blocks.is_empty(), "no block is marked `sh runnable`");

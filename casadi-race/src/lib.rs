@@ -3,11 +3,11 @@
 //!
 //! Each system gets a module named after its type (`rotary_pendulum`, `tiptoebot`, ...) with
 //! `terms(q1, q2, q1dot, q2dot) -> Terms<N>` at the default parameters, the two generated C
-//! functions as types implementing [`Generated`] (`Input`: parameters as an input; `Folded`:
-//! the default parameters folded in), and [`SYSTEMS`] lists them all for callers that pick a
+//! functions as types implementing `Generated` (`Input`: parameters as an input; `Folded`:
+//! the default parameters folded in), and `SYSTEMS` lists them all for callers that pick a
 //! system by name.
 //!
-//! [`Evaluator`] calls a generated function the way CasADi's users do: its work arrays and
+//! `Evaluator` calls a generated function the way CasADi's users do: its work arrays and
 //! pointer tables are allocated once, never zeroed between calls, and the outputs are written
 //! straight into one buffer. The race (`benches/race.rs`) uses it with one argument table per
 //! input state, prepared before the clock starts.
@@ -70,7 +70,7 @@ pub struct Work {
 }
 
 /// One function of CasADi's generated C for a system with `N` active coordinates. Its inputs
-/// are `q1, q2, q1dot, q2dot, p` (or `q, qd`, see [`Generated::SPLIT`]) and its outputs
+/// are `q1, q2, q1dot, q2dot, p` (or `q, qd`, see `Generated::SPLIT`) and its outputs
 /// `M11 M12 M22 h1 h2 B A F E` (dense, column-major).
 pub trait Generated<const N: usize> {
     /// The C symbol.
