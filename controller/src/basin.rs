@@ -100,12 +100,12 @@ impl<const N: usize> Basin<N> {
         let n = 2 * N + 2;
         let e = self.error(x);
         let d = xdot.to_vec();
-        let mut c = 0.0;
-        for i in 0..n {
-            let row = &self.s[i * n..(i + 1) * n];
-            let r: f64 = row.iter().zip(&d).map(|(a, b)| a * b).sum();
-            c += e[i] * r;
-        }
+        let c: f64 = self
+            .s
+            .chunks_exact(n)
+            .zip(&e[..n])
+            .map(|(row, ei)| ei * row.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>())
+            .sum();
         2.0 * c
     }
 
@@ -140,7 +140,7 @@ pub fn cost_matrix<const N: usize, S: System<N>>(
         .iter()
         .map(|c| c.re)
         .fold(f64::NEG_INFINITY, f64::max);
-    if !(worst < 0.0) {
+    if worst.is_nan() || worst >= 0.0 {
         return Err(Error::Linear(format!(
             "the linear law does not stabilize the upright (a closed-loop pole has real part {worst:.3e}), so it has no basin"
         )));

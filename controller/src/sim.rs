@@ -518,7 +518,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     /// How the run must end at `(x, energy)` after an accepted step, if it must.
     fn end_at(&self, x: &State<N>, energy: f64) -> Option<End> {
         if let Some(b) = self.cfg.energy_bound {
-            if !((energy - self.ls().e_des).abs() <= b) {
+            let off = (energy - self.ls().e_des).abs();
+            if off.is_nan() || off > b {
                 return Some(End::Diverged);
             }
         }

@@ -105,7 +105,7 @@ impl Args {
         };
         if let Some(h) = self.horizon {
             pos("--horizon", h)?;
-            if !(self.hold < h) {
+            if self.hold >= h {
                 bail!("--hold = {}: must be below --horizon = {h}", self.hold);
             }
         }
