@@ -161,6 +161,8 @@ fn report(name: &str, system: &str, t_end: &str) -> (PathBuf, PathBuf) {
     run_ok(&[
         "simulate",
         system,
+        "--switch",
+        "box",
         "--t-end",
         t_end,
         "--out",

@@ -280,7 +280,7 @@ fn bad_out_paths_fail_before_the_run_naming_the_path() {
         // A run of 20000 s would take long: the error comes first.
         let e = fails_with(
             &[cmd, "rotary-pendulum", "--out", f, "--t-end", "20000"],
-            &["--out", f, "exists and is not a directory"],
+            &["--out", f, "not a folder"],
         );
         assert!(!e.contains("steps"), "{e}");
         fails_with(
@@ -292,7 +292,7 @@ fn bad_out_paths_fail_before_the_run_naming_the_path() {
                 "--t-end",
                 "20000",
             ],
-            &["--out /proc/x", "cannot create the directory"],
+            &["--out /proc/x", "No such file or directory"],
         );
     }
     let dir = tmp("a-dir");

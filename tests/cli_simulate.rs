@@ -28,6 +28,8 @@ fn cli_simulate_rotary_json_has_the_summary_keys() {
     let js: Value = serde_json::from_str(&run_ok(&[
         "simulate",
         "rotary-pendulum",
+        "--switch",
+        "box",
         "--json",
         "--t-end",
         "100",

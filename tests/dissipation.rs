@@ -130,7 +130,7 @@ fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
     );
     let gains = "kp=1 kd=0.05 kc=0.01 ke=0.01";
     let out = simulate(&[
-        "simulate", &desc, "--gains", gains, "--t-end", "2", "--json",
+        "simulate", &desc, "--gains", gains, "--t-end", "2", "--switch", "box", "--json",
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
@@ -141,6 +141,8 @@ fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
     let out = simulate(&[
         "sweep",
         "double-pendulum",
+        "--switch",
+        "box",
         "--gains",
         gains,
         "--over",

@@ -129,6 +129,8 @@ fn main_job_report_is_small_and_decimated() {
     run_ok(&[
         "simulate",
         "tiptoebot",
+        "--switch",
+        "box",
         "--html",
         html.to_str().unwrap(),
         "--json",

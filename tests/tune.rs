@@ -6,9 +6,14 @@ mod common;
 use common::*;
 use serde_json::Value;
 
+// The box switch and the description's weights: what these tests check (determinism, the
+// claims against check-gains) does not need the basin estimates, which cost seconds each.
 const ROTARY: &[&str] = &[
     "tune",
     "rotary-pendulum",
+    "--switch",
+    "box",
+    "--keep-weights",
     "--torque-limit",
     "0.3",
     "--budget",
@@ -26,12 +31,12 @@ const ROTARY: &[&str] = &[
 
 #[test]
 fn tune_is_deterministic_for_a_seed_and_its_claims_pass_check_gains() {
-    let one = run_json(&[ROTARY, &["--threads", "1"]].concat());
-    let two = run_json(&[ROTARY, &["--threads", "2"]].concat());
+    let one = run_tune_json(&[ROTARY, &["--threads", "1"]].concat());
+    let two = run_tune_json(&[ROTARY, &["--threads", "2"]].concat());
     assert_eq!(one["gains"], two["gains"]);
     assert_eq!(one["objective"], two["objective"]);
     assert_eq!(one["starts"], two["starts"]);
-    let other = run_json(&[ROTARY, &["--threads", "1", "--seed", "7"]].concat());
+    let other = run_tune_json(&[ROTARY, &["--threads", "1", "--seed", "7"]].concat());
     assert_ne!(one["gains"], other["gains"], "the seed changes the search");
 
     assert_eq!(one["feasible"], Value::Bool(true), "{one}");
@@ -91,14 +96,22 @@ fn tune_rejects_options_out_of_range() {
 fn tune_says_when_iii_cannot_have_the_margin_asked() {
     // From 0.1 rad off the bottom at rest (the default start, --spread 0: every start is x0),
     // no gain set gives (iii) the default 5%: at most 1 - ((1 + cos 0.1) / 2)^2 = 0.499%.
+    // Asked for explicitly, the 5% is refused; by default tune takes half the ceiling.
     let e = run_err(&[
         "tune",
         "reaction-wheel",
+        "--switch",
+        "box",
+        "--keep-weights",
+        "--horizon",
+        "10",
         "--heuristic",
         "--budget",
         "1",
         "--spread",
         "0",
+        "--margin-iii",
+        "0.05",
     ]);
     assert!(
         e.contains("cannot have a margin of 0.05") && e.contains("at most 0.00499"),
@@ -116,9 +129,14 @@ fn tune_says_when_iii_cannot_have_the_margin_asked() {
 
 #[test]
 fn tune_heuristic_starts_from_the_scales_even_when_the_description_has_gains() {
-    let js = run_json(&[
+    let js = run_tune_json(&[
         "tune",
         "acrobot",
+        "--switch",
+        "box",
+        "--keep-weights",
+        "--horizon",
+        "15",
         "--heuristic",
         "--budget",
         "1",

@@ -40,6 +40,8 @@ fn catches(system: &str, gains: &str, limit: &str, extra: &[&str], t_level: f64,
         &[
             "simulate",
             system,
+            "--switch",
+            "box",
             "--json",
             "--torque-limit",
             limit,
@@ -136,6 +138,8 @@ fn rotary_tuned_gains_with_a_0_3_rad_window_catch_every_start_of_the_box_within_
             "0.3",
         ])
         .args([
+            "--switch",
+            "box",
             "--switch-angle",
             "0.3",
             "--switch-q1",
@@ -184,7 +188,9 @@ fn rotary_tuned_gains_with_a_0_3_rad_window_catch_every_start_of_the_box_within_
 /// smallest Kd to spare, (ii), and (iii) with a relative margin of at least `iii`.
 fn committed(system: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
     let t_end = format!("{}", 2.0 * t_catch + 10.0);
-    let js = run_json(&["simulate", system, "--json", "--t-end", &t_end]);
+    let js = run_json(&[
+        "simulate", system, "--switch", "box", "--json", "--t-end", &t_end,
+    ]);
     let lvl = js["t_near_level_set"].as_f64().unwrap_or(f64::INFINITY);
     let caught = js["t_caught"].as_f64().unwrap_or(f64::INFINITY);
     assert!(
