@@ -141,9 +141,9 @@ pub struct Stats<const N: usize> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run<const N: usize> {
     /// Time series: every accepted step and both sides of every event (empty unless
-    /// [`Config::record`]).
+    /// [`crate::Config::record`]).
     pub samples: Vec<Sample<N>>,
-    /// Event list (empty unless [`Config::record`]).
+    /// Event list (empty unless [`crate::Config::record`]).
     pub events: Vec<Event<N>>,
     /// First time `V <= level` at a sample.
     pub t_level_set: Option<f64>,

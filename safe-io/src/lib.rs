@@ -1,4 +1,4 @@
-//! Files from outside are hostile: every file the tools write goes through [`write`] (a
+//! Files from outside are hostile: every file the tools write goes through [`write()`] (a
 //! temporary file in the target folder, renamed into place, never through a link or onto a
 //! device or FIFO), every folder they write into through [`ensure_dir`], appends through
 //! [`open_append`], and every file they read through [`read`] / [`read_string`] (regular files
@@ -158,7 +158,7 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     write_with(path, |f| f.write_all(bytes))
 }
 
-/// [`write`], with the content produced by `fill` into the temporary file (for writers that
+/// [`write()`], with the content produced by `fill` into the temporary file (for writers that
 /// want a `Write`).
 pub fn write_with(
     path: &Path,
@@ -190,7 +190,7 @@ fn builder(suffix: &str) -> tempfile::Builder<'static, '_> {
     b
 }
 
-/// [`write`] through a closure that writes the file at a temporary path itself (libraries
+/// [`write()`] through a closure that writes the file at a temporary path itself (libraries
 /// such as plotters that take a path): `render` is called with a fresh temporary path in
 /// `path`'s folder, whose result is then renamed over `path`.
 pub fn write_via_path<T, E>(

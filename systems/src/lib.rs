@@ -15,4 +15,8 @@
 //! assert!(heavier.terms(&q1, 0.3, &q1dot, 0.0).m22 > t.m22);
 //! ```
 
+// The generated parameter docs write units in brackets (`m1` [kg]), which rustdoc would take
+// for links; they are meant as text.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 include!(concat!(env!("OUT_DIR"), "/systems.rs"));
