@@ -95,6 +95,15 @@ pub struct SimArgs {
     /// Brake release threshold mu (rad/s).
     #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     pub mu: f64,
+    /// Time constant of the high-gain or friction brake (s); default 1 ms.
+    #[arg(long, allow_negative_numbers = true)]
+    pub brake_time: Option<f64>,
+    /// Shortest engagement of the high-gain or friction brake (s): it holds at least this
+    /// long, then releases at |q1dot| <= mu. 0 is the paper's literal rule (release as soon
+    /// as |q1dot| <= mu), which stalls V short of the level set; 0.04 s is the rig's average
+    /// braking (Sect. 6.3).
+    #[arg(long, default_value_t = 0.04, allow_negative_numbers = true)]
+    pub brake_dwell: f64,
     /// Swing-up law.
     #[arg(long, value_enum, default_value = "level-set")]
     pub controller: ControllerArg,
@@ -131,6 +140,11 @@ pub struct SimArgs {
     /// Basin estimate: sample points on its boundary (and half as many inside).
     #[arg(long, default_value_t = 512)]
     pub basin_samples: usize,
+    /// The basin switch without its rollout check (switch inside `e' S e <= 0.5 rho` only;
+    /// by default a state within `100 rho` is also handed over when the linear law, simulated
+    /// on the model from it, ends inside the basin).
+    #[arg(long)]
+    pub no_rollout: bool,
     #[command(flatten)]
     pub tolerances: SwitchTolerances,
     /// Directory for the time series, event list, summary and figures.
@@ -158,6 +172,8 @@ impl SimArgs {
             brake: BrakeArg::Ideal,
             brake_limit: 3.4,
             mu: 0.1,
+            brake_time: None,
+            brake_dwell: 0.04,
             controller: ControllerArg::LevelSet,
             kdelta: None,
             rate: None,
@@ -171,6 +187,7 @@ impl SimArgs {
             // defaults switches at the paper's instant, see controller::switch).
             switch: SwitchArg::Box,
             basin_samples: 512,
+            no_rollout: false,
             tolerances: SwitchTolerances::default(),
             out: Some(PathBuf::from("out/tiptoebot")),
             json: false,

@@ -24,9 +24,10 @@ pub const MAX_STEPS: (usize, usize) = (1, 100_000_000);
 /// The scale-free switching rule's tolerances (`--switch-energy`, `--switch-angle`,
 /// `--switch-q1`).
 pub const TOLERANCE: (f64, f64) = (1e-12, 1e6);
-/// `sweep --brake-delay` (s): from the braking decision to the brake acting.
+/// `sweep --brake-delay` and `--brake-dwell` (s): from the braking decision to the brake
+/// acting, and the brake's shortest engagement.
 pub const BRAKE_DELAY: (f64, f64) = (0.0, 1e3);
-/// `sweep --brake-time` (s): the brake's time constant.
+/// `--brake-time` (s): the brake's time constant.
 pub const BRAKE_TIME: (f64, f64) = (1e-9, 1e3);
 /// Runs of one sweep (starts times laws): `runs.csv` stays under its 1 GiB read limit and the
 /// starts' table in memory under about 100 MB per axis.

@@ -181,18 +181,34 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
     };
     let mut cfg = Config::new(swing, a.t_end.unwrap_or(20_000.0));
     cfg.hold = a.hold;
+    let time = |default: f64| -> Result<f64> {
+        match a.brake_time {
+            Some(tc) => {
+                crate::ranges::within("--brake-time", tc, crate::ranges::BRAKE_TIME)?;
+                Ok(tc)
+            }
+            None => Ok(default),
+        }
+    };
     cfg.brake = match a.brake {
-        BrakeArg::Ideal => Brake::Ideal,
+        BrakeArg::Ideal => {
+            if a.brake_time.is_some() {
+                bail!("--brake-time needs --brake high-gain or friction");
+            }
+            Brake::Ideal
+        }
         BrakeArg::HighGain => Brake::HighGain {
-            time_constant: 0.01,
+            time_constant: time(0.001)?,
             mu: a.mu,
         },
         BrakeArg::Friction => Brake::Friction {
-            time_constant: 0.001,
+            time_constant: time(0.001)?,
             limit: a.brake_limit,
             mu: a.mu,
         },
     };
+    crate::ranges::within("--brake-dwell", a.brake_dwell, crate::ranges::BRAKE_DELAY)?;
+    cfg.brake_dwell = a.brake_dwell;
     cfg.rate = a.rate;
     cfg.dissipation = !a.no_dissipation;
     cfg.compensate_damping = a.compensate_damping;
@@ -301,6 +317,9 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         let (est, hit) = crate::cache::basin(s, &ls, law, &cost, cfg.torque_limit, &opts)
             .context("the catch's basin (--switch basin; --switch box does without)")?;
         rule = SwitchRule::basin(&rule, est.basin.clone(), controller::switch::BASIN_SAFETY);
+        if !a.no_rollout {
+            rule = rule.with_rollout(controller::switch::Rollout::for_horizon(est.horizon));
+        }
         basin = Some((est, hit));
     }
     cfg.catch = law.map(|law| Catch {

@@ -117,6 +117,23 @@ fn paper_rotary_non_ideal_brakes_zero_motor_torque_and_release_at_mu() {
         if let Brake::Friction { limit, .. } = brake {
             assert!(run.samples.iter().all(|s| s.brake.amax() <= limit));
         }
+        // Every braking lasts at least the dwell.
+        let engage = run
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::BrakeEngage);
+        let release = run
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::BrakeRelease);
+        for (a, b) in engage.zip(release) {
+            assert!(
+                b.t - a.t >= cfg.brake_dwell * (1.0 - 1e-9),
+                "{} -> {}",
+                a.t,
+                b.t
+            );
+        }
         let _ = s;
     }
 }
@@ -149,10 +166,12 @@ fn paper_rotary_theorem_2_conditions() {
 
 #[test]
 fn paper_rotary_friction_brake_stalls_in_its_dead_band() {
-    // With the brake released at |phidot| <= mu and not engaged again inside that band
-    // (footnote 8), Vdot takes both signs there and V stops falling short of the switching
-    // window (which needs |E - Edes| <~ gamma4 (1 - cos 0.05) = 1.5e-4 J).
+    // The paper's literal rule (no dwell): the brake released as soon as |phidot| <= mu and
+    // not engaged again inside that band (footnote 8); Vdot takes both signs there and V
+    // stops falling short of the switching window (which needs
+    // |E - Edes| <~ gamma4 (1 - cos 0.05) = 1.5e-4 J).
     let (s, ls, x0, mut cfg, rule) = setup(Brake::friction());
+    cfg.brake_dwell = 0.0;
     cfg.t_end = 300.0;
     let run = simulate(&s, &x0, &cfg, None).unwrap();
     let sum = run.summary(Some(&rule));
@@ -218,6 +237,69 @@ fn body_form_rotary_pendulum_generates_the_lumped_dynamics() {
                 q1[0],
                 q1d[0]
             );
+        }
+    }
+}
+
+/// Figs. 5 and 6: the paper's gains (48) from (47), mu = 0.1, the high-gain brake and the
+/// 3.4 N m friction brake, each held at least the default dwell (0.04 s, the rig's average
+/// braking): the basin switch catches both within 30 s and holds the catch. With the paper's
+/// literal release (no dwell) the same runs stall short of the level set and are not caught in
+/// 60 s: each braking then leaves the arm moving at mu, and the law spends `Kc mu^2 / 2` of V
+/// turning it round.
+#[test]
+fn figs_5_and_6_non_ideal_brakes_are_caught_within_30_s() {
+    use controller::basin::cost_matrix;
+    use controller::roa::{estimate, Options};
+    use controller::switch::{default_catch, Tolerances, BASIN_SAFETY};
+    let (s, ls, x0, _, _) = setup(Brake::Ideal);
+    let d = s.defaults().unwrap();
+    let reports = SwitchRule::for_system(
+        &s,
+        d.upright_q1,
+        d.upright_q2,
+        d.energy_target,
+        &Tolerances::default(),
+    )
+    .unwrap();
+    let (w, law) = default_catch(&s, &reports, None).unwrap();
+    let cost = cost_matrix(&s, &law, Some((&w.q, &w.r))).unwrap();
+    let opts = Options {
+        boundary: 96,
+        interior: 48,
+        bisections: 8,
+        ..Default::default()
+    };
+    let est = estimate(&s, &ls, &law, &cost, None, &opts).unwrap();
+    let rule = SwitchRule::basin(&reports, est.basin, BASIN_SAFETY);
+    for brake in [Brake::high_gain(), Brake::friction()] {
+        for dwell in [
+            Config::<1>::new(SwingLaw::LevelSet(ls), 1.0).brake_dwell,
+            0.0,
+        ] {
+            let mut cfg = Config::new(
+                SwingLaw::LevelSet(ls),
+                if dwell > 0.0 { 30.0 } else { 60.0 },
+            );
+            cfg.brake = brake;
+            cfg.brake_dwell = dwell;
+            cfg.catch = Some(Catch {
+                law: law.clone(),
+                rule: rule.clone(),
+            });
+            let run = simulate(&s, &x0, &cfg, None).unwrap();
+            let sum = run.summary(Some(&rule));
+            if dwell > 0.0 {
+                assert!((dwell - 0.04).abs() < 1e-12);
+                let ts = sum
+                    .t_switch
+                    .unwrap_or_else(|| panic!("{brake:?}: not caught"));
+                assert!(ts < 25.0 && sum.caught, "{brake:?}: switch at {ts} s");
+                assert!(run.samples.last().unwrap().t >= ts + cfg.hold * (1.0 - 1e-12));
+            } else {
+                assert!(sum.t_switch.is_none(), "{brake:?} without a dwell: caught");
+                assert!(sum.v_final > 1e-3, "{brake:?}: V = {}", sum.v_final);
+            }
         }
     }
 }

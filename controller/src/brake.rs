@@ -33,10 +33,13 @@ pub enum Brake {
 }
 
 impl Brake {
-    /// The default high-gain brake: time constant 10 ms, `mu = 0.1 rad/s` (Sect. 6.3).
+    /// The default high-gain brake: time constant 1 ms, `mu = 0.1 rad/s` (Sect. 6.3). The paper
+    /// does not give its gain; at 10 ms the feedback cannot hold the rotary pendulum's arm
+    /// below `mu` against the pendulum (the arm's steady speed under the brake is the time
+    /// constant times the coupling's acceleration), brakings last 0.2 s and `V` rises in them.
     pub fn high_gain() -> Self {
         Brake::HighGain {
-            time_constant: 0.01,
+            time_constant: 0.001,
             mu: 0.1,
         }
     }

@@ -153,6 +153,8 @@ pub struct Run<const N: usize> {
     pub rhs_evals: usize,
     /// Accepted steps.
     pub steps: usize,
+    /// Rollouts of the linear law made to decide the switch ([`crate::switch::Rollout`]).
+    pub rollouts: usize,
     /// Running numbers.
     pub stats: Stats<N>,
     /// How the run ended.
@@ -216,6 +218,7 @@ impl<const N: usize> Run<N> {
             t_switch: None,
             rhs_evals: 0,
             steps: 0,
+            rollouts: 0,
             stats: Stats {
                 last,
                 brakings: 0,

@@ -20,11 +20,15 @@ use crate::events::{polish, scan, Active, Constants, Dense, EventFn, MAX_ACTIVE}
 use crate::levelset::{brake_jump, LevelSet};
 use crate::record::End;
 use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
+use crate::switch::SwitchRule;
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
 use std::cell::Cell;
 use std::collections::VecDeque;
 use std::f64::consts::PI;
+
+/// Work cap of one rollout check (integrator steps).
+const ROLLOUT_MAX_STEPS: usize = 200_000;
 
 pub use crate::record::{Event, EventKind, Mode, Run, Sample, Stats, Summary};
 
@@ -57,6 +61,13 @@ struct Sim<'a, const N: usize, S: System<N>> {
     mode: Mode,
     held: Option<Vector<N>>,
     pending_brake: Option<f64>,
+    /// End of the current engagement's dwell (`Config::brake_dwell`), while it lasts.
+    release_after: Option<f64>,
+    /// Earliest time of the next rollout check ([`crate::switch::Rollout`]).
+    next_rollout: f64,
+    /// A caught run is lost beyond `e' S e > lost_level rho` (`Config::lost_ratio`, times the
+    /// rollout's gate after a switch made by a rollout).
+    lost_level: f64,
     instant: u64,
     run: Run<N>,
     jumps: VecDeque<f64>,
@@ -270,7 +281,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 }
             }
             Mode::Braking => {
-                if !sampled {
+                if !sampled && self.release_after.is_none() {
                     v.push(EventFn::Release);
                 }
                 v.push(EventFn::ResetUp);
@@ -303,7 +314,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         }
         let rule = &self.cfg.catch.as_ref()?.rule;
         let lost = match &rule.basin {
-            Some(b) => b.basin.ratio(x) > self.cfg.lost_ratio,
+            Some(b) => b.basin.ratio(x) > self.lost_level,
             None => wrap_angle(x.q2 - rule.upright_q2).abs() > 0.5 * PI,
         };
         lost.then_some(End::Lost)
@@ -316,6 +327,11 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             Brake::Ideal => vd,
             b => vd.min(x.q1dot.norm() - b.mu()),
         }
+    }
+
+    /// True while a non-ideal brake may release (its dwell, if any, is over).
+    fn may_release(&self, t: f64) -> bool {
+        self.release_after.is_none_or(|ta| t >= ta)
     }
 
     /// The exact value of an event function at `(t, x)`.
@@ -461,9 +477,77 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             Ok(after)
         } else {
             self.mode = Mode::Braking;
+            if self.cfg.brake_dwell > 0.0 {
+                self.release_after = Some(t + self.cfg.brake_dwell);
+            }
             self.log(t, EventKind::BrakeEngage, x, x)?;
             Ok(x)
         }
+    }
+
+    /// Hands the run to the linear law at `t`.
+    fn switch_now(&mut self, t: f64, x: State<N>) -> Result<(), Error> {
+        self.mode = Mode::Caught;
+        self.pending_brake = None;
+        self.release_after = None;
+        self.run.t_switch = Some(t);
+        self.log(t, EventKind::Switch, x, x)
+    }
+
+    /// The rollout check of the basin rule at an accepted step's end: true when the linear
+    /// law, simulated on the model from the (measured) state, ends inside the switching
+    /// level without leaving `lost_ratio gate rho` ([`crate::switch::Rollout`]).
+    fn rollout_holds(&mut self, t: f64, x: &State<N>) -> bool {
+        let may_switch = self.mode == Mode::Swing
+            || (self.mode == Mode::Braking && self.switches_from_braking());
+        if !may_switch || t < self.next_rollout {
+            return false;
+        }
+        let Some(c) = self.cfg.catch.as_ref() else {
+            return false;
+        };
+        let Some((basin, r)) = c.rule.rollout() else {
+            return false;
+        };
+        let y = self.measure(x);
+        if !(basin.ratio(&y) <= r.gate) {
+            return false;
+        }
+        self.next_rollout = t + r.period;
+        self.run.rollouts += 1;
+        let level = c.rule.basin.as_ref().map_or(1.0, |b| b.level);
+        let mut cfg = Config::new(self.cfg.swing, r.horizon);
+        cfg.catch = Some(Catch {
+            law: c.law.clone(),
+            rule: SwitchRule::basin(&c.rule, basin.clone(), f64::INFINITY),
+        });
+        cfg.torque_limit = self.cfg.torque_limit;
+        cfg.hold = r.horizon;
+        cfg.record = false;
+        cfg.lost_ratio = self.cfg.lost_ratio * r.gate;
+        cfg.dissipation = self.cfg.dissipation;
+        cfg.compensate_damping = self.cfg.compensate_damping;
+        cfg.solver = self.cfg.solver;
+        cfg.solver.max_steps = cfg.solver.max_steps.min(ROLLOUT_MAX_STEPS);
+        let held = match simulate(self.model, &y, &cfg, None) {
+            Ok(run) => {
+                run.end == End::Completed
+                    && run.t_switch == Some(0.0)
+                    && basin.ratio(&run.stats.last.x) <= level
+            }
+            Err(_) => false,
+        };
+        if held {
+            self.lost_level = self.cfg.lost_ratio * r.gate.max(1.0);
+        }
+        held
+    }
+
+    /// Releases an engaged non-ideal brake at `t`.
+    fn release(&mut self, t: f64, x: State<N>) -> Result<(), Error> {
+        self.mode = Mode::Swing;
+        self.release_after = None;
+        self.log(t, EventKind::BrakeRelease, x, x)
     }
 
     /// Applies the events in `fired` at `t` in the stated order; returns the new state.
@@ -484,9 +568,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 x = self.brake_now(t, x)?;
             }
         }
-        if has(EventFn::Release) && self.mode == Mode::Braking {
-            self.mode = Mode::Swing;
-            self.log(t, EventKind::BrakeRelease, x, x)?;
+        if has(EventFn::Release) && self.mode == Mode::Braking && self.may_release(t) {
+            self.release(t, x)?;
         }
         if self.mode != Mode::Caught {
             if has(EventFn::ResetUp) && x.q2dot < 0.0 {
@@ -508,10 +591,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 let y = seen.copied().unwrap_or(x);
                 let terms = y.terms(self.model);
                 if c.rule.holds(terms.energy, self.ls().v(&terms, &y), &y) {
-                    self.mode = Mode::Caught;
-                    self.pending_brake = None;
-                    self.run.t_switch = Some(t);
-                    self.log(t, EventKind::Switch, x, x)?;
+                    self.switch_now(t, x)?;
                 }
             }
         }
@@ -556,7 +636,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 }
             }
             Mode::Braking => {
-                if self.cfg.brake.mu() - y.q1dot.norm() >= 0.0 {
+                if self.may_release(t) && self.cfg.brake.mu() - y.q1dot.norm() >= 0.0 {
                     fired.push(EventFn::Release);
                 }
                 if self.switches_from_braking() {
@@ -634,6 +714,9 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
         mode: Mode::Swing,
         held: None,
         pending_brake: None,
+        release_after: None,
+        next_rollout: 0.0,
+        lost_level: cfg.lost_ratio,
         instant: 0,
         run: Run::start(*x0),
         jumps: VecDeque::with_capacity(cfg.zeno_max_jumps.min(4096) + 2),
@@ -704,6 +787,9 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
             if let Some(tb) = sim.pending_brake {
                 t_limit = t_limit.min(tb);
             }
+            if let Some(ta) = sim.release_after.filter(|_| period.is_none()) {
+                t_limit = t_limit.min(ta);
+            }
             let step: Step<N> = {
                 let s = &sim;
                 let mut f = |tt: f64, y: &State<N>| s.rhs(tt, y);
@@ -762,10 +848,24 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
                 t_end = t;
                 break;
             }
+            if sim.rollout_holds(t, &x) {
+                sim.switch_now(t, x)?;
+                t_end = t_end.min(t + cfg.hold);
+                break;
+            }
             let mut jumped = false;
             if sim.pending_brake.is_some_and(|tb| t >= tb) {
                 sim.pending_brake = None;
                 x = sim.brake_now(t, x)?;
+                jumped = true;
+            }
+            if sim.release_after.is_some_and(|ta| t >= ta) && period.is_none() {
+                // The dwell is over: release now if the band is reached, else arm the
+                // release event for the next segment.
+                sim.release_after = None;
+                if sim.value(EventFn::Release, t, &x)? >= 0.0 && sim.mode == Mode::Braking {
+                    sim.release(t, x)?;
+                }
                 jumped = true;
             }
             if period.is_some_and(|p| t >= (k_sample + 1) as f64 * p) && t < t_end {

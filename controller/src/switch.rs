@@ -76,6 +76,41 @@ pub struct BasinSwitch<const N: usize> {
     /// The fraction of `rho` at which to switch (the safety factor); `f64::INFINITY` never
     /// blocks the switch (the basin then only decides when a caught run is lost).
     pub level: f64,
+    /// The per-state check beyond the basin, if any.
+    pub rollout: Option<Rollout>,
+}
+
+/// A per-state check beyond the sampled basin: from a state with `e' S e <= gate rho`, the
+/// linear law is simulated on the controller's model (saturated at the torque limit) for
+/// `horizon` seconds; the run switches there when that rollout ends at `e' S e <= level rho`
+/// (inside the switching level of the basin, which the sampled estimate then covers) without
+/// leaving `2 gate rho`. It certifies the state at hand by the same means the estimate
+/// certifies its samples (simulation of the full nonlinear model), so the switch can come on
+/// the swing's first holdable pass although the ellipsoid is thin along it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rollout {
+    /// The check is made inside `e' S e <= gate rho` only.
+    pub gate: f64,
+    /// Simulated seconds of each rollout.
+    pub horizon: f64,
+    /// Shortest simulated time between two rollouts of a run (s).
+    pub period: f64,
+}
+
+impl Rollout {
+    /// The default check for a basin whose estimate ran its samples for `horizon` seconds:
+    /// gate `100 rho`, rollouts of that horizon (within [0.5, 10] s), one per 20 ms at most.
+    pub fn for_horizon(horizon: f64) -> Self {
+        Self {
+            gate: 100.0,
+            horizon: if horizon.is_finite() {
+                horizon.clamp(0.5, 10.0)
+            } else {
+                2.0
+            },
+            period: 0.02,
+        }
+    }
 }
 
 /// The default safety factor of the basin rule: switch at `e' S e <= 0.5 rho`, half the level
@@ -146,14 +181,36 @@ impl<const N: usize> SwitchRule<N> {
             energy: reports.energy,
             v_max: None,
             energy_switch: false,
-            basin: Some(BasinSwitch { basin, level }),
+            basin: Some(BasinSwitch {
+                basin,
+                level,
+                rollout: None,
+            }),
         }
     }
 
     /// This rule with a basin criterion added.
     pub fn with_basin(mut self, basin: Basin<N>, level: f64) -> Self {
-        self.basin = Some(BasinSwitch { basin, level });
+        self.basin = Some(BasinSwitch {
+            basin,
+            level,
+            rollout: None,
+        });
         self
+    }
+
+    /// This basin rule with the per-state [`Rollout`] check (no effect on other rules).
+    pub fn with_rollout(mut self, rollout: Rollout) -> Self {
+        if let Some(b) = self.basin.as_mut() {
+            b.rollout = Some(rollout);
+        }
+        self
+    }
+
+    /// The basin and its rollout check, when the rule has both.
+    pub fn rollout(&self) -> Option<(&Basin<N>, Rollout)> {
+        let b = self.basin.as_ref().filter(|b| b.level.is_finite())?;
+        Some((&b.basin, b.rollout?))
     }
 
     /// True when the rule is the basin rule (switches on the basin alone, from any mode).

@@ -233,7 +233,8 @@ fn cheap_event_location_agrees_with_sampling_the_exact_functions() {
                 b.t
             );
         }
-        // The ideal brake reaches the switch; the high-gain one stalls (see the README).
+        // The ideal brake reaches the paper's switch; the high-gain one stalls in its release
+        // band short of it (docs/results/paper.md).
         assert_eq!(fast.t_switch.is_some(), brake == Brake::Ideal);
     }
 }

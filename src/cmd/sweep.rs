@@ -7,7 +7,7 @@ use crate::ranges;
 use crate::report;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
-use controller::{Brake, FantoniLozano, State, SwingLaw};
+use controller::{FantoniLozano, State, SwingLaw};
 use dynamics_api::{System, Visitor};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
@@ -38,9 +38,6 @@ pub struct Args {
     /// Seconds from the braking decision to the brake acting.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub brake_delay: f64,
-    /// Time constant of the high-gain or friction brake (s); default 10 ms and 1 ms.
-    #[arg(long, allow_negative_numbers = true)]
-    pub brake_time: Option<f64>,
     /// Run every start with both laws of Remark 6 (level set with braking, Fantoni-Lozano).
     #[arg(long)]
     pub compare: bool,
@@ -150,21 +147,6 @@ impl Visitor for SweepV {
         };
         let mut cfg = st.cfg.clone();
         cfg.brake_delay = a.brake_delay;
-        if let Some(tc) = a.brake_time {
-            ranges::within("--brake-time", tc, ranges::BRAKE_TIME)?;
-            cfg.brake = match cfg.brake {
-                Brake::HighGain { mu, .. } => Brake::HighGain {
-                    time_constant: tc,
-                    mu,
-                },
-                Brake::Friction { limit, mu, .. } => Brake::Friction {
-                    time_constant: tc,
-                    limit,
-                    mu,
-                },
-                Brake::Ideal => bail!("--brake-time needs --brake high-gain or friction"),
-            };
-        }
         let noise = match &a.noise {
             Some(t) => {
                 let std = spec::parse_noise(info, t)?;

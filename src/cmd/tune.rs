@@ -66,6 +66,9 @@ pub struct Args {
     /// Basin estimate: sample points on its boundary (and half as many inside).
     #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     pub basin_samples: usize,
+    /// The basin switch without its rollout check (as `simulate --no-rollout`).
+    #[arg(long)]
+    pub no_rollout: bool,
     /// Keep the LQR weights as they are (the description's, else Bryson's) instead of choosing
     /// the scaling of R whose basin is largest.
     #[arg(long)]
@@ -157,6 +160,8 @@ impl Args {
             hold: self.hold,
             brake: BrakeArg::Ideal,
             brake_limit: 3.4,
+            brake_time: None,
+            brake_dwell: 0.04,
             mu: 0.1,
             controller: ControllerArg::LevelSet,
             kdelta: None,
@@ -169,6 +174,7 @@ impl Args {
             lqr_r: None,
             switch: self.switch,
             basin_samples: self.basin_samples,
+            no_rollout: self.no_rollout,
             tolerances: self.tolerances.clone(),
             out: None,
             json: self.json,
@@ -629,6 +635,14 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         .context("the basin search needs LQR weights")?;
     let up = st.upright;
     let reports = st.rule.clone();
+    // Keep the set-up's choice of the rollout check (`--no-rollout`).
+    let with_rollout = |rule: controller::SwitchRule<N>, horizon: f64| {
+        if reports.rollout().is_some() {
+            rule.with_rollout(controller::switch::Rollout::for_horizon(horizon))
+        } else {
+            rule
+        }
+    };
     // The candidates are compared on a quarter of the samples; the chosen one is estimated
     // again with all of them.
     let full = controller::roa::Options {
@@ -693,10 +707,13 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
             None => continue,
         };
         let logvol = 0.5 * n * est.basin.rho.ln() - 0.5 * logdet;
-        let rule = controller::SwitchRule::basin(
-            &reports,
-            est.basin.clone(),
-            controller::switch::BASIN_SAFETY,
+        let rule = with_rollout(
+            controller::SwitchRule::basin(
+                &reports,
+                est.basin.clone(),
+                controller::switch::BASIN_SAFETY,
+            ),
+            est.horizon,
         );
         let mut cfg = st.cfg.clone();
         cfg.t_end = horizon;
@@ -741,10 +758,13 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         best.context("no scaling of the LQR weights has a basin under the torque limit")?;
     let cost = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r)))?;
     let (est, hit) = crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &full)?;
-    st.rule = controller::SwitchRule::basin(
-        &reports,
-        est.basin.clone(),
-        controller::switch::BASIN_SAFETY,
+    st.rule = with_rollout(
+        controller::SwitchRule::basin(
+            &reports,
+            est.basin.clone(),
+            controller::switch::BASIN_SAFETY,
+        ),
+        est.horizon,
     );
     st.cfg.catch = Some(controller::Catch {
         law,

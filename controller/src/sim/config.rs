@@ -112,6 +112,12 @@ pub struct Config<const N: usize> {
     /// Seconds from the braking decision to the brake acting (the jump, or engaging); the
     /// motor law stays on meanwhile.
     pub brake_delay: f64,
+    /// Shortest engagement of a non-ideal brake (s): once engaged it holds at least this
+    /// long, then releases at `|q1dot| <= mu`. `0` is the paper's literal rule (release as
+    /// soon as `|q1dot| <= mu`), under which the arm leaves each braking still moving at `mu`
+    /// and `V` stalls short of the level set (Figs. 5 and 6 are not reproduced, see
+    /// `docs/results/paper.md`); the default, 0.04 s, is the rig's average braking (Sect. 6.3).
+    pub brake_dwell: f64,
     /// Linear law at the top, if any.
     pub catch: Option<Catch<N>>,
     /// Symmetric limit on each motor torque.
@@ -168,6 +174,7 @@ impl<const N: usize> Config<N> {
             swing,
             brake: Brake::Ideal,
             brake_delay: 0.0,
+            brake_dwell: 0.04,
             catch: None,
             torque_limit: None,
             rate: None,
@@ -202,7 +209,11 @@ impl<const N: usize> Config<N> {
         if let Some(r) = self.rate {
             pos("controller rate", r)?;
         }
-        for (name, v) in [("hold", self.hold), ("brake delay", self.brake_delay)] {
+        for (name, v) in [
+            ("hold", self.hold),
+            ("brake delay", self.brake_delay),
+            ("brake dwell", self.brake_dwell),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::BadParameter {
                     name,

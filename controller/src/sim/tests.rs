@@ -75,6 +75,7 @@ fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
         mode: Mode::Swing,
         held: None,
         pending_brake: None,
+        release_after: None,
         instant: 0,
         run: Run::start(State::zeros()),
         jumps: VecDeque::new(),
