@@ -135,6 +135,9 @@ pub struct Stats<const N: usize> {
     pub min_cond_i: f64,
     /// When that smallest eigenvalue was seen.
     pub t_min_cond_i: f64,
+    /// Largest wrapped passive-angle error from the catch's upright after the switch (rad;
+    /// 0 before it).
+    pub max_angle_caught: f64,
 }
 
 /// Result of a run.
@@ -228,6 +231,7 @@ impl<const N: usize> Run<N> {
                 max_v_increase: f64::NEG_INFINITY,
                 min_cond_i: f64::INFINITY,
                 t_min_cond_i: 0.0,
+                max_angle_caught: 0.0,
             },
             end: End::Completed,
         }

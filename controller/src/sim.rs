@@ -226,6 +226,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             st.min_cond_i = s.cond_i;
             st.t_min_cond_i = t;
         }
+        if s.mode == Mode::Caught {
+            if let Some(c) = &self.cfg.catch {
+                let off = wrap_angle(x.q2 - c.rule.upright_q2).abs();
+                st.max_angle_caught = st.max_angle_caught.max(off);
+            }
+        }
         if self.last_pt.is_some() && s.mode != Mode::Caught && st.last.mode != Mode::Caught {
             st.max_v_increase = st.max_v_increase.max(s.v - st.last.v);
         }
@@ -496,7 +502,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
 
     /// The rollout check of the basin rule at an accepted step's end: true when the linear
     /// law, simulated on the model from the (measured) state, ends inside the switching
-    /// level without leaving `lost_ratio gate rho` ([`crate::switch::Rollout`]).
+    /// level without leaving `lost_ratio gate rho` or letting the passive angle fall more than
+    /// `pi/4` from the upright ([`crate::switch::Rollout`]).
     fn rollout_holds(&mut self, t: f64, x: &State<N>) -> bool {
         let may_switch = self.mode == Mode::Swing
             || (self.mode == Mode::Braking && self.switches_from_braking());
@@ -533,6 +540,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             Ok(run) => {
                 run.end == End::Completed
                     && run.t_switch == Some(0.0)
+                    && run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
                     && basin.ratio(&run.stats.last.x) <= level
             }
             Err(_) => false,

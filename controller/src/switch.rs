@@ -84,7 +84,8 @@ pub struct BasinSwitch<const N: usize> {
 /// linear law is simulated on the controller's model (saturated at the torque limit) for
 /// `horizon` seconds; the run switches there when that rollout ends at `e' S e <= level rho`
 /// (inside the switching level of the basin, which the sampled estimate then covers) without
-/// leaving `2 gate rho`. It certifies the state at hand by the same means the estimate
+/// leaving `2 gate rho` or letting the passive angle fall more than `pi/4` from the upright
+/// (what a held catch means in every report). It certifies the state at hand by the same means the estimate
 /// certifies its samples (simulation of the full nonlinear model), so the switch can come on
 /// the swing's first holdable pass although the ellipsoid is thin along it.
 #[derive(Debug, Clone, Copy, PartialEq)]

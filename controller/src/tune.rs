@@ -427,9 +427,12 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         let e_swing = t.catch.rule.energy.map_or(1.0, |w| w.e_swing);
         match simulate(self.system, x0, &cfg, None) {
             Ok(run) => {
+                // Held as every report counts it: the hold simulated, inside the rule at
+                // the end, the passive angle within pi/4 of the upright throughout.
                 let held = run.t_switch.is_some_and(|ts| {
                     run.stats.last.t >= ts + t.hold * (1.0 - 1e-12)
                         && run.caught(Some(&t.catch.rule))
+                        && run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
                 });
                 StartRun {
                     t_level_set: run.t_level_set,

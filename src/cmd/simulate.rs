@@ -1,7 +1,7 @@
 //! `simulate SYSTEM`, and the main job: the tiptoebot case of Sect. 5 next to the project's
 //! best tiptoebot controller.
 
-use crate::options::{SimArgs, SwitchTolerances};
+use crate::options::{SimArgs, SwitchArg};
 use crate::report;
 use crate::setup::{run_with_progress, setup};
 use anyhow::{Context, Result};
@@ -126,27 +126,29 @@ pub fn run(a: Args) -> Result<()> {
     super::visit(&name, SimulateV(a, Job::Command))?.map(drop)
 }
 
-/// The gains of the project's best tiptoebot controller: what `tune` found with the 0.2 rad
-/// switching window under 11 N m (docs/results/tuning.md), caught at 3.41 s from (37).
-pub const BEST_TIPTOEBOT_GAINS: &str = "kp=29.85,15.02 kd=4.963,1.042 kc=1.547,0.02841 ke=2.2";
+/// The gains of the project's best tiptoebot controller: what `tune tiptoebot --torque-limit 11
+/// --gains <the 0.2 rad-window set>` found under the basin switch (docs/results/catch.md).
+pub const BEST_TIPTOEBOT_GAINS: &str = "kp=40.24,17.47 kd=3.974,1.024 kc=1.688,0.1013 ke=2.2";
+
+/// The LQR weights `tune` chose with [`BEST_TIPTOEBOT_GAINS`] (Bryson's `Q`, `R` times 0.1).
+pub const BEST_TIPTOEBOT_LQR: ([f64; 6], [f64; 2]) =
+    ([400.0, 400.0, 400.0, 3.893, 3.893, 3.893], [103.8, 103.8]);
 
 /// Where the main job copies the best run's GIF: the README's picture.
 pub const BEST_TIPTOEBOT_GIF: &str = "assets/tiptoebot-best.gif";
 
 /// The project's best tiptoebot controller, as the main job runs it: [`BEST_TIPTOEBOT_GAINS`]
-/// under an 11 N m limit, the scale-free switch with 0.2 rad windows on the passive angle and
-/// on `q1`, the default Bryson LQR catch held 5 s; output in `out/tiptoebot-best/`. Its
-/// command line: `underactuated simulate tiptoebot --gains "<BEST_TIPTOEBOT_GAINS>"
-/// --torque-limit 11 --switch-angle 0.2 --switch-q1 0.2 --out out/tiptoebot-best`.
+/// under an 11 N m limit, the LQR of [`BEST_TIPTOEBOT_LQR`] switched on its basin (with the
+/// rollout check), held 5 s; output in `out/tiptoebot-best/`. Its command line:
+/// `underactuated simulate tiptoebot --gains "<BEST_TIPTOEBOT_GAINS>" --torque-limit 11
+/// --lqr-q 400,400,400,3.893,3.893,3.893 --lqr-r 103.8,103.8 --out out/tiptoebot-best`.
 pub fn best_tiptoebot() -> SimArgs {
     SimArgs {
         gains: Some(BEST_TIPTOEBOT_GAINS.into()),
         torque_limit: Some(11.0),
-        tolerances: SwitchTolerances {
-            switch_energy: None,
-            switch_angle: Some(0.2),
-            switch_q1: Some(0.2),
-        },
+        lqr_q: Some(BEST_TIPTOEBOT_LQR.0.to_vec()),
+        lqr_r: Some(BEST_TIPTOEBOT_LQR.1.to_vec()),
+        switch: SwitchArg::Basin,
         out: Some(PathBuf::from("out/tiptoebot-best")),
         ..SimArgs::tiptoebot()
     }
@@ -256,7 +258,7 @@ fn side_by_side(paper: &Row, best: &Row) -> String {
     );
     out += &format!(
         "  {:<32} {:<38} {}\n",
-        "", "paper (38), no limit", "best, 11 N m, 0.2 rad window"
+        "", "paper (38), no limit", "best, 11 N m, basin switch"
     );
     for (what, a, b) in rows {
         out += &format!("  {what:<32} {a:<38} {b}\n");

@@ -728,6 +728,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
             .map(|x| match controller::simulate(s, x, &cfg, None) {
                 Ok(r)
                     if r.caught(Some(&rule))
+                        && r.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
                         && r.stats.last.t
                             >= r.t_switch.unwrap_or(f64::INFINITY) + hold * (1.0 - 1e-12) =>
                 {
