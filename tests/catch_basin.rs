@@ -119,6 +119,100 @@ fn basin_holds_inside_and_the_switch_refuses_outside() {
     assert_ne!(run.stats.last.mode, Mode::Caught);
 }
 
+/// The rollout check: from states outside the switching level (between 1 and 60 times
+/// `rho`), the rule switches at once exactly when an independent run of the linear law from
+/// that state, started caught, ends inside the switching level with the passive angle within
+/// `pi/4`; every run it switches is then held to the end and never counted lost; and without
+/// the check the same starts do not switch at all.
+#[test]
+fn the_rollout_check_switches_exactly_the_states_the_law_holds() {
+    let f = fixture();
+    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
+    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
+    let est = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    let rollout = controller::switch::Rollout::for_horizon(est.horizon);
+    let plain = SwitchRule::basin(&f.rule_box, est.basin.clone(), BASIN_SAFETY);
+    let rule = plain.clone().with_rollout(rollout);
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 10.0);
+    cfg.torque_limit = Some(LIMIT);
+    cfg.hold = 10.0;
+    cfg.record = false;
+    // The independent check: the law alone from x, for the rollout's horizon.
+    let holds_alone = |x: &State<1>| {
+        let mut c = cfg.clone();
+        c.t_end = rollout.horizon;
+        c.hold = rollout.horizon;
+        c.lost_ratio = f64::MAX;
+        c.catch = Some(Catch {
+            law: f.law.clone(),
+            rule: SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2),
+        });
+        let r = simulate(&f.sys, x, &c, None).expect("law alone");
+        let e = est.basin.ratio(&r.stats.last.x);
+        r.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
+            && e <= BASIN_SAFETY
+            && r.end == End::Completed
+    };
+    let (mut switched, mut refused) = (0, 0);
+    for (k, level) in [1.5, 3.0, 6.0, 12.0, 25.0, 60.0].iter().enumerate() {
+        for (j, dir) in [
+            [0.3, -0.7, 0.2, 0.5],
+            [-0.9, 0.1, 0.4, -0.2],
+            [0.05, 0.6, -0.8, 0.1],
+            [0.0, 1.0, 0.0, -0.4],
+        ]
+        .iter()
+        .enumerate()
+        {
+            let x0 = at_level(&f.law, &s, *dir, level * est.basin.rho);
+            if !(controller::state::Q2_LOW < x0.q2 && x0.q2 < controller::state::Q2_HIGH) {
+                continue;
+            }
+            let mut with = cfg.clone();
+            with.catch = Some(Catch {
+                law: f.law.clone(),
+                rule: rule.clone(),
+            });
+            let run = simulate(&f.sys, &x0, &with, None).expect("run");
+            let at_once = run.t_switch.is_some_and(|t| t < 1e-9);
+            assert_eq!(
+                at_once,
+                holds_alone(&x0),
+                "level {level}, direction {j}, {k}"
+            );
+            if at_once {
+                switched += 1;
+                assert_eq!(
+                    run.end,
+                    End::Completed,
+                    "switched by the rollout, then lost"
+                );
+                assert!(run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4);
+                assert!(est.basin.ratio(&run.stats.last.x) <= 1.0);
+                assert!(run.rollouts >= 1);
+                let mut without = cfg.clone();
+                without.t_end = 0.01;
+                without.catch = Some(Catch {
+                    law: f.law.clone(),
+                    rule: plain.clone(),
+                });
+                let r0 = simulate(&f.sys, &x0, &without, None).expect("run");
+                assert_eq!(
+                    r0.t_switch, None,
+                    "the ellipsoid alone does not switch there"
+                );
+            } else {
+                refused += 1;
+            }
+        }
+    }
+    // Both kinds occur, so the test tells the two apart.
+    assert!(
+        switched > 0 && refused > 0,
+        "{switched} switched, {refused} refused"
+    );
+}
+
 #[test]
 fn a_catch_forced_outside_its_basin_is_lost_at_once() {
     let f = fixture();

@@ -93,10 +93,17 @@ fn cli_compare_runs_both_controllers_under_one_limit() {
 #[test]
 fn cli_check_gains_reports_the_conditions() {
     let out = run_ok(&["check-gains", "rotary-pendulum", "--t-end", "30"]);
+    // The paper's (48): the Sect. 4.2 bound is not met, but (i) holds, certified.
     assert!(
-        out.contains("(i) Sect. 4.2 bound") && out.contains("FAILS"),
+        out.contains("(i) Sect. 4.2 bound (sufficient only)") && out.contains(": not met"),
         "{out}"
     );
+    assert!(
+        out.contains("verdict\n  (i) holds: certified for all q"),
+        "{out}"
+    );
+    assert!(out.contains("  (ii) holds\n  (iii) holds"), "{out}");
+    assert!(!out.contains("FAILS"), "{out}");
     assert!(out.contains("(iii) V(0) = 2.800193"), "{out}");
     assert!(out.contains("closed-loop poles"), "{out}");
 }

@@ -387,14 +387,14 @@ impl fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "  (i) Sect. 4.2 bound: lambda_min(Kd)/Ke = {:.6} vs (Edes - min F) max lambda_max(B^-1) = ({:.6}) x {:.6} (at q = {}) = {:.6}; margin {:+.6}: {}",
+            "  (i) Sect. 4.2 bound (sufficient only): lambda_min(Kd)/Ke = {:.6} vs (Edes - min F) max lambda_max(B^-1) = ({:.6}) x {:.6} (at q = {}) = {:.6}; margin {:+.6}: {}",
             i.bound_lhs,
             self.i.bound_rhs / i.lambda_max_binv,
             i.lambda_max_binv,
             fmt_q(&i.at_q),
             i.bound_rhs,
             i.bound_lhs - i.bound_rhs,
-            yes(i.bound_holds())
+            if i.bound_holds() { "met" } else { "not met (this alone does not fail (i))" }
         )?;
         if let Some((m, t)) = self.trajectory {
             writeln!(

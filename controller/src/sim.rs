@@ -751,6 +751,9 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     sim.hold_input(t, &x)?;
     sim.push_fresh(t, &x)?;
     x = sim.decide(t, x)?;
+    if sim.rollout_holds(t, &x) {
+        sim.switch_now(t, x)?;
+    }
     sim.hold_input(t, &x)?;
     let period = cfg.rate.map(|r| 1.0 / r);
     let mut k_sample: u64 = 0;

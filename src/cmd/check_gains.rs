@@ -55,8 +55,10 @@ impl Visitor for CheckV {
             Err(e) => (None, Some(e)),
         };
         let rep = conditions::check(s, &st.ls, &st.x0, grid, traj);
+        let lip = controller::certify::Lipschitz::new(s, st.ls.e_des, 24);
+        let cert = controller::certify::bound_condition_i(s, &lip, &st.ls.gains, 0.0, 8, 400_000);
         if self.0.json {
-            println!("{}", report_json(s, &st, &rep, failure.as_ref()));
+            println!("{}", report_json(s, &st, &rep, &cert, failure.as_ref()));
             return Ok(());
         }
         println!(
@@ -72,6 +74,7 @@ impl Visitor for CheckV {
         if let Some(e) = failure {
             println!("  (i) along the trajectory: not checked, the simulation failed: {e:#}");
         }
+        println!("{}", verdict_text(&rep, &cert));
         if let Some(c) = &st.cfg.catch {
             let p = c.law.closed_loop_poles(s);
             let ps: Vec<String> = p.iter().map(|(r, i)| format!("{r:.3}{i:+.3}i")).collect();
@@ -85,12 +88,53 @@ impl Visitor for CheckV {
     }
 }
 
+/// The verdict on (i): the interval bound `tune` certifies with (`controller::certify`), for
+/// all `q`; the grid and the Sect. 4.2 bound only support it.
+fn verdict_i(cert: &controller::certify::Bound) -> &'static str {
+    if cert.certified {
+        "holds"
+    } else if cert.rho_seen > cert.target {
+        "FAILS"
+    } else {
+        "not certified"
+    }
+}
+
+/// One verdict per condition, and what each rests on.
+fn verdict_text(rep: &conditions::Report, cert: &controller::certify::Bound) -> String {
+    let i = if cert.certified {
+        format!(
+            "certified for all q by the interval bound `tune` uses ({} cells), relative margin {:+.2}%",
+            cert.cells,
+            100.0 * cert.margin()
+        )
+    } else if cert.rho_seen > cert.target {
+        format!(
+            "violated at q = {:?} (largest eigenvalue ratio {:.4} > 1)",
+            cert.at, cert.rho_seen
+        )
+    } else {
+        format!(
+            "the interval bound is inconclusive within {} cells (worst seen {:.4} <= 1, bound {:.4})",
+            cert.cells, cert.rho_seen, cert.rho_upper
+        )
+    };
+    let yes = |b: bool| if b { "holds" } else { "FAILS" };
+    format!(
+        "verdict\n  (i) {}: {i}\n  (ii) {}\n  (iii) {}",
+        verdict_i(cert),
+        yes(rep.ii.holds()),
+        yes(rep.iii_holds())
+    )
+}
+
 /// The report as one JSON object, with the margin of every condition: absolute (the
 /// difference of the two sides) and relative (as `tune` states them).
 fn report_json<const N: usize, S: System<N>>(
     s: &S,
     st: &crate::setup::Setup<N>,
     rep: &conditions::Report,
+    cert: &controller::certify::Bound,
     failure: Option<&anyhow::Error>,
 ) -> serde_json::Value {
     let g = &st.ls.gains;
@@ -112,7 +156,16 @@ fn report_json<const N: usize, S: System<N>>(
         "e_des": st.ls.e_des,
         "x0": st.x0.to_vec(),
         "grid": {"points_per_axis": i.points_per_axis, "points": i.points},
+        "verdict": {"i": verdict_i(cert), "ii": rep.ii.holds(), "iii": rep.iii_holds()},
         "i": {
+            "certified": {
+                "holds": cert.certified,
+                "relative_margin": cert.margin(),
+                "rho_upper": cert.rho_upper,
+                "rho_seen": cert.rho_seen,
+                "at_q": cert.at,
+                "cells": cert.cells,
+            },
             "pointwise": {
                 "holds": i.pointwise_holds(),
                 "min_eigenvalue": i.pointwise_min,
