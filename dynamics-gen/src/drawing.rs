@@ -5,9 +5,11 @@
 //!
 //! 1. a `[drawing]` table, when the description has one: its points, segments and joints as
 //!    written (it replaces anything derived from the masses);
-//! 2. point masses and bodies: the world origin (`base`), then every point mass or centre of
+//! 2. a URDF (with no point masses or bodies besides): its joints and links, from its
+//!    kinematics (see `urdf`);
+//! 3. point masses and bodies: the world origin (`base`), then every point mass or centre of
 //!    mass in description order, each planar body preceded by its joint (see `planar_pivot`);
-//! 3. otherwise (`M` given as blocks) there is no drawing.
+//! 4. otherwise (`M` given as blocks) there is no drawing.
 //!
 //! For point masses the segments and joints follow one rule, from the kinematics alone:
 //!
@@ -28,6 +30,9 @@ use crate::model::{Model, Rng};
 use std::collections::BTreeSet;
 
 pub use crate::drawn::{DrawingDef, PointDef, PointKind};
+
+mod urdf;
+pub use urdf::ON_LINE;
 
 /// Configurations sampled for the rigid-link test.
 const SAMPLES: usize = 16;
@@ -92,34 +97,10 @@ pub fn derive(model: &mut Model, desc: &Description) -> Result<Option<DrawingDef
         .collect();
     masses.sort_by_key(|m| m.0);
     let zero = model.graph.int(0);
-    if masses.is_empty() && !model.bodies.is_empty() {
-        // Bodies added after parsing (a URDF's links): their centres of mass, in order.
-        let dim = model.bodies[0].com.len();
-        let mut points = vec![PointDef {
-            name: "base".into(),
-            kind: PointKind::Base,
-            pos: vec![zero; dim],
-        }];
-        for b in model.bodies.clone() {
-            let pos = b.com.iter().map(|&id| model.graph.expand(id)).collect();
-            points.push(PointDef {
-                name: b.name.clone(),
-                kind: PointKind::Mass,
-                pos,
-            });
+    if masses.is_empty() {
+        if let Some(src) = &desc.urdf {
+            return Ok(Some(urdf::derive(model, src)));
         }
-        let (segments, joints) = chain_rule(model, &points);
-        return Ok(Some(DrawingDef {
-            dim,
-            points,
-            segments,
-            joints,
-            up: default_up(dim),
-            origin: "the bodies' centres of mass: base, then the bodies in order; each joined to \
-                     the latest earlier point whose coordinates it shares when their distance is \
-                     constant"
-                .into(),
-        }));
     }
     let dim = masses.first().map_or(2, |m| m.2.len());
     let mut points = vec![PointDef {
