@@ -8,7 +8,7 @@
 //! 2. a URDF (with no point masses or bodies besides): its joints and links, from its
 //!    kinematics (see `urdf`);
 //! 3. point masses and bodies: the world origin (`base`), then every point mass or centre of
-//!    mass in description order, each planar body preceded by its joint (see `planar_pivot`);
+//!    mass in description order, each rigid body preceded by its joint (see `pivot`);
 //! 4. otherwise (`M` given as blocks) there is no drawing.
 //!
 //! For point masses the segments and joints follow one rule, from the kinematics alone:
@@ -117,7 +117,7 @@ pub fn derive(model: &mut Model, desc: &Description) -> Result<Option<DrawingDef
                 Ok(model.graph.expand(id))
             })
             .collect::<Result<Vec<_>, DescError>>()?;
-        if let Some(joint) = planar_pivot(model, i, &pos, &mut turned) {
+        if let Some(joint) = pivot(model, i, &pos, &mut turned) {
             points.push(joint);
         }
         let base = match mass {
@@ -137,36 +137,47 @@ pub fn derive(model: &mut Model, desc: &Description) -> Result<Option<DrawingDef
         });
     }
     let (segments, joints) = chain_rule(model, &points);
+    let bodies = if dim == 3 && points.iter().any(|p| p.kind == PointKind::Joint) {
+        "rigid"
+    } else {
+        "planar"
+    };
     Ok(Some(DrawingDef {
         dim,
         points,
         segments,
         joints,
         up: default_up(dim),
-        origin: "the point masses and bodies: base, then the masses and centres of mass in \
-                 description order, each planar body's joint before it; each point joined to the \
-                 latest earlier point whose coordinates it shares when their distance is constant"
-            .into(),
+        origin: format!(
+            "the point masses and bodies: base, then the masses and centres of mass in \
+             description order, each {} body's joint before it; each point joined to the \
+             latest earlier point whose coordinates it shares when their distance is constant",
+            bodies
+        ),
     }))
 }
 
-/// The joint of the `i`-th mass when it is a planar body that a new coordinate turns: the
-/// body point that this coordinate does not move. If `q_j` turns the body at the rate
-/// `w = d angle / d q_j` (a nonzero constant) about a pivot `p` fixed in it, then
-/// `d com / d q_j = w R90 (com - p)`, so `p = com - R90^-1 (d com / d q_j) / w`, with
-/// `R90^-1 (x, y) = (y, -x)`. `turned` holds the coordinates that earlier bodies' angles
-/// depend on; the new one is the body's own joint. `None` for point masses, spatial bodies,
-/// angles that depend on several new coordinates or not linearly, and pivots at the origin.
-fn planar_pivot(
+/// The joint of the `i`-th mass when it is a rigid body that a new coordinate turns: the
+/// body point that this coordinate does not move. `turned` holds the coordinates that earlier
+/// bodies' orientations depend on; the new one is the body's own joint. `None` for point
+/// masses, orientations that depend on several new coordinates or not at a constant rate,
+/// and pivots at the origin (at every sampled configuration).
+///
+/// Planar: if `q_j` turns the body at the rate `w = d angle / d q_j` (a nonzero constant)
+/// about a pivot `p` fixed in it, then `d com / d q_j = w R90 (com - p)`, so
+/// `p = com - R90^-1 (d com / d q_j) / w`, with `R90^-1 (x, y) = (y, -x)`.
+///
+/// Spatial: `q_j` turns the body about the axis `w = vee(dR/dq_j R')` (world frame, of
+/// constant length), so `d com / d q_j = w x (com - p)` for every `p` on the axis; the one
+/// drawn is the axis point nearest the centre of mass, `p = com + w x (d com / d q_j) / |w|^2`.
+fn pivot(
     model: &mut Model,
     i: usize,
     com: &[Id],
     turned: &mut BTreeSet<usize>,
 ) -> Option<PointDef> {
     let body = model.bodies.get(i)?;
-    let crate::body::Frame::Planar { angle, .. } = body.frame else {
-        return None;
-    };
+    let frame = body.frame.clone();
     let same = body.com.len() == com.len()
         && body
             .com
@@ -174,30 +185,74 @@ fn planar_pivot(
             .iter()
             .zip(com)
             .all(|(&a, &b)| model.graph.expand(a) == b);
-    if !same || com.len() != 2 {
+    if !same {
         return None;
     }
-    let deps = moves_with(model, &[angle]);
+    let orientation: Vec<Id> = match &frame {
+        crate::body::Frame::Planar { angle, .. } if com.len() == 2 => vec![*angle],
+        crate::body::Frame::Spatial { rotation, .. } if com.len() == 3 => {
+            rotation.iter().flatten().copied().collect()
+        }
+        _ => return None,
+    };
+    let deps = moves_with(model, &orientation);
     let new: Vec<usize> = deps.difference(turned).copied().collect();
     turned.extend(deps);
     let [j] = new[..] else { return None };
     let q = model.coords()[j];
-    let w = model.graph.diff(angle, q);
-    let w = model.graph.expand(w);
-    let w = model.graph.as_num(w)?;
-    if w.is_zero() {
-        return None;
-    }
-    let (dx, dy) = (model.graph.diff(com[0], q), model.graph.diff(com[1], q));
-    let (sx, sy) = (
-        model.graph.scale(dy, w.recip().neg()),
-        model.graph.scale(dx, w.recip()),
-    );
-    let (px, py) = (model.graph.add(com[0], sx), model.graph.add(com[1], sy));
-    let pos = vec![model.graph.expand(px), model.graph.expand(py)];
+    let g = &mut model.graph;
+    let pos: Vec<Id> = match frame {
+        crate::body::Frame::Planar { angle, .. } => {
+            let w = g.diff(angle, q);
+            let w = g.expand(w);
+            let w = g.as_num(w)?;
+            if w.is_zero() {
+                return None;
+            }
+            let (dx, dy) = (g.diff(com[0], q), g.diff(com[1], q));
+            let (sx, sy) = (g.scale(dy, w.recip().neg()), g.scale(dx, w.recip()));
+            vec![g.add(com[0], sx), g.add(com[1], sy)]
+        }
+        crate::body::Frame::Spatial { rotation: r, .. } => {
+            let v: Vec<Id> = com.iter().map(|&x| g.diff(x, q)).collect();
+            let dr: Vec<Vec<Id>> = r
+                .iter()
+                .map(|row| row.iter().map(|&e| g.diff(e, q)).collect())
+                .collect();
+            // (dR R')[a][b] = sum_k dR[a][k] R[b][k]; vee takes (2,1), (0,2), (1,0).
+            let w: Vec<Id> = [(2, 1), (0, 2), (1, 0)]
+                .iter()
+                .map(|&(a, b)| {
+                    let items: Vec<Id> = (0..3).map(|k| g.mul(dr[a][k], r[b][k])).collect();
+                    let s = g.sum(&items);
+                    g.expand(s)
+                })
+                .collect();
+            let items: Vec<Id> = w.iter().map(|&x| g.mul(x, x)).collect();
+            let w2 = g.sum(&items);
+            let w2 = g.expand(w2);
+            let w2 = g.as_num(w2)?;
+            if w2.is_zero() {
+                return None;
+            }
+            (0..3)
+                .map(|a| {
+                    let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+                    let p = g.mul(w[b], v[c]);
+                    let m = g.mul(w[c], v[b]);
+                    let x = g.sub(p, m);
+                    let x = g.scale(x, w2.recip());
+                    g.add(com[a], x)
+                })
+                .collect()
+        }
+        crate::body::Frame::Point => return None,
+    };
+    let pos: Vec<Id> = pos.into_iter().map(|p| g.expand(p)).collect();
     if pos
         .iter()
-        .all(|&p| model.graph.as_num(p).is_some_and(|n| n.is_zero()))
+        .all(|&p| g.as_num(p).is_some_and(|n| n.is_zero()))
+        || at_origin(model, &pos)
     {
         return None;
     }
@@ -205,6 +260,20 @@ fn planar_pivot(
         name: format!("{}_joint", model.graph.name(q)),
         kind: PointKind::Joint,
         pos,
+    })
+}
+
+/// Whether `pos` is at the origin at every sampled configuration (parameters at their
+/// values): a pivot there is the base.
+fn at_origin(model: &Model, pos: &[Id]) -> bool {
+    let mut rng = Rng::new(0x0A16);
+    let mut v = model.default_values();
+    let coords = model.coords();
+    (0..SAMPLES).all(|_| {
+        for s in &coords {
+            v[s.0 as usize] = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        }
+        pos.iter().all(|&x| model.graph.eval(x, &v).abs() <= 1e-12)
     })
 }
 

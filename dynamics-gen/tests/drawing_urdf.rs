@@ -137,3 +137,52 @@ fn double_pendulum_draws_its_base_link_as_a_fixed_segment_and_its_links_joint_to
     }
     assert!(dist(first[1], [0.0060872, 0.0, 0.035]) < 1e-12);
 }
+
+/// The `[[body]]` description that `import` prints for a URDF draws its joints too: each
+/// spatial body's joint is the point of its turning axis nearest its centre of mass, here
+/// the elbow at the end of link 1.
+#[test]
+fn imported_bodies_are_joined_at_their_joints() {
+    let t = tree("acrobot.urdf", "shoulder", &["elbow"]);
+    let text = dynamics_gen::urdf::import::description(&t, G, "acrobot.urdf", "test");
+    let m = dynamics_gen::model::load("imported.toml", &text).unwrap_or_else(|e| panic!("{e}"));
+    let d = m.drawing.clone().expect("a drawing");
+    let kinds: Vec<PointKind> = d.points.iter().map(|p| p.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            PointKind::Base,
+            PointKind::Mass,
+            PointKind::Joint,
+            PointKind::Mass
+        ]
+    );
+    assert_eq!(d.segments, [[0, 1], [1, 2], [2, 3]]);
+    assert_eq!(d.joints, [Some(2), Some(0)]);
+    let numeric = Dynamics::new(&t, G);
+    for q in configurations(2, 8) {
+        let at = points_at(&m, &d, &q);
+        let elbow = numeric.poses(&q)[t.joints[t.coords[0]].child].1;
+        assert!(dist(at[2], [elbow.x, elbow.y, elbow.z]) < 1e-12, "{at:?}");
+    }
+}
+
+/// The rotary pendulum as spatial bodies: the pendulum hangs from the arm's end A, where
+/// `theta` turns it about the arm, `la (cos phi, sin phi, 0)` from the base.
+#[test]
+fn rotary_pendulum_bodies_hinge_at_the_arms_end() {
+    let m = description("rotary-pendulum-body");
+    let d = m.drawing.clone().expect("a drawing");
+    assert_eq!(names(&d), ["base", "ma", "theta_joint", "mp"]);
+    assert_eq!(d.segments, [[0, 1], [1, 2], [2, 3]]);
+    assert_eq!(d.joints, [Some(0), Some(2)]);
+    let la = m.params.iter().find(|p| p.name == "la").unwrap().value;
+    for q in configurations(2, 8) {
+        let at = points_at(&m, &d, &q);
+        let phi = q[0];
+        assert!(
+            dist(at[2], [la * phi.cos(), la * phi.sin(), 0.0]) < 1e-12,
+            "{at:?}"
+        );
+    }
+}
