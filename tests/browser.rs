@@ -246,3 +246,102 @@ fn rotary_pendulum_report_draws_in_3d_without_errors() {
     );
     assert!(diff > 200, "only {diff} pixels changed");
 }
+
+/// Numbers `a b c;d e f;...` of a data attribute, one vector per point.
+fn point_list(dom: &str, name: &str) -> Vec<Vec<f64>> {
+    attr(dom, "id=\"mechanism\"", name)
+        .split(';')
+        .map(|p| p.split(' ').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+#[ignore = "needs chromium; run by .ci/browser"]
+fn acrobot_urdf_frame_draws_segments_between_its_joints() {
+    let (dir, html) = report("browser-acrobot-urdf", "acrobot-urdf", "20");
+    let profile = dir.join("profile");
+    let data = embedded(&std::fs::read_to_string(&html).unwrap());
+    let scale = data["drawing"]["scale"].as_f64().unwrap();
+    let segments: Vec<[usize; 2]> =
+        serde_json::from_value(data["drawing"]["segments"].clone()).unwrap();
+    assert_eq!(segments, [[0, 1], [1, 2]]);
+    // At a braking of the elbow (the only active joint).
+    let kinds = data["events"]["kind"].as_array().unwrap();
+    let e = (0..kinds.len())
+        .find(|&e| kinds[e] == "braking")
+        .expect("a braking in 20 s");
+    let tb = data["events"]["t"][e].as_f64().unwrap();
+    let url = format!("file://{}?t={tb:?}", html.display());
+    let d = dom(&profile, &url, 500);
+    let x: Vec<f64> = attr(&d, "id=\"state\"", "data-x")
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let world = point_list(&d, "data-world");
+    let screen = point_list(&d, "data-screen");
+    // The points drawn are the joints where the URDF's kinematics put them at the state shown:
+    // the shoulder at the base, the elbow 1 m along link 1, link 2's centre of mass 1 m on.
+    let (el, sh) = (x[0], x[1]);
+    let want = [
+        [0.0, 0.0, 0.0],
+        [sh.cos(), 0.0, sh.sin()],
+        [sh.cos() + (sh + el).cos(), 0.0, sh.sin() + (sh + el).sin()],
+    ];
+    for (p, w) in world.iter().zip(&want) {
+        for k in 0..3 {
+            assert!(
+                (p[k] - w[k]).abs() <= 3.0 * scale,
+                "drawn {p:?}, kinematics {w:?}"
+            );
+        }
+    }
+    // Seen from the side (the links move in the x-z plane): both links have the same screen
+    // length per metre, to the view's pitch.
+    let len = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let k1 = len(&screen[0], &screen[1]) / len(&world[0], &world[1]);
+    let k2 = len(&screen[1], &screen[2]) / len(&world[1], &world[2]);
+    assert!((k1 / k2 - 1.0).abs() < 0.03, "{k1} vs {k2} px/m");
+    // The screenshot has each segment dark along its inside, from joint to joint.
+    let st = stage(&d);
+    let img = screenshot(&profile, &url, 500, &dir.join("braking.png"));
+    let at = |p: &[f64]| (st[0] as f64 + p[0], st[1] as f64 + p[1]);
+    let dark = |x: f64, y: f64| {
+        let (x, y) = (x.round() as usize, y.round() as usize);
+        (y - 1..=y + 1).any(|y| {
+            (x - 1..=x + 1).any(|x| img.px(x, y).iter().map(|&c| c as u32).sum::<u32>() < 300)
+        })
+    };
+    for [a, b] in segments {
+        let ((xa, ya), (xb, yb)) = (at(&screen[a]), at(&screen[b]));
+        for s in [0.25, 0.4, 0.5, 0.6, 0.75] {
+            let (px, py) = (xa + s * (xb - xa), ya + s * (yb - ya));
+            assert!(
+                dark(px, py),
+                "segment {a}-{b} is not drawn at ({px:.0}, {py:.0})"
+            );
+        }
+    }
+    // The braking flashes on the elbow, not on the shoulder (the passive joint at the base).
+    let orange = |x: f64, y: f64, r: f64| {
+        let mut n = 0;
+        for yy in (y - r) as usize..=(y + r) as usize {
+            for xx in (x - r) as usize..=(x + r) as usize {
+                let [pr, pg, pb] = img.px(xx, yy);
+                n += usize::from(pr > 180 && (60..150).contains(&pg) && pb < 90);
+            }
+        }
+        n
+    };
+    let (ex, ey) = at(&screen[1]);
+    let (bx, by) = at(&screen[0]);
+    assert!(orange(ex, ey, 20.0) > 20, "no flash on the elbow");
+    if len(&screen[0], &screen[1]) > 45.0 {
+        assert_eq!(orange(bx, by, 20.0), 0, "a flash on the base");
+    }
+}

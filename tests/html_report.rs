@@ -150,8 +150,60 @@ fn main_job_report_is_small_and_decimated() {
         t.len()
     );
     assert!(t.windows(2).all(|w| w[0] <= w[1]));
-    // The summary and the Theorem 2 report are tables.
+    // The summary and the Theorem 2 report are tables; the brakings' energy jumps are
+    // summarized (count, first and last, min and max), the whole list behind a toggle.
     assert!(page.contains("<h2>Theorem 2</h2>\n<table>"));
+    let de: Vec<f64> = data["events"]["kind"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(data["events"]["dE"].as_array().unwrap())
+        .filter(|(k, _)| *k == "braking")
+        .map(|(_, v)| v.as_f64().unwrap())
+        .collect();
+    let row = format!(
+        "<th>braking_dE</th><td><span class=\"list-summary\">{} values: first ",
+        de.len()
+    );
+    let at = page.find(&row).unwrap_or_else(|| panic!("no `{row}`"));
+    let cell = &page[at..at + page[at..].find("</td>").unwrap()];
+    let number = |key: &str| -> f64 {
+        let s = cell.find(key).unwrap() + key.len();
+        cell[s..]
+            .split([',', ';', '<'])
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (lo, hi) = de
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    // The events' dE are rounded to 4 digits, the summary's to 6.
+    for (key, want) in [
+        ("first ", de[0]),
+        ("last ", de[de.len() - 1]),
+        ("min ", lo),
+        ("max ", hi),
+    ] {
+        let got = number(key);
+        assert!(
+            (got - want).abs() <= 1e-3 * want.abs(),
+            "{key}{got} vs {want}"
+        );
+    }
+    let toggle = format!("<details><summary>all {}</summary>", de.len());
+    let list = &cell[cell.find(&toggle).expect("the toggle")..];
+    assert_eq!(list.matches(", ").count() + 1, de.len());
+    let summary =
+        &page[page.find("<h2>Summary</h2>").unwrap()..page.find("<h2>Theorem 2</h2>").unwrap()];
+    assert!(
+        summary.matches("<tr>").count() < 60,
+        "the summary has {} rows",
+        summary.matches("<tr>").count()
+    );
     assert!(page.contains("(iii) V(0) &lt; min V*"));
 }
 
@@ -198,4 +250,137 @@ fn gif_of_the_rotary_pendulum_is_animated() {
         .count();
     assert!((35..=45).contains(&frames), "{frames} frames");
     assert!(bytes.len() < 2 << 20, "{} bytes", bytes.len());
+}
+
+/// The drawing's points of every frame, `dim` coordinates each (m).
+fn frame_points(data: &Value) -> Vec<Vec<[f64; 3]>> {
+    let d = &data["drawing"];
+    let (dim, n) = (
+        d["dim"].as_u64().unwrap() as usize,
+        d["points"].as_array().unwrap().len(),
+    );
+    let scale = d["scale"].as_f64().unwrap();
+    base64_i16(&data["frames"]["points"])
+        .chunks_exact(dim * n)
+        .map(|f| {
+            f.chunks_exact(dim)
+                .map(|p| std::array::from_fn(|k| p.get(k).map_or(0.0, |&v| v as f64 * scale)))
+                .collect()
+        })
+        .collect()
+}
+
+/// The acrobot from its URDF: joints are points (the shoulder at the base, the elbow one
+/// link along), the links are segments between them, and every frame puts them where the
+/// URDF's kinematics do at that frame's state; a braking of the elbow flashes on the elbow.
+#[test]
+fn acrobot_urdf_report_joins_its_joints_where_the_kinematics_put_them() {
+    let dir = scratch("html-acrobot-urdf");
+    let html = dir.join("a.html");
+    run_ok(&[
+        "simulate",
+        "acrobot-urdf",
+        "--t-end",
+        "20",
+        "--html",
+        html.to_str().unwrap(),
+        "--json",
+    ]);
+    let data = embedded(&std::fs::read_to_string(&html).unwrap());
+    let d = &data["drawing"];
+    let names: Vec<&str> = d["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["base", "elbow", "lower"]);
+    assert_eq!(d["points"][1]["kind"], "joint");
+    assert_eq!(d["segments"], serde_json::json!([[0, 1], [1, 2]]));
+    // Coordinates [elbow, shoulder]: the elbow's joint is point 1, the shoulder's the base.
+    assert_eq!(d["joints"], serde_json::json!([1, 0]));
+    let tol = 3.0 * d["scale"].as_f64().unwrap();
+    let (t, x) = frames(&data);
+    let pts = frame_points(&data);
+    assert_eq!(pts.len(), t.len());
+    let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() <= tol);
+    for (p, x) in pts.iter().zip(&x) {
+        // The URDF: both joints turn about -y; link 1 reaches the elbow at 1 m, link 2's
+        // centre of mass is 1 m past the elbow; angles from +x towards +z.
+        let (el, sh) = (x[0], x[1]);
+        let elbow = [sh.cos(), 0.0, sh.sin()];
+        let lower = [elbow[0] + (sh + el).cos(), 0.0, elbow[2] + (sh + el).sin()];
+        assert!(near(p[0], [0.0; 3]), "{p:?}");
+        assert!(near(p[1], elbow), "elbow {:?} vs {elbow:?} at {x:?}", p[1]);
+        assert!(near(p[2], lower), "lower {:?} vs {lower:?} at {x:?}", p[2]);
+    }
+    let kinds = data["events"]["kind"].as_array().unwrap();
+    let brakings: Vec<usize> = (0..kinds.len())
+        .filter(|&e| kinds[e] == "braking")
+        .collect();
+    assert!(!brakings.is_empty(), "no braking in 20 s");
+    for e in brakings {
+        assert_eq!(data["events"]["joints"][e], serde_json::json!([0]));
+    }
+}
+
+/// The double pendulum's upright is q2 = 0: the passive angle is plotted in [-2pi, 0) while
+/// swinging, the same angle as the state's, and it jumps only over the upright.
+#[test]
+fn passive_angle_is_plotted_about_the_systems_own_upright() {
+    let dir = scratch("html-double-pendulum");
+    let html = dir.join("dp.html");
+    run_ok(&[
+        "simulate",
+        "double-pendulum",
+        // At rest 1.2 rad from the upright: it swings past the horizontal on both sides.
+        "--x0",
+        "0,-1.2,0,0",
+        "--t-end",
+        "10",
+        "--html",
+        html.to_str().unwrap(),
+        "--json",
+    ]);
+    let data = embedded(&std::fs::read_to_string(&html).unwrap());
+    assert_eq!(data["upright"], serde_json::json!([0.0, 0.0]));
+    let (_, x) = frames(&data);
+    let turns = {
+        use base64::Engine as _;
+        base64::engine::general_purpose::STANDARD
+            .decode(data["frames"]["q2_turns"].as_str().unwrap())
+            .unwrap()
+    };
+    let tau = 2.0 * std::f64::consts::PI;
+    let y: Vec<f64> = x
+        .iter()
+        .zip(&turns)
+        .map(|(x, &k)| x[1] + tau * f64::from(k as i8))
+        .collect();
+    let mode = {
+        use base64::Engine as _;
+        base64::engine::general_purpose::STANDARD
+            .decode(data["frames"]["mode"].as_str().unwrap())
+            .unwrap()
+    };
+    assert_eq!(turns.len(), x.len());
+    let mut raw_jumps = 0;
+    for k in 0..y.len() {
+        if mode[k] != 2 {
+            assert!((-tau - 1e-6..1e-6).contains(&y[k]), "frame {k}: {}", y[k]);
+        }
+        raw_jumps += usize::from(k > 0 && (x[k][1] - x[k - 1][1]).abs() > std::f64::consts::PI);
+        if k > 0 && (y[k] - y[k - 1]).abs() > std::f64::consts::PI {
+            let top = |v: f64| v.abs().min((v + tau).abs()) < 0.5;
+            assert!(
+                top(y[k]) && top(y[k - 1]),
+                "a jump at frame {k}: {} to {}",
+                y[k - 1],
+                y[k]
+            );
+        }
+    }
+    // The resets keep q2 in [-3pi/2, pi/2], so the state jumps where this system swings past
+    // the horizontal; the plot does not.
+    assert!(raw_jumps > 0, "the run never swings past the horizontal");
 }

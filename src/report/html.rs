@@ -4,7 +4,8 @@
 //! One file: the CSS and the player (`html/report.css`, `html/report.js`) are inlined, and the
 //! run is a JSON object in a `<script type="application/json">` element, its frame columns as
 //! base64 little-endian arrays (`t` f64; states, `E - Edes`, `V`, torques f32; modes u8;
-//! drawing points i16 times `scale` metres). Nothing is fetched.
+//! the turns added to `q2` for its plot i8, see [`passive_plotted`]; drawing points i16 times
+//! `scale` metres). Nothing is fetched.
 //!
 //! Frames: about [`TARGET_FRAMES`] samples of the run, chosen evenly in a mix of distance
 //! travelled by the drawing's points (80 %) and time (20 %), plus the samples just before
@@ -139,6 +140,32 @@ fn kind_name(k: PointKind) -> &'static str {
     }
 }
 
+/// The passive angle as the plot shows it, from the samples' `q2` (which the resets (20)
+/// keep in `[-3pi/2, pi/2]` whatever the upright): while swinging in `[up - 2pi, up)`, cut at
+/// the upright `up` so that the hanging position is in the middle and a swing never jumps;
+/// once caught within pi of the upright, on the side the swing came from, so that the switch
+/// does not jump either. `caught[k]` says whether sample `k` is in the caught mode.
+pub fn passive_plotted(q2: &[f64], caught: &[bool], up: f64) -> Vec<f64> {
+    let tau = 2.0 * std::f64::consts::PI;
+    let mut out: Vec<f64> = Vec::with_capacity(q2.len());
+    let mut offset = 0.0;
+    for (k, (&q, &c)) in q2.iter().zip(caught).enumerate() {
+        let y = if c {
+            if k == 0 || !caught[k - 1] {
+                offset = match out.last() {
+                    Some(&p) if p < up - std::f64::consts::PI => -tau,
+                    _ => 0.0,
+                };
+            }
+            up + controller::wrap_angle(q - up) + offset
+        } else {
+            up - tau + (q - up).rem_euclid(tau)
+        };
+        out.push(y);
+    }
+    out
+}
+
 /// The embedded data: meta, frames and events.
 pub fn data<const N: usize, S: System<N>>(s: &S, st: &Setup<N>, run: &Run<N>) -> Value {
     let info = s.info();
@@ -153,10 +180,20 @@ pub fn data<const N: usize, S: System<N>>(s: &S, st: &Setup<N>, run: &Run<N>) ->
         .map(|k| f32s(frames.iter().map(|i| smp(i).u[k])))
         .collect();
     let e_des = st.ls.e_des;
+    let up = st.upright.q2;
+    let q2: Vec<f64> = frames.iter().map(|i| smp(i).x.q2).collect();
+    let caught: Vec<bool> = frames.iter().map(|i| smp(i).mode == Mode::Caught).collect();
+    // The plotted passive angle as whole turns added to the state's (one byte a frame).
+    let q2_turns: Vec<u8> = passive_plotted(&q2, &caught, up)
+        .iter()
+        .zip(&q2)
+        .map(|(y, q)| (((y - q) / std::f64::consts::TAU).round() as i8).to_le_bytes()[0])
+        .collect();
     let mut meta = json!({
         "system": info.name,
         "coords": info.active.iter().chain([&info.passive]).collect::<Vec<_>>(),
         "passive": info.passive,
+        "upright": st.upright.q1.iter().copied().chain([up]).collect::<Vec<f64>>(),
         "e_des": e_des,
         "level": st.cfg.level,
         "modes": MODES,
@@ -164,6 +201,7 @@ pub fn data<const N: usize, S: System<N>>(s: &S, st: &Setup<N>, run: &Run<N>) ->
             "count": frames.len(),
             "t": b64(&t),
             "x": x,
+            "q2_turns": b64(&q2_turns),
             "dE": f32s(frames.iter().map(|i| smp(i).energy - e_des)),
             "V": f32s(frames.iter().map(|i| smp(i).v)),
             "u": u,
@@ -351,16 +389,39 @@ fn theorem_table(r: &Report) -> String {
     o
 }
 
+/// Lists of numbers longer than this are summarized, the whole list behind a toggle (the
+/// longest state vector, of `chain-8`, has 16 entries and is shown whole).
+pub const LONG_LIST: usize = 20;
+
+/// A long list of numbers as its count, first and last, smallest and largest values, and
+/// the whole list in a `<details>` element; `None` for anything else.
+fn long_list(v: &Value) -> Option<String> {
+    let a = v.as_array().filter(|a| a.len() > LONG_LIST)?;
+    let x: Vec<f64> = a.iter().map(Value::as_f64).collect::<Option<_>>()?;
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    Some(format!(
+        "<span class=\"list-summary\">{} values: first {}, last {}; min {}, max {}</span>\
+         <details><summary>all {}</summary><div class=\"list\">{}</div></details>",
+        x.len(),
+        short_sig(x[0]),
+        short_sig(x[x.len() - 1]),
+        short_sig(lo),
+        short_sig(hi),
+        x.len(),
+        escape(&value_text(v))
+    ))
+}
+
 fn summary_table(summary: &Value) -> String {
     let mut o = String::from("<table>");
     if let Value::Object(m) = summary {
         for (k, v) in m {
-            let _ = write!(
-                o,
-                "<tr><th>{}</th><td>{}</td></tr>",
-                escape(k),
-                escape(&value_text(v))
-            );
+            let cell = long_list(v).unwrap_or_else(|| escape(&value_text(v)));
+            let _ = write!(o, "<tr><th>{}</th><td>{cell}</td></tr>", escape(k));
         }
     }
     o.push_str("</table>");
@@ -494,4 +555,71 @@ pub fn write_html<const N: usize, S: System<N>>(
     let page = render(s, st, run, summary, theorem);
     safe_io::write(path, page.as_bytes())?;
     Ok(page.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn a_swing_about_the_hanging_position_is_plotted_without_a_jump() {
+        // Upright at 0 (the double pendulum's): the resets keep q2 in [-3pi/2, pi/2], so a
+        // swing to 100 degrees each side of hanging (-pi) wraps from -3pi/2 to pi/2 there.
+        let up = 0.0;
+        let q2: Vec<f64> = (0..200)
+            .map(|k| {
+                let a = -PI + 100f64.to_radians() * (k as f64 * 0.1).sin();
+                if a < -1.5 * PI {
+                    a + 2.0 * PI
+                } else {
+                    a
+                }
+            })
+            .collect();
+        assert!(
+            q2.windows(2).any(|w| (w[1] - w[0]).abs() > PI),
+            "the raw angle jumps"
+        );
+        let y = passive_plotted(&q2, &vec![false; q2.len()], up);
+        assert!(y.windows(2).all(|w| (w[1] - w[0]).abs() < 0.2), "{y:?}");
+        for (a, b) in y.iter().zip(&q2) {
+            assert!((-2.0 * PI..0.0).contains(a));
+            assert!(wrap_angle_diff(*a, *b) < 1e-12);
+        }
+    }
+
+    fn wrap_angle_diff(a: f64, b: f64) -> f64 {
+        controller::wrap_angle(a - b).abs()
+    }
+
+    #[test]
+    fn the_catch_continues_the_swing_on_its_side_of_the_upright() {
+        // Reaching the upright pi/2 from below 3pi/2 around (q2 near -3pi/2), then caught and
+        // oscillating across it: no jump at the switch or after.
+        let up = PI / 2.0;
+        let mut q2 = vec![-1.5 * PI + 0.2, -1.5 * PI + 0.1];
+        let mut caught = vec![false, false];
+        for k in 0..50 {
+            q2.push(up + 0.08 * (k as f64 * 0.3).cos());
+            caught.push(true);
+        }
+        let y = passive_plotted(&q2, &caught, up);
+        assert!(y.windows(2).all(|w| (w[1] - w[0]).abs() < 0.2), "{y:?}");
+        assert!((y[0] - (-1.5 * PI + 0.2)).abs() < 1e-12);
+        // Reached from the other side, the catch is shown about the upright itself.
+        let y = passive_plotted(&[up - 0.2, up - 0.1, up + 0.05], &[false, false, true], up);
+        assert!((y[2] - (up + 0.05)).abs() < 1e-12, "{y:?}");
+    }
+
+    #[test]
+    fn long_lists_are_summarized_and_kept_behind_a_toggle() {
+        let v = serde_json::json!((0..100).map(|k| k as f64 - 50.5).collect::<Vec<_>>());
+        let cell = long_list(&v).expect("a long list");
+        assert!(cell.contains("100 values: first -50.5, last 48.5; min -50.5, max 48.5"));
+        assert!(cell.contains("<details><summary>all 100</summary>"));
+        assert_eq!(cell.matches(", ").count(), 99 + 2);
+        assert!(long_list(&serde_json::json!(vec![1.0; LONG_LIST])).is_none());
+        assert!(long_list(&serde_json::json!(vec!["a"; 30])).is_none());
+    }
 }

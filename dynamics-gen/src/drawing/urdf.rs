@@ -190,7 +190,8 @@ pub(super) fn derive(model: &mut Model, src: &Source) -> DrawingDef {
     let g = src.gravity;
     let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
     let up = if norm > 0.0 {
-        [-g[0] / norm, -g[1] / norm, -g[2] / norm]
+        // Against gravity, with no negative zeros.
+        g.map(|x| if x == 0.0 { 0.0 } else { -x / norm })
     } else {
         [0.0, 0.0, 1.0]
     };

@@ -18,6 +18,9 @@
   const F = D.frames.count;
   const T = new Float64Array(bytes(D.frames.t));
   const X = D.frames.x.map((s) => new Float32Array(bytes(s)));
+  // The passive angle as plotted: the state's plus whole turns (about the upright, see html.rs).
+  const Q2T = new Int8Array(bytes(D.frames.q2_turns));
+  const Q2P = X[NC - 1].map((q, i) => q + 2 * Math.PI * Q2T[i]);
   const DE = new Float32Array(bytes(D.frames.dE));
   const V = new Float32Array(bytes(D.frames.V));
   const U = D.frames.u.map((s) => new Float32Array(bytes(s)));
@@ -88,6 +91,38 @@
     const o = (i * DR.points.length + k) * DR.dim;
     return [P[o] * DR.scale, P[o + 1] * DR.scale, DR.dim === 3 ? P[o + 2] * DR.scale : 0];
   }
+  // Points that never move (the base and links fixed to it): a segment between two of them
+  // is drawn as the base.
+  const FIXED = DR ? DR.points.map((_, j) => {
+    const o = j * DR.dim, stride = DR.points.length * DR.dim;
+    for (let i = 1; i < F; i++) for (let k = 0; k < DR.dim; k++) if (P[i * stride + o + k] !== P[o + k]) return false;
+    return true;
+  }) : [];
+  // A spatial drawing whose every point moves in parallel vertical planes (a URDF's planar
+  // chain) is first seen from the side: the view turned so that the screen's x lies in the plane.
+  if (DR && DR.dim === 3) {
+    const n = DR.points.length, mean = DR.points.map(() => [0, 0, 0]);
+    for (let i = 0; i < F; i++) for (let j = 0; j < n; j++) { const p = pointOf(i, j); for (let k = 0; k < 3; k++) mean[j][k] += p[k] / F; }
+    const C = [[0, 0, 0], [0, 0, 0], [0, 0, 0]];
+    for (let i = 0; i < F; i++) for (let j = 0; j < n; j++) {
+      const p = pointOf(i, j), d = [0, 1, 2].map((k) => p[k] - mean[j][k]);
+      for (let a = 0; a < 3; a++) for (let b = 0; b < 3; b++) C[a][b] += d[a] * d[b];
+    }
+    // The null direction of C (if any) is the largest cross product of two of its rows.
+    const cands = [cross(C[0], C[1]), cross(C[0], C[2]), cross(C[1], C[2])];
+    const best = cands.reduce((a, b) => (dot(b, b) > dot(a, a) ? b : a));
+    const trace = C[0][0] + C[1][1] + C[2][2];
+    if (dot(best, best) > 0 && trace > 0) {
+      const nv = unit(best);
+      const Cn = [0, 1, 2].map((a) => dot(C[a], nv));
+      if (dot(Cn, nv) < 1e-6 * trace && Math.abs(dot(nv, upv)) < 0.1) {
+        const y0 = Math.atan2(-dot(h1, nv), dot(h2, nv));
+        const d = (y) => Math.abs(Math.atan2(Math.sin(y - yaw), Math.cos(y - yaw)));
+        yaw = d(y0) <= d(y0 + Math.PI) ? y0 : y0 + Math.PI;
+        pitch = 0.15;
+      }
+    }
+  }
   const lo = DR ? DR.min : [0, 0, 0], hi = DR ? DR.max : [0, 0, 0];
   const centre = [0, 1, 2].map((k) => (lo[k] + hi[k]) / 2);
   const radius = Math.max(1e-9, Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2);
@@ -146,13 +181,18 @@
         ctx.fillText(names[j], e[0] + 3 * dpr, e[1] - 3 * dpr);
       });
     }
-    const pts = DR.points.map((_, j) => scr(pointOf(i, j)));
-    ctx.strokeStyle = "#2b3540";
+    const world = DR.points.map((_, j) => pointOf(i, j));
+    const pts = world.map(scr);
     ctx.lineCap = "round";
-    ctx.lineWidth = 5 * dpr;
     for (const [a, b] of DR.segments) {
+      const base = FIXED[a] && FIXED[b];
+      ctx.strokeStyle = base ? "#8a949e" : "#2b3540";
+      ctx.lineWidth = (base ? 9 : 5) * dpr;
       ctx.beginPath(); ctx.moveTo(pts[a][0], pts[a][1]); ctx.lineTo(pts[b][0], pts[b][1]); ctx.stroke();
     }
+    // What was drawn, for tests and tools: the points in the world (m) and on the canvas (CSS px).
+    canvas.dataset.world = world.map((p) => p.map((v) => v.toPrecision(7)).join(" ")).join(";");
+    canvas.dataset.screen = pts.map((p) => `${(p[0] / dpr).toFixed(2)} ${(p[1] / dpr).toFixed(2)}`).join(";");
     DR.points.forEach((p, j) => {
       const [x, y] = pts[j];
       ctx.lineWidth = 2 * dpr;
@@ -199,7 +239,7 @@
   // ---- plots -------------------------------------------------------------------------------
   const MODE_COLOURS = ["#9cc3ea", "#e0661b", "#3a9d5d"];
   const series = [
-    { id: "plot-q2", title: `${D.passive} (passive, rad)`, y: (i) => X[NC - 1][i] },
+    { id: "plot-q2", title: `${D.passive} (passive, rad; upright ${D.upright[NC - 1].toFixed(4)}, swinging in [upright - 2pi, upright))`, y: (i) => Q2P[i] },
     { id: "plot-de", title: "E - Edes (J)", y: (i) => DE[i], brakes: true },
     { id: "plot-v", title: "V (log scale)", y: (i) => Math.log10(Math.max(V[i], 1e-12)), log: true, brakes: true },
     { id: "plot-u", title: `torques ${D.coords.slice(0, NC - 1).map((n) => "u_" + n).join(", ")} (N m)`, multi: U },
