@@ -333,7 +333,8 @@ fn acrobot_urdf_frame_draws_segments_between_its_joints() {
         for yy in (y - r) as usize..=(y + r) as usize {
             for xx in (x - r) as usize..=(x + r) as usize {
                 let [pr, pg, pb] = img.px(xx, yy);
-                n += usize::from(pr > 180 && (60..150).contains(&pg) && pb < 90);
+                // The ring's colour, (224, 102, 27), not the red x axis (192, 57, 43) blended.
+                n += usize::from(pr.abs_diff(224) < 25 && pg.abs_diff(102) < 30 && pb < 60);
             }
         }
         n

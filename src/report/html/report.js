@@ -18,9 +18,6 @@
   const F = D.frames.count;
   const T = new Float64Array(bytes(D.frames.t));
   const X = D.frames.x.map((s) => new Float32Array(bytes(s)));
-  // The passive angle as plotted: the state's plus whole turns (about the upright, see html.rs).
-  const Q2T = new Int8Array(bytes(D.frames.q2_turns));
-  const Q2P = X[NC - 1].map((q, i) => q + 2 * Math.PI * Q2T[i]);
   const DE = new Float32Array(bytes(D.frames.dE));
   const V = new Float32Array(bytes(D.frames.V));
   const U = D.frames.u.map((s) => new Float32Array(bytes(s)));
@@ -30,6 +27,9 @@
   const EV = D.events;
   const t0 = T[0], t1 = T[F - 1];
   const NC = D.coords.length;
+  // The passive angle as plotted: the state's plus whole turns (about the upright, see html.rs).
+  const Q2T = new Int8Array(bytes(D.frames.q2_turns));
+  const Q2P = X[NC - 1].map((q, i) => q + 2 * Math.PI * Q2T[i]);
 
   const $ = (id) => document.getElementById(id);
   const params = new URLSearchParams(location.search);
