@@ -146,7 +146,7 @@ fn kind_name(k: PointKind) -> &'static str {
 /// once caught within pi of the upright, on the side the swing came from, so that the switch
 /// does not jump either. `caught[k]` says whether sample `k` is in the caught mode.
 pub fn passive_plotted(q2: &[f64], caught: &[bool], up: f64) -> Vec<f64> {
-    let tau = 2.0 * std::f64::consts::PI;
+    let tau = std::f64::consts::TAU;
     let mut out: Vec<f64> = Vec::with_capacity(q2.len());
     let mut offset = 0.0;
     for (k, (&q, &c)) in q2.iter().zip(caught).enumerate() {
