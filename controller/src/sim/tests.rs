@@ -76,6 +76,8 @@ fn sim(sys: &Coupled, cfg: &Config<1>) -> Vec<Event<1>> {
         held: None,
         pending_brake: None,
         release_after: None,
+        next_rollout: 0.0,
+        lost_level: cfg.lost_ratio,
         instant: 0,
         run: Run::start(State::zeros()),
         jumps: VecDeque::new(),
