@@ -187,9 +187,14 @@ fn rotary_tuned_gains_with_a_0_3_rad_window_catch_every_start_of_the_box_within_
 /// `check-gains SYSTEM --json` (its own grid and root finding) finds (i) with 5% of the
 /// smallest Kd to spare, (ii), and (iii) with a relative margin of at least `iii`.
 fn committed(system: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
+    committed_with(system, "box", limit, t_level, t_catch, iii)
+}
+
+/// [`committed`] under the switching rule `switch` (`box` or the default `basin`).
+fn committed_with(system: &str, switch: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
     let t_end = format!("{}", 2.0 * t_catch + 10.0);
     let js = run_json(&[
-        "simulate", system, "--switch", "box", "--json", "--t-end", &t_end,
+        "simulate", system, "--switch", switch, "--json", "--t-end", &t_end,
     ]);
     let lvl = js["t_near_level_set"].as_f64().unwrap_or(f64::INFINITY);
     let caught = js["t_caught"].as_f64().unwrap_or(f64::INFINITY);
@@ -226,8 +231,8 @@ fn acrobot_tuned_gains_catch_in_497_s_under_20_n_m() {
 }
 
 #[test]
-fn cart_pole_tuned_gains_catch_in_33_s_under_10_n() {
-    committed("cart-pole", 10.0, 26.8, 33.0, 0.004);
+fn cart_pole_tuned_gains_catch_in_12_s_under_10_n_with_the_basin_switch() {
+    committed_with("cart-pole", "basin", 10.0, 13.2, 12.0, 0.004);
 }
 
 #[test]

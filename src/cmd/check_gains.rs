@@ -56,7 +56,14 @@ impl Visitor for CheckV {
         };
         let rep = conditions::check(s, &st.ls, &st.x0, grid, traj);
         let lip = controller::certify::Lipschitz::new(s, st.ls.e_des, 24);
-        let cert = controller::certify::bound_condition_i(s, &lip, &st.ls.gains, 0.0, 8, 400_000);
+        // tune's 5% margin first; when that is not certified, the bound with no margin.
+        let cert = [0.05, 0.0]
+            .iter()
+            .map(|m| controller::certify::bound_condition_i(s, &lip, &st.ls.gains, *m, 8, 400_000))
+            .find(|b| b.certified)
+            .unwrap_or_else(|| {
+                controller::certify::bound_condition_i(s, &lip, &st.ls.gains, 0.0, 8, 400_000)
+            });
         if self.0.json {
             println!("{}", report_json(s, &st, &rep, &cert, failure.as_ref()));
             return Ok(());
@@ -104,9 +111,10 @@ fn verdict_i(cert: &controller::certify::Bound) -> &'static str {
 fn verdict_text(rep: &conditions::Report, cert: &controller::certify::Bound) -> String {
     let i = if cert.certified {
         format!(
-            "certified for all q by the interval bound `tune` uses ({} cells), relative margin {:+.2}%",
+            "certified for all q by the interval bound `tune` uses ({} cells): the largest eigenvalue ratio is at most {:.4}, a relative margin of at least {:.0}%",
             cert.cells,
-            100.0 * cert.margin()
+            cert.rho_upper,
+            100.0 * (1.0 - cert.target)
         )
     } else if cert.rho_seen > cert.target {
         format!(

@@ -1,0 +1,71 @@
+//! A plain `tune SYSTEM --torque-limit L` (no other flag) gives a usable controller: exit 0,
+//! gains certified for (i)-(iii) with the margins it states, and a held catch from the
+//! description's start under the basin switch, which `simulate` with the printed gains and
+//! weights reproduces.
+
+mod common;
+
+use common::run_json;
+use serde_json::Value;
+
+fn list(v: &Value) -> String {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number").to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn plain(system: &str, limit: &str, goal: f64) {
+    let js = run_json(&["tune", system, "--torque-limit", limit, "--json"]);
+    assert_eq!(js["feasible"], Value::Bool(true), "{system}: {js}");
+    let t = js["starts"][0]["t_caught"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{system}: x0 not caught: {js}"));
+    assert!(t <= goal, "{system}: caught at {t} s, goal {goal} s");
+    let peak = js["starts"][0]["peak_torque"].as_f64().expect("peak");
+    let l: f64 = limit.parse().expect("limit");
+    assert!(peak <= l * (1.0 + 1e-12), "{system}: peak {peak}");
+    // The printed set, simulated on its own, is caught at the same time.
+    let gains = js["gains_arg"].as_str().expect("gains_arg").to_string();
+    let w = &js["lqr_weights"];
+    let run = run_json(&[
+        "simulate",
+        system,
+        "--torque-limit",
+        limit,
+        "--gains",
+        &gains,
+        "--lqr-q",
+        &list(&w["q"]),
+        "--lqr-r",
+        &list(&w["r"]),
+        "--t-end",
+        "60",
+        "--json",
+    ]);
+    let ts = run["t_caught"].as_f64().expect("simulate: caught");
+    assert!(
+        (ts - t).abs() < 1e-6 * t.max(1.0),
+        "tune {t} s, simulate {ts} s"
+    );
+}
+
+#[test]
+fn plain_tune_of_the_rotary_pendulum_catches_within_10_s_under_0_3_n_m() {
+    plain("rotary-pendulum", "0.3", 10.0);
+}
+
+#[test]
+fn plain_tune_of_the_pendubot_catches_within_10_s_under_7_n_m() {
+    plain("pendubot", "7", 10.0);
+}
+
+/// 530 s of search on 2 cores (a 60 s horizon): run by hand with
+/// `cargo test --release --test tune_plain -- --ignored`.
+#[test]
+#[ignore = "about 9 minutes on 2 cores; run by hand (see the doc comment)"]
+fn plain_tune_of_the_cart_pole_catches_within_13_s_under_10_n() {
+    plain("cart-pole", "10", 13.0);
+}
