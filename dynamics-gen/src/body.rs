@@ -33,6 +33,7 @@ pub struct RigidBody {
     pub mass: Id,
     /// Centre of mass in world coordinates, 2 (planar) or 3 (spatial) expressions.
     pub com: Vec<Id>,
+    /// Orientation and rotational inertia (none for a point mass).
     pub frame: Frame,
     /// Where errors about the body point.
     pub span: Span,
@@ -45,11 +46,18 @@ pub enum Frame {
     Point,
     /// Planar: the angle of the body in the plane, and its moment of inertia about the centre
     /// of mass.
-    Planar { angle: Id, inertia: Id },
+    Planar {
+        /// Orientation in the plane (rad), an expression of the coordinates.
+        angle: Id,
+        /// Moment of inertia about the centre of mass, parameters only.
+        inertia: Id,
+    },
     /// Spatial: the rotation matrix body -> world, row by row, and the inertia about the centre
     /// of mass in body axes (symmetric).
     Spatial {
+        /// `R(q)`, body to world, `rotation[i][j]` row `i`, column `j`.
         rotation: [[Id; 3]; 3],
+        /// The inertia about the centre of mass in body axes, symmetric, parameters only.
         inertia: [[Id; 3]; 3],
     },
 }

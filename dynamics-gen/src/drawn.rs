@@ -6,17 +6,25 @@ use crate::expr::Id;
 /// What a point of a drawing stands for (mirrors `dynamics_api::PointKind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PointKind {
+    /// The fixed base (the world origin for point masses and bodies).
     Base,
+    /// A joint: where a coordinate turns the links after it.
     Joint,
+    /// A point mass, or a body's centre of mass.
     Mass,
+    /// Any other point of a `[drawing]` table.
     Marker,
 }
 
 /// One point: its name, what it is, and its position (`dim` expressions of the coordinates).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointDef {
+    /// Name shown in the drawing: `base`, a point mass's mass parameter (`mass<i>` when
+    /// the mass is an expression), a URDF link's name, or the `[drawing]` name.
     pub name: String,
+    /// What it stands for.
     pub kind: PointKind,
+    /// World position, `dim` expressions of the coordinates.
     pub pos: Vec<Id>,
 }
 
@@ -25,6 +33,8 @@ pub struct PointDef {
 pub struct DrawingDef {
     /// 2 (planar) or 3 (spatial).
     pub dim: usize,
+    /// The points: a `[drawing]` table's in file order; a derived drawing's base first,
+    /// then the masses in file order.
     pub points: Vec<PointDef>,
     /// Pairs of indices into `points`.
     pub segments: Vec<[usize; 2]>,

@@ -27,6 +27,7 @@ use tokens::{
 /// Operation counts of one generated function.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FnStats {
+    /// The generated method's name (`m11`, `h1`, `b`, `a`, `terms`, `linearize`, ...).
     pub name: String,
     /// Operations of the expression trees, every shared node recomputed ("before CSE").
     pub ops_before: f64,
@@ -38,6 +39,7 @@ pub struct FnStats {
 /// What [`emit`] measured.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Stats {
+    /// One entry per generated method, in the order emitted.
     pub functions: Vec<FnStats>,
     /// Parameter-only constants computed once per parameter set.
     pub precomputed: usize,
@@ -58,7 +60,9 @@ impl Stats {
 /// Generated source with its statistics.
 #[derive(Debug, Clone)]
 pub struct Emitted {
+    /// The formatted Rust source of the system's module.
     pub code: String,
+    /// What was measured while emitting it.
     pub stats: Stats,
 }
 

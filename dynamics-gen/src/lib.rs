@@ -2,7 +2,10 @@
 //!
 //! Pipeline: [`desc`] parses a TOML description into a spanned AST, [`model`] lowers it
 //! into the hash-consed expression DAG of [`expr`] and derives the dynamics terms, and
-//! [`emit`] writes Rust for them.
+//! [`emit`] writes Rust for them. [`Config`] is the build-script front end (the `systems`
+//! crate's `build.rs` generates every description of a folder with it); [`interpreted`]
+//! evaluates a model with no generated code; the `casadi` feature adds an independent
+//! CasADi oracle of the same terms.
 //!
 //! A description read and derived directly (what `underactuated eval FILE` does); a cart
 //! with a pole measured from the horizontal, as in the guide's template:
@@ -41,6 +44,7 @@
 //! assert!((t.f - 0.2 * 9.81 * 0.5 * 0.3f64.sin()).abs() < 1e-12); // mp g l sin(th)
 //! ```
 
+#![warn(missing_docs)]
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
@@ -84,7 +88,9 @@ pub enum Error {
     /// message, not a separate cause).
     #[error("{}: {error}", path.display())]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// What the system said.
         error: std::io::Error,
     },
     /// Two descriptions would generate the same module or type.
@@ -101,18 +107,25 @@ impl From<DescError> for Error {
 /// Wall-clock time of each stage of one generation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Timings {
+    /// Checking the text and parsing it into a [`desc::Description`] (with a `[urdf]`
+    /// table, reading and parsing the URDF file too).
     pub parse: Duration,
+    /// Lowering, deriving and checking the [`Model`].
     pub derive: Duration,
+    /// Writing and formatting the Rust source.
     pub emit: Duration,
 }
 
 /// The result of generating one description.
 #[derive(Debug, Clone)]
 pub struct Generated {
+    /// The checked symbolic model the code was generated from.
     pub model: Model,
     /// Formatted Rust source.
     pub code: String,
+    /// Sizes of the generated functions (operations before and after CSE).
     pub stats: Stats,
+    /// How long each stage took.
     pub timings: Timings,
     /// Files read besides the description itself (a `[urdf]` table's URDF file).
     pub inputs: Vec<PathBuf>,
@@ -239,7 +252,7 @@ pub fn read_description(path: &Path) -> Result<String, Error> {
 
 /// Checks of the raw text that come before TOML: bare carriage returns as line ends.
 #[allow(clippy::result_large_err)]
-pub fn check_text(path: &str, text: &str) -> Result<(), DescError> {
+fn check_text(path: &str, text: &str) -> Result<(), DescError> {
     let bytes = text.as_bytes();
     if let Some(at) =
         (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
@@ -261,7 +274,7 @@ pub fn check_text(path: &str, text: &str) -> Result<(), DescError> {
 /// a newline or other characters would otherwise be pasted into the generated code's header
 /// lines and the registry.
 #[allow(clippy::result_large_err)]
-pub fn check_stem(path: &str, text: &str) -> Result<(), DescError> {
+fn check_stem(path: &str, text: &str) -> Result<(), DescError> {
     let stem = model::cli_name(path);
     let module = module_name(&stem);
     let ok = module
@@ -309,7 +322,7 @@ pub fn generate_file(path: &Path) -> Result<Generated, Error> {
 }
 
 /// The Rust module name of a command-line name: `rotary-pendulum` -> `rotary_pendulum`.
-pub fn module_name(cli_name: &str) -> String {
+fn module_name(cli_name: &str) -> String {
     cli_name.replace('-', "_")
 }
 
@@ -437,7 +450,7 @@ fn write_if_changed(path: &Path, text: &str) -> std::io::Result<()> {
 const MAX_GENERATED_BYTES: u64 = 256 << 20;
 
 /// The registry: one module per system, re-exports, `NAMES` and `visit`.
-pub fn registry(all: &[Generated]) -> String {
+fn registry(all: &[Generated]) -> String {
     use quote::{format_ident, quote};
     let mods: Vec<_> = all
         .iter()

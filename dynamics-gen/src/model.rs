@@ -26,9 +26,13 @@ pub(crate) use rng::Rng;
 /// A physical parameter of the model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParamDef {
+    /// Its symbol in the model's graph.
     pub sym: Sym,
+    /// The name in the description (and of the generated `Params` field).
     pub name: String,
+    /// The default value (with `[urdf]`, the file's unless `[parameters]` overrides it).
     pub value: f64,
+    /// The unit as written, not checked.
     pub unit: String,
 }
 
@@ -36,24 +40,32 @@ pub struct ParamDef {
 /// parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LumpedDef {
+    /// Its symbol in the model's graph, which the derived terms use.
     pub sym: Sym,
+    /// The name in the description.
     pub name: String,
+    /// The definition; [`Model::inline_lumped`] substitutes it.
     pub def: Id,
 }
 
 /// The `[control]` table, lowered. Only the upright is always there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlDef {
+    /// The equilibrium to catch, `[q1.., q2]`.
     pub upright: Vec<f64>,
-    /// `E_des` when given; else `F(upright)`.
+    /// `E_des` when given (an expression of the parameters); absent means `F(upright)`.
     pub energy_target: Option<Id>,
+    /// Initial state `[q1.., q2, q1dot.., q2dot]`, when given.
     pub initial_state: Option<Vec<f64>>,
     /// `(kp, kd, kc, ke)`.
     pub gains: Option<GainsDef>,
     /// Tolerances of the scale-free switching rule: energy, angle, q1.
     pub switch: [Option<f64>; 3],
+    /// Diagonal of the catch's LQR state weight `Q` (`2 (n + 1)` entries).
     pub lqr_q: Option<Vec<f64>>,
+    /// Diagonal of the catch's LQR input weight `R` (`n` entries).
     pub lqr_r: Option<Vec<f64>>,
+    /// The actuators' torque (N m) or force (N) limit.
     pub torque_limit: Option<f64>,
     /// The equilibrium check's relative tolerance, when the table gives one.
     pub equilibrium_tolerance: Option<f64>,
@@ -69,14 +81,18 @@ pub type GainsDef = (Vec<f64>, Vec<f64>, Vec<f64>, f64);
 /// Spans of a `[control]` table's checked keys.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlSpans {
+    /// The `[control]` header.
     pub header: Span,
+    /// The `upright` value.
     pub upright: Span,
+    /// The `energy_target` value, when given.
     pub energy_target: Option<Span>,
 }
 
 /// A system's symbolic dynamics. All expressions live in `graph`.
 #[derive(Debug, Clone)]
 pub struct Model {
+    /// The hash-consed expression DAG holding every term below.
     pub graph: Graph,
     /// The description file, as given.
     pub path: String,
@@ -86,14 +102,21 @@ pub struct Model {
     pub cli_name: String,
     /// The description's text (errors point into it).
     pub text: String,
+    /// The `[system] doc` line, for the generated type's documentation.
     pub doc: String,
+    /// The `[system] source` line: where the model comes from.
     pub source: String,
-    /// Active coordinates, passive coordinate, and their velocities.
+    /// Active coordinates `q1`, in description order.
     pub q1: Vec<Sym>,
+    /// The passive coordinate `q2`.
     pub q2: Sym,
+    /// Velocities of the active coordinates (symbols named `<coordinate>_dot`).
     pub q1dot: Vec<Sym>,
+    /// Velocity of the passive coordinate.
     pub q2dot: Sym,
+    /// Physical parameters, in declaration order (the order of [`Model::values_for`]).
     pub params: Vec<ParamDef>,
+    /// Lumped parameters, in declaration order.
     pub lumped: Vec<LumpedDef>,
     /// The full mass matrix, coordinates ordered `[q1.., q2]`, symmetric.
     pub m: Vec<Vec<Id>>,
@@ -115,12 +138,14 @@ pub struct Model {
     pub a: Vec<Id>,
     /// The point masses and bodies `M` was built from (empty when it was given as blocks).
     pub bodies: Vec<RigidBody>,
+    /// The `[control]` table, when the description has one.
     pub control: Option<ControlDef>,
     /// How to draw the mechanism, when the description says (see [`crate::drawing`]).
     pub drawing: Option<crate::drawn::DrawingDef>,
-    /// Viscous damping `D` (diagonal) and Coulomb friction `f` per coordinate `[q1.., q2]`,
-    /// expressions of the parameters; zero where the description gives none.
+    /// Viscous damping `D` (diagonal) per coordinate `[q1.., q2]`, expressions of the
+    /// parameters (N m s/rad, or N s/m); zero where the description gives none.
     pub damping: Vec<Id>,
+    /// Coulomb friction `f` per coordinate `[q1.., q2]` (N m, or N); zero where none is given.
     pub friction: Vec<Id>,
     /// The `[urdf]` parameters whose file values `[parameters]` replaces.
     pub overridden: Vec<String>,
@@ -128,8 +153,10 @@ pub struct Model {
 
 /// Where the entries of `M` and the parts of `F` are given, for located errors.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Spans {
+pub(crate) struct Spans {
+    /// Span of each entry of `M`.
     pub m: Vec<Vec<Span>>,
+    /// Each part of `F` (explicit potential, gravity) and where it is given.
     pub f: Vec<(Id, Span)>,
 }
 
@@ -249,6 +276,8 @@ pub fn load(path: &str, text: &str) -> Result<Model, DescError> {
 pub struct Blocks {
     /// The full symmetric `M`, coordinates ordered `[q1.., q2]`, in normal form.
     pub m: Vec<Vec<Id>>,
+    /// Where each entry of `m` is written (a lower-triangle entry given only by symmetry
+    /// points at its upper counterpart).
     pub spans: Vec<Vec<Span>>,
 }
 
@@ -257,19 +286,31 @@ pub struct Blocks {
 /// parameters to it directly, creating their symbols in `graph`.
 #[derive(Debug, Clone)]
 pub struct Lowered {
+    /// The graph holding every expression below; new bodies add theirs to it.
     pub graph: Graph,
-    /// The description file, as given, and its text (errors point into it).
+    /// The description file, as given (errors name it).
     pub path: String,
+    /// The description's text (errors point into it).
     pub text: String,
+    /// See [`Model::type_name`].
     pub type_name: String,
+    /// See [`Model::cli_name`].
     pub cli_name: String,
+    /// See [`Model::doc`].
     pub doc: String,
+    /// See [`Model::source`].
     pub source: String,
+    /// See [`Model::q1`].
     pub q1: Vec<Sym>,
+    /// See [`Model::q2`].
     pub q2: Sym,
+    /// See [`Model::q1dot`].
     pub q1dot: Vec<Sym>,
+    /// See [`Model::q2dot`].
     pub q2dot: Sym,
+    /// See [`Model::params`].
     pub params: Vec<ParamDef>,
+    /// See [`Model::lumped`].
     pub lumped: Vec<LumpedDef>,
     /// `M` given as blocks; exclusive with `bodies`.
     pub blocks: Option<Blocks>,
@@ -281,11 +322,16 @@ pub struct Lowered {
     pub gravity: Option<(Vec<Id>, Span)>,
     /// Span of the `[potential]` header.
     pub potential_span: Span,
+    /// See [`Model::control`].
     pub control: Option<ControlDef>,
-    /// Damping and friction per coordinate (see [`Model::damping`]), with their spans.
+    /// Damping per coordinate (see [`Model::damping`]).
     pub damping: Vec<Id>,
+    /// Friction per coordinate (see [`Model::friction`]).
     pub friction: Vec<Id>,
+    /// Where each coordinate's damping and friction are given (the default span when
+    /// neither is).
     pub dissipation_spans: Vec<Span>,
+    /// See [`Model::overridden`].
     pub overridden: Vec<String>,
 }
 

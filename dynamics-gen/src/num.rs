@@ -7,7 +7,9 @@ use std::fmt;
 /// that it can be hashed).
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Num {
+    /// The rational `numerator / denominator`, reduced, denominator positive.
     Rat(i64, i64),
+    /// An `f64` by its bits ([`Num::float`] makes one, [`Num::to_f64`] reads it).
     Flt(u64),
 }
 

@@ -19,7 +19,12 @@ pub use sx::{version, Function, Sx, WorkSizes};
 pub enum CasadiError {
     /// CasADi threw; `message` is its text.
     #[error("CasADi failed in {what}: {message}")]
-    Shim { what: String, message: String },
+    Shim {
+        /// The operation that failed (`jacobian`, `Function`, `eval`, ...).
+        what: String,
+        /// CasADi's exception text.
+        message: String,
+    },
     /// The description or the arguments do not fit the model.
     #[error("{0}")]
     Model(String),

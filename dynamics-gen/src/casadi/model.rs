@@ -28,14 +28,23 @@ pub const OUTPUT_NAMES: [&str; 9] = [
 /// Numeric values of every term at one state (matrices column-major).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CasadiTerms {
+    /// `M11`, n x n, column-major (symmetric, so row-major too).
     pub m11: Vec<f64>,
+    /// `M12`, n.
     pub m12: Vec<f64>,
+    /// `M22`.
     pub m22: f64,
+    /// `h1`, n.
     pub h1: Vec<f64>,
+    /// `h2`.
     pub h2: f64,
+    /// `B = (M11 - M12 M12' / M22)^-1`, n x n, column-major (symmetric).
     pub b: Vec<f64>,
+    /// `A = B (M12 h2 - M22 h1) / M22`, n.
     pub a: Vec<f64>,
+    /// The potential energy `F`.
     pub potential: f64,
+    /// The total energy `E = 1/2 qd' M qd + F`.
     pub energy: f64,
 }
 
@@ -88,7 +97,9 @@ pub struct CasadiModel {
 /// Where the time of [`CasadiModel::new`] went.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct CasadiTimings {
+    /// Building the expressions, with CasADi's jacobians.
     pub build: Duration,
+    /// Making the `Function` of them (with `cse`).
     pub function: Duration,
 }
 

@@ -275,9 +275,13 @@ impl std::fmt::Debug for Sx {
 /// Sizes of the work arrays that CasADi's generated C needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct WorkSizes {
+    /// Length of the `arg` array of input pointers (`sz_arg` of `<name>_work`).
     pub arg: usize,
+    /// Length of the `res` array of output pointers (`sz_res`).
     pub res: usize,
+    /// Length of the integer work array `iw` (`sz_iw`, `casadi_int`s).
     pub iw: usize,
+    /// Length of the real work array `w` (`sz_w`, `casadi_real`s).
     pub w: usize,
 }
 

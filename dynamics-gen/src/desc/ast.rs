@@ -3,35 +3,51 @@
 /// Byte range `start..end` into the description's source text.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Span {
+    /// Offset of the first byte.
     pub start: usize,
+    /// Offset one past the last byte (equal to `start` for an empty span).
     pub end: usize,
 }
 
 /// A value with the span of the text it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Spanned<T> {
+    /// The parsed value.
     pub value: T,
+    /// Where its text is in the source.
     pub span: Span,
 }
 
 /// Binary operators of the expression language.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum BinOp {
+    /// `a + b`.
     Add,
+    /// `a - b`.
     Sub,
+    /// `a * b`.
     Mul,
+    /// `a / b`.
     Div,
+    /// `a ^ b`, right-associative, binding tighter than unary minus on its left (`-a^2`
+    /// is `-(a^2)`).
     Pow,
 }
 
 /// Functions of the expression language.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Func {
+    /// `sin`, of an angle in radians.
     Sin,
+    /// `cos`, of an angle in radians.
     Cos,
+    /// `tan`, of an angle in radians.
     Tan,
+    /// `sqrt`, the non-negative square root.
     Sqrt,
+    /// `exp`.
     Exp,
+    /// `ln`, the natural logarithm.
     Ln,
 }
 
@@ -66,22 +82,44 @@ impl Func {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Ast {
     /// A numeric literal such as `2`, `0.5`, `1e-3` (text as written).
-    Num { text: String, span: Span },
+    Num {
+        /// The literal's text, read as an exact rational when lowered ([`crate::num::Num::parse`]).
+        text: String,
+        /// Where the literal is.
+        span: Span,
+    },
     /// An identifier: a coordinate, parameter, lumped parameter, or `pi`.
-    Ident { name: String, span: Span },
+    Ident {
+        /// The name as written.
+        name: String,
+        /// Where the name is.
+        span: Span,
+    },
     /// Unary minus.
-    Neg { arg: Box<Ast>, span: Span },
+    Neg {
+        /// The negated expression.
+        arg: Box<Ast>,
+        /// Span of the whole negation.
+        span: Span,
+    },
     /// A binary operation.
     Binary {
+        /// The operator.
         op: BinOp,
+        /// Left operand.
         lhs: Box<Ast>,
+        /// Right operand.
         rhs: Box<Ast>,
+        /// Span of the whole operation.
         span: Span,
     },
     /// A function call with one argument.
     Call {
+        /// The function called.
         func: Func,
+        /// Its argument.
         arg: Box<Ast>,
+        /// Span of the whole call.
         span: Span,
     },
 }
@@ -102,22 +140,29 @@ impl Ast {
 /// A physical parameter with its default value and unit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Param {
+    /// The name, as used in expressions (and as the field of the generated `<Type>Params`).
     pub name: Spanned<String>,
+    /// The default value, in `unit`.
     pub value: Spanned<f64>,
+    /// The unit as written (for example `kg m^2`): shown to the user, not checked.
     pub unit: Spanned<String>,
 }
 
 /// A lumped parameter, defined as an expression of the physical parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lumped {
+    /// The name, usable in the expressions after it.
     pub name: Spanned<String>,
+    /// Its definition.
     pub expr: Ast,
 }
 
 /// A point mass: its mass (an expression of parameters) and its position (2 or 3 coordinates).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointMass {
+    /// The mass, an expression of the parameters.
     pub mass: Ast,
+    /// World position: 2 (planar) or 3 (spatial) expressions of the coordinates.
     pub position: Vec<Ast>,
     /// Span of the whole `[[point_mass]]` entry (for errors about it as a whole).
     pub span: Span,
@@ -126,8 +171,11 @@ pub struct PointMass {
 /// An axis of an elementary rotation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Axis {
+    /// `"x"`.
     X,
+    /// `"y"`.
     Y,
+    /// `"z"`.
     Z,
 }
 
@@ -147,15 +195,24 @@ impl Axis {
 pub enum BodyFrame {
     /// Planar body: its orientation `angle` in the plane (an expression of the coordinates)
     /// and its moment of inertia about the centre of mass (parameters only).
-    Planar { angle: Ast, inertia: Ast },
+    Planar {
+        /// Orientation in the plane (rad), an expression of the coordinates; its
+        /// derivatives give the body's angular velocity.
+        angle: Ast,
+        /// Moment of inertia about the centre of mass.
+        inertia: Ast,
+    },
     /// Spatial body: the rotation body -> world as a product of elementary rotations taken
     /// left to right, and the inertia about the centre of mass in body axes, row by row
     /// (`inertia[i][j]`, a full symmetric 3 x 3 matrix; the diagonal and upper-triangle forms
     /// are completed when parsed, `inertia_full` says whether the lower triangle was written and
     /// must be checked for symmetry).
     Spatial {
+        /// The elementary rotations `(axis, angle)`, applied left to right.
         rotation: Vec<(Axis, Ast)>,
+        /// The 3 x 3 inertia about the centre of mass, body axes, row by row.
         inertia: Vec<Vec<Ast>>,
+        /// True when all nine entries were written (symmetry is then checked).
         inertia_full: bool,
         /// Span of the `inertia` value.
         inertia_span: Span,
@@ -165,9 +222,11 @@ pub enum BodyFrame {
 /// A rigid body: mass, centre of mass in world coordinates, and orientation with inertia.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Body {
+    /// The mass, an expression of the parameters.
     pub mass: Ast,
     /// Centre of mass, world frame: 2 (planar) or 3 (spatial) expressions of the coordinates.
     pub com: Vec<Ast>,
+    /// Orientation and rotational inertia.
     pub frame: BodyFrame,
     /// Span of the whole `[[body]]` entry.
     pub span: Span,
@@ -179,17 +238,24 @@ pub enum Inertia {
     /// Explicit blocks. `m11[i]` holds row `i`: either the upper triangle (row `i` has
     /// entries for columns `i..n`) or, when every row is full, the full matrix.
     Blocks {
+        /// The active block `M11` (n x n), rows as described above.
         m11: Vec<Vec<Ast>>,
         /// True when `m11` was given as a full square matrix (symmetry must be checked).
         m11_full: bool,
+        /// The coupling column `M12`, one entry per active coordinate.
         m12: Vec<Ast>,
+        /// The passive entry `M22`.
         m22: Ast,
+        /// Span of the `[mass_matrix]` header.
         span: Span,
     },
     /// Point masses and rigid bodies (either list may be empty, not both);
     /// `M = sum m Jv' Jv + Jw' I Jw`.
     Bodies {
+        /// The `[[point_mass]]` entries, in file order.
         point_masses: Vec<PointMass>,
+        /// The `[[body]]` entries, in file order (both lists are empty with `[urdf]`, whose
+        /// links are lowered from [`Description::urdf`]).
         bodies: Vec<Body>,
     },
 }
@@ -223,8 +289,13 @@ pub struct Description {
     pub active: Vec<Spanned<String>>,
     /// The passive coordinate.
     pub passive: Spanned<String>,
+    /// The physical parameters, in file order (with `[urdf]`: the file's parameters first,
+    /// each replaced in place by a `[parameters]` entry of the same name, then the table's
+    /// new ones).
     pub params: Vec<Param>,
+    /// The lumped parameters, in file order (each may use those before it).
     pub lumped: Vec<Lumped>,
+    /// The mass matrix, as blocks or as masses and bodies.
     pub inertia: Inertia,
     /// The potential energy `F`.
     pub potential: Potential,
@@ -258,6 +329,7 @@ pub struct Dissipation {
 /// One named point of a `[drawing]` table: its position as expressions of the coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DrawPoint {
+    /// The name that `segments`, `joints` and `masses` refer to.
     pub name: Spanned<String>,
     /// 2 (planar) or 3 (spatial) expressions.
     pub at: Vec<Ast>,
@@ -267,6 +339,7 @@ pub struct DrawPoint {
 /// where its masses are (M blocks), or a replacement for the drawing derived from the masses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DrawingDesc {
+    /// The named points, in file order.
     pub points: Vec<DrawPoint>,
     /// Pairs of indices into `points`.
     pub segments: Vec<[usize; 2]>,
@@ -293,13 +366,17 @@ pub struct Control {
     pub energy_target_differs: Option<Spanned<String>>,
     /// Initial state `[q1.., q2, q1dot.., q2dot]`.
     pub initial_state: Option<Spanned<Vec<f64>>>,
+    /// The swing-up gains, when all four are given.
     pub gains: Option<ControlGains>,
-    /// Tolerances of the scale-free switching rule.
+    /// Scale-free switching rule: largest `|E - Edes|` as a fraction of `Edes - min F`.
     pub switch_energy: Option<Spanned<f64>>,
+    /// Scale-free switching rule: largest wrapped passive-angle error (rad).
     pub switch_angle: Option<Spanned<f64>>,
+    /// Scale-free switching rule: largest `|q1_i - q1_up,i|` (in each active coordinate's unit).
     pub switch_q1: Option<Spanned<f64>>,
-    /// Diagonals of the catch's LQR weights `Q` (`2 (n + 1)`) and `R` (`n`).
+    /// Diagonal of the catch's LQR state weight `Q`: `2 (n + 1)` entries, `q1.., q2, q1dot.., q2dot`.
     pub lqr_q: Option<Spanned<Vec<f64>>>,
+    /// Diagonal of the catch's LQR input weight `R`: `n` entries.
     pub lqr_r: Option<Spanned<Vec<f64>>>,
     /// The actuators' torque (or force) limit.
     pub torque_limit: Option<Spanned<f64>>,
@@ -314,8 +391,12 @@ pub struct Control {
 /// `n_active` each) and `Ke`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlGains {
+    /// Diagonal of `Kp`, the weight of `q1 - q1*` in `V` (15).
     pub kp: Spanned<Vec<f64>>,
+    /// Diagonal of `Kd`, the weight of `q1dot` in `V` (15).
     pub kd: Spanned<Vec<f64>>,
+    /// Diagonal of `Kc`, the rate of `V`'s decrease, `Vdot = -q1ddot' Kc q1dot` (27).
     pub kc: Spanned<Vec<f64>>,
+    /// `Ke`, the weight of `(E - E_des)^2` in `V` (15); positive, as Theorem 2 needs.
     pub ke: Spanned<f64>,
 }

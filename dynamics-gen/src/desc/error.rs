@@ -38,6 +38,7 @@ pub enum ErrorKind {
 /// An error in a description, with its file, line, column and the offending text.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub struct DescError {
+    /// What went wrong, for callers and tests to match on.
     pub kind: ErrorKind,
     /// The file, as given.
     pub path: String,

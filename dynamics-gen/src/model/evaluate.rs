@@ -7,14 +7,23 @@ use super::*;
 /// generated code involved). Matrices are row-major.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluated {
+    /// `M11`, the active block of the mass matrix (n x n).
     pub m11: Vec<Vec<f64>>,
+    /// `M12`, the coupling column (n).
     pub m12: Vec<f64>,
+    /// `M22`, the passive entry.
     pub m22: f64,
+    /// `h1`, the active rows of `C(q, qd) qd + dF/dq` (eq. (8)).
     pub h1: Vec<f64>,
+    /// `h2`, its passive row.
     pub h2: f64,
+    /// `B = (M11 - M12 M12' / M22)^-1` (eq. (10)).
     pub b: Vec<Vec<f64>>,
+    /// `A = B (M12 h2 / M22 - h1)` (eq. (11)).
     pub a: Vec<f64>,
+    /// The potential energy `F`.
     pub f: f64,
+    /// The total energy `E = 1/2 qd' M qd + F`.
     pub e: f64,
 }
 

@@ -18,7 +18,9 @@ pub enum Where {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{message}")]
 pub struct UrdfError {
+    /// What went wrong, as for a description's errors.
     pub kind: ErrorKind,
+    /// Where it belongs: placed in the URDF or in the description by [`UrdfError::locate`].
     pub at: Where,
     /// What is wrong.
     pub message: String,

@@ -13,7 +13,7 @@ use std::collections::HashMap;
 
 /// An elementary rotation axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Axis {
+enum Axis {
     X,
     Y,
     Z,
@@ -181,7 +181,7 @@ fn comment(s: &str) -> String {
 /// written: parameters beyond the links' (`name = { value, unit }`), lumped parameters
 /// (`name`, expression) and a potential `F` beside gravity.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Extra {
+pub(crate) struct Extra {
     pub params: Vec<(String, f64, String)>,
     pub lumped: Vec<(String, String)>,
     pub f: Option<String>,
@@ -194,7 +194,7 @@ pub fn description(tree: &Tree, gravity: [f64; 3], file: &str, command: &str) ->
 }
 
 /// [`description`] with `extra` added.
-pub fn description_with(
+pub(crate) fn description_with(
     tree: &Tree,
     gravity: [f64; 3],
     file: &str,

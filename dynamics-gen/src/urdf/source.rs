@@ -16,6 +16,7 @@ pub struct Source {
     pub path: PathBuf,
     /// Its text.
     pub text: String,
+    /// Its kinematic tree, with the description's joints as coordinates.
     pub tree: Tree,
     /// Gravity in the world frame (m/s^2).
     pub gravity: [f64; 3],

@@ -23,6 +23,7 @@ pub type Vec3 = [Id; 3];
 pub struct Body {
     /// Index of the link in [`Tree::links`].
     pub link: usize,
+    /// The mass: the symbol of the link's parameter `<ident>_mass`.
     pub mass: Id,
     /// The centre of mass in the world frame.
     pub com: Vec3,

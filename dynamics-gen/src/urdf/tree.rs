@@ -21,6 +21,7 @@ pub enum JointKind {
 /// A link's `<inertial>`: mass, centre of mass and inertia about it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inertial {
+    /// `<mass value>` (kg).
     pub mass: f64,
     /// Centre of mass in the link frame (the `<origin xyz>` of `<inertial>`).
     pub com: [f64; 3],
@@ -43,11 +44,13 @@ impl Inertial {
 /// A link of the tree.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {
+    /// `<link name>`, as written.
     pub name: String,
     /// The name made into an identifier (the prefix of its parameters' names).
     pub ident: String,
     /// The joint whose child this link is (`None` for the root).
     pub joint: Option<usize>,
+    /// Its `<inertial>`; a link without one has no mass and is not a body.
     pub inertial: Option<Inertial>,
     /// True when a moving joint lies between the root and this link.
     pub moving: bool,
@@ -58,25 +61,32 @@ pub struct Link {
 /// A joint of the tree.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
+    /// `<joint name>`, as written (what `passive` and `active` name).
     pub name: String,
     /// The name made into an identifier: the coordinate's name.
     pub ident: String,
+    /// How it moves.
     pub kind: JointKind,
-    /// Parent and child link indices (the parent comes first in [`Tree::links`]).
+    /// Index of the parent link in [`Tree::links`] (it comes before the child).
     pub parent: usize,
+    /// Index of the child link in [`Tree::links`].
     pub child: usize,
-    /// The `<origin>`: the child frame at joint zero, in the parent frame.
+    /// The `<origin xyz>` (m): the child frame's origin at joint zero, in the parent frame.
     pub xyz: [f64; 3],
+    /// The `<origin rpy>` (rad): roll, pitch, yaw of the child frame at joint zero.
     pub rpy: [f64; 3],
     /// The rotation of `rpy`, `Rz(yaw) Ry(pitch) Rx(roll)`.
     pub rotation: Matrix3<f64>,
-    /// `<axis xyz>` as written, and normalized (in the child frame).
+    /// `<axis xyz>` as written (in the child frame).
     pub axis_raw: [f64; 3],
+    /// `axis_raw` normalized to unit length.
     pub axis: Vector3<f64>,
     /// Index of the joint's coordinate in `[q1.., q2]`, for a moving joint.
     pub coord: Option<usize>,
-    /// `<dynamics damping friction>` (0 when absent).
+    /// `<dynamics damping>`: viscous damping (N m s/rad, or N s/m for a prismatic joint;
+    /// 0 when absent).
     pub damping: f64,
+    /// `<dynamics friction>`: Coulomb friction (N m, or N; 0 when absent).
     pub friction: f64,
     /// The `<joint ...>` start tag in the URDF text.
     pub span: Span,
@@ -102,8 +112,11 @@ pub const INERTIA_KEYS: [&str; 6] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
 /// The names of one link's parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinkParams {
+    /// `<ident>_mass`.
     pub mass: String,
+    /// `<ident>_com_x`, `_com_y`, `_com_z`: the centre of mass in the link frame.
     pub com: [String; 3],
+    /// `<ident>_ixx` .. `<ident>_izz`, in the order of [`INERTIA_KEYS`].
     pub inertia: [String; 6],
 }
 
