@@ -4,55 +4,11 @@
 //! `-1`, `-2` for repeats). The one exception is the list under `## Coming` in docs/index.md:
 //! a page listed there may not exist yet; once it does, its links are checked like any other.
 
+mod markdown;
+
+use markdown::{pages, prose, read, root};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The Markdown files checked: README.md and every `.md` under docs/.
-fn pages() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let mut entries: Vec<_> = std::fs::read_dir(dir)
-            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-            .map(|e| e.expect("dir entry").path())
-            .collect();
-        entries.sort();
-        for p in entries {
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![root().join("README.md")];
-    walk(&root().join("docs"), &mut out);
-    out
-}
-
-/// The text outside fenced code blocks, one entry per line (fenced lines blanked).
-fn prose(text: &str) -> Vec<String> {
-    let mut fence: Option<String> = None;
-    text.lines()
-        .map(|line| {
-            let t = line.trim_start();
-            match &fence {
-                Some(f) if t.starts_with(f.as_str()) => {
-                    fence = None;
-                    String::new()
-                }
-                Some(_) => String::new(),
-                None if t.starts_with("```") || t.starts_with("~~~") => {
-                    fence = Some(t[..3].to_string());
-                    String::new()
-                }
-                None => line.to_string(),
-            }
-        })
-        .collect()
-}
 
 /// A line with its inline code spans removed.
 fn without_code(line: &str) -> String {
@@ -117,7 +73,7 @@ fn links(text: &str) -> Vec<(usize, String)> {
 /// The pages listed under `## Coming` in docs/index.md, as paths.
 fn coming() -> BTreeSet<PathBuf> {
     let index = root().join("docs/index.md");
-    let text = std::fs::read_to_string(&index).expect("docs/index.md");
+    let text = read(&index);
     let start = text
         .find("\n## Coming\n")
         .expect("docs/index.md has a `## Coming` section");
@@ -150,7 +106,7 @@ fn every_relative_link_and_anchor_resolves() {
     let mut broken = Vec::new();
     let mut checked = 0;
     for page in pages() {
-        let text = std::fs::read_to_string(&page).expect("page");
+        let text = read(&page);
         let dir = page.parent().expect("parent");
         for (line, target) in links(&text) {
             if target.contains("://") || target.starts_with("mailto:") || target.is_empty() {
@@ -175,7 +131,7 @@ fn every_relative_link_and_anchor_resolves() {
             }
             if let Some(a) = anchor {
                 if path.extension().is_some_and(|x| x == "md") {
-                    let t = std::fs::read_to_string(&path).expect("target");
+                    let t = read(&path);
                     if !anchors(&t).contains(a) {
                         broken.push(format!("{at}: no heading makes `#{a}`"));
                     }
@@ -193,7 +149,7 @@ fn every_relative_link_and_anchor_resolves() {
 #[test]
 fn every_page_is_linked_from_the_index() {
     let index = root().join("docs/index.md");
-    let text = std::fs::read_to_string(&index).expect("docs/index.md");
+    let text = read(&index);
     let linked: BTreeSet<PathBuf> = links(&text)
         .into_iter()
         .map(|(_, t)| normal(&root().join("docs").join(t.split('#').next().unwrap_or(""))))

@@ -4,69 +4,22 @@
 //! `.ci/run`) as `cargo test --test docs_shell -- --ignored`. Files a block adds to
 //! `systems/descriptions/` are removed afterwards, passing or failing.
 
+mod markdown;
+
+use markdown::{all_blocks, root};
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn pages() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let mut entries: Vec<_> = std::fs::read_dir(dir)
-            .expect("docs/")
-            .map(|e| e.expect("entry").path())
-            .collect();
-        entries.sort();
-        for p in entries {
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![root().join("README.md")];
-    walk(&root().join("docs"), &mut out);
-    out
-}
-
-/// `(page:line, script)` of every runnable block.
+/// `(page:line, script)` of every runnable block: `sh` or `bash`, marked `runnable`.
 fn runnable() -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    for page in pages() {
-        let text = std::fs::read_to_string(&page).expect("page");
-        let name = page
-            .strip_prefix(root())
-            .unwrap_or(&page)
-            .display()
-            .to_string();
-        let mut open: Option<(usize, bool, String)> = None;
-        for (i, line) in text.lines().enumerate() {
-            let t = line.trim_start();
-            match &mut open {
-                Some((start, run, body)) if t.starts_with("```") => {
-                    if *run {
-                        out.push((format!("{name}:{}", *start + 1), std::mem::take(body)));
-                    }
-                    open = None;
-                }
-                Some((_, _, body)) => {
-                    body.push_str(line);
-                    body.push('\n');
-                }
-                None if t.starts_with("```") => {
-                    let info: Vec<&str> = t[3..].split_whitespace().collect();
-                    let run = matches!(info.first(), Some(&"sh") | Some(&"bash"))
-                        && info.contains(&"runnable");
-                    open = Some((i, run, String::new()));
-                }
-                None => {}
-            }
-        }
-    }
-    out
+    all_blocks()
+        .into_iter()
+        .filter(|b| {
+            matches!(b.lang(), Some("sh" | "bash")) && b.info.iter().any(|w| w == "runnable")
+        })
+        .map(|b| (b.at, b.text))
+        .collect()
 }
 
 fn descriptions() -> BTreeSet<PathBuf> {

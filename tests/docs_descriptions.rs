@@ -4,89 +4,14 @@
 //! of the description marked `id=<id>`, given another way) gives that description's `M`, `h`
 //! and `F` at sampled states. A block that is neither is plain text.
 
+mod markdown;
+
 use dynamics_gen::model::{load, Model};
+use markdown::{all_blocks, blocks, Block};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-/// A fenced block: the page and line it starts on, its info string, and its text with the
-/// fence's indentation removed.
-struct Block {
-    at: String,
-    info: Vec<String>,
-    text: String,
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn pages() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let mut entries: Vec<_> = std::fs::read_dir(dir)
-            .expect("docs/")
-            .map(|e| e.expect("entry").path())
-            .collect();
-        entries.sort();
-        for p in entries {
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![root().join("README.md")];
-    walk(&root().join("docs"), &mut out);
-    out
-}
-
-fn blocks(page: &Path) -> Vec<Block> {
-    let text = std::fs::read_to_string(page).expect("page");
-    let name = page
-        .strip_prefix(root())
-        .unwrap_or(page)
-        .display()
-        .to_string();
-    let mut out = Vec::new();
-    let mut open: Option<(usize, usize, Vec<String>, String)> = None;
-    for (i, line) in text.lines().enumerate() {
-        let indent = line.len() - line.trim_start().len();
-        let t = line.trim_start();
-        match &mut open {
-            Some((start, _, info, body)) if t.starts_with("```") => {
-                out.push(Block {
-                    at: format!("{name}:{}", *start + 1),
-                    info: std::mem::take(info),
-                    text: std::mem::take(body),
-                });
-                open = None;
-            }
-            Some((_, ind, _, body)) => {
-                body.push_str(line.get(*ind..).unwrap_or(line.trim_start()));
-                body.push('\n');
-            }
-            None if t.starts_with("```") => {
-                let info = t[3..].split_whitespace().map(str::to_string).collect();
-                open = Some((i, indent, info, String::new()));
-            }
-            None => {}
-        }
-    }
-    out
-}
-
-fn all_blocks() -> Vec<Block> {
-    pages().iter().flat_map(|p| blocks(p)).collect()
-}
-
-fn key<'a>(b: &'a Block, k: &str) -> Option<&'a str> {
-    b.info
-        .iter()
-        .find_map(|w| w.strip_prefix(k)?.strip_prefix('='))
-}
 
 fn is_toml(b: &Block) -> bool {
-    b.info.first().is_some_and(|l| l == "toml")
+    b.lang() == Some("toml")
 }
 
 #[test]
@@ -108,11 +33,11 @@ fn every_same_as_block_gives_its_descriptions_terms() {
     let templates: BTreeMap<&str, &Block> = all
         .iter()
         .filter(|b| is_toml(b))
-        .filter_map(|b| Some((key(b, "id")?, b)))
+        .filter_map(|b| Some((b.key("id")?, b)))
         .collect();
     let mut n = 0;
     for b in all.iter().filter(|b| is_toml(b)) {
-        let Some(id) = key(b, "same-as") else {
+        let Some(id) = b.key("same-as") else {
             continue;
         };
         let t = templates
@@ -172,18 +97,17 @@ fn assert_same(a: &Model, b: &Model, at: &str) {
 
 #[test]
 fn the_block_reader_keeps_indentation_and_info() {
-    let dir = std::env::temp_dir().join(format!("docs-descriptions-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let page = dir.join("p.md");
-    std::fs::write(
-        &page,
-        "1. text\n\n   ```toml description id=x\n   [a]\n     b = 1\n   ```\n```sh\nls\n```\n",
-    )
-    .unwrap();
-    let b = blocks(&page);
-    assert_eq!(b.len(), 2);
-    assert_eq!(b[0].text, "[a]\n  b = 1\n");
-    assert_eq!(key(&b[0], "id"), Some("x"));
+    let page = "1. text\n\n   ```toml description id=x\n   [a]\n     b = 1\n  c\n   ```\n\
+                ````sh\n```toml\n````\n~~~\n```\n~~~\n```sh\nls\n";
+    let b = blocks("p.md", page);
+    assert_eq!(b.len(), 4, "{b:?}");
+    assert_eq!(b[0].at, "p.md:3");
+    assert_eq!(b[0].text, "[a]\n  b = 1\nc\n");
+    assert_eq!(b[0].key("id"), Some("x"));
     assert!(is_toml(&b[0]) && !is_toml(&b[1]));
-    std::fs::remove_dir_all(&dir).unwrap();
+    // A longer fence holds a shorter one; a fence of the other character does not close.
+    assert_eq!((b[1].lang(), b[1].text.as_str()), (Some("sh"), "```toml\n"));
+    assert_eq!((b[2].lang(), b[2].text.as_str()), (None, "```\n"));
+    // A block left open runs to the end of the page.
+    assert_eq!((b[3].at.as_str(), b[3].text.as_str()), ("p.md:14", "ls\n"));
 }
