@@ -75,17 +75,9 @@ fn our_terms_equal_casadi_at_100_random_states_for_every_system() {
     macro_rules! one {
         ($module:ident, $ty:ident, $n:literal, $file:literal) => {
             seen += 1;
-            // Open defect, found when the double pendulum landed: the CasADi model does not
-            // apply a description's [parameters] overrides of URDF values (its h2 differs by
-            // 5.5e-6 relative, the size of the CAD noise the overrides remove). Our generated
-            // code for it is checked with the overrides against the independent CRBA/RNEA
-            // (dynamics-gen/tests/robot.rs).
-            if $file != "double-pendulum" {
-                let f =
-                    check::<$n, _>($file, &systems::$ty::default(), casadi_race::$module::terms);
-                if f > 0 {
-                    bad.push(format!("{}: {f} of 100 states", $file));
-                }
+            let f = check::<$n, _>($file, &systems::$ty::default(), casadi_race::$module::terms);
+            if f > 0 {
+                bad.push(format!("{}: {f} of 100 states", $file));
             }
         };
     }

@@ -172,3 +172,40 @@ fn the_dissipation_table_replaces_the_urdf_and_is_checked() {
     let e = load_edited(table("joint1 = { damping = \"joint2\" }")).expect_err("a coordinate");
     assert_eq!(e.kind, ErrorKind::WrongKindOfName, "{e}");
 }
+
+#[test]
+fn the_equivalent_body_description_keeps_the_overrides() {
+    // What the CasADi oracle derives from: the `[urdf]` table as `[[body]]` entries.
+    let (path, text) = read("double-pendulum.toml");
+    let desc = dynamics_gen::desc::parse(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    let equivalent = desc.urdf.as_ref().expect("[urdf]").equivalent(&desc);
+    let bodies = model::load(&path, &equivalent).unwrap_or_else(|e| panic!("{e}\n{equivalent}"));
+    let ours = model::load(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    for k in 0..20 {
+        let (q, qd) = (
+            [0.31 * k as f64 - 3.0, 2.9 - 0.27 * k as f64],
+            [0.4 * k as f64 - 4.0, 1.5 - 0.13 * k as f64],
+        );
+        let a = ours.evaluate(&q[..1], q[1], &qd[..1], qd[1]).unwrap();
+        let b = bodies.evaluate(&q[..1], q[1], &qd[..1], qd[1]).unwrap();
+        let (m, h) = (
+            a.m11[0][0].abs().max(a.m22.abs()),
+            a.h1[0].abs().max(a.h2.abs()),
+        );
+        let close = |x: f64, y: f64, scale: f64| (x - y).abs() <= 1e-12 * scale;
+        assert!(
+            close(a.m11[0][0], b.m11[0][0], m) && close(a.m12[0], b.m12[0], m),
+            "M at {q:?}"
+        );
+        assert!(close(a.m22, b.m22, m), "M22 at {q:?}");
+        assert!(
+            close(a.h1[0], b.h1[0], h) && close(a.h2, b.h2, h),
+            "h at {q:?}"
+        );
+        assert!(close(a.f, b.f, 1.0 + a.f.abs()), "F at {q:?}");
+    }
+    let values = |m: &Model| -> Vec<(String, f64)> {
+        m.params.iter().map(|p| (p.name.clone(), p.value)).collect()
+    };
+    assert_eq!(values(&bodies), values(&ours));
+}

@@ -178,10 +178,12 @@ fn comment(s: &str) -> String {
 }
 
 /// What a `[urdf]` description adds to its URDF, carried into the printed description as
-/// written: parameters beyond the links' (`name = { value, unit }`), lumped parameters
+/// written: values replacing the file's link parameters (`name`, value: its `[parameters]`
+/// overrides), parameters beyond the links' (`name = { value, unit }`), lumped parameters
 /// (`name`, expression) and a potential `F` beside gravity.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Extra {
+    pub overrides: Vec<(String, f64)>,
     pub params: Vec<(String, f64, String)>,
     pub lumped: Vec<(String, String)>,
     pub f: Option<String>,
@@ -236,7 +238,15 @@ pub(crate) fn description_with(
     out += &comment(&tree.links[0].name);
     out += "`); every joint's zero is the URDF's; F = -sum m g . com, from the world origin.\n";
     out += "# Parameters: each link's mass, centre of mass (in its link frame) and inertia (about the\n";
-    out += "# centre of mass, in the axes of its <inertial> origin), with the file's values.\n\n";
+    out += "# centre of mass, in the axes of its <inertial> origin), with the file's values.\n";
+    if !extra.overrides.is_empty() {
+        let names: Vec<&str> = extra.overrides.iter().map(|(n, _)| n.as_str()).collect();
+        out += &format!(
+            "# Except, replaced by the description's [parameters]: {}.\n",
+            comment(&names.join(", "))
+        );
+    }
+    out += "\n";
     out += "[system]\n";
     out += &format!("name = {}\n", quoted(&camel(&tree.name)));
     out += &format!(
@@ -258,6 +268,11 @@ pub(crate) fn description_with(
     out += &format!("passive = {}\n\n", quoted(&names[n - 1]));
     out += "[parameters]\n";
     for (name, value, unit) in &params {
+        let value = extra
+            .overrides
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(value, |(_, v)| v);
         out += &format!(
             "{name} = {{ value = {}, unit = {} }}\n",
             number(*value),

@@ -45,13 +45,19 @@ impl Source {
     }
 
     /// The description `desc` (which holds this table) as text with `[[body]]` entries
-    /// instead: the same coordinates and parameters in the same order, its lumped parameters
-    /// and `F` as written.
+    /// instead: the same coordinates and parameters in the same order with the same values
+    /// (the file's, except those `[parameters]` overrides, as [`Description::params`] holds
+    /// them), its lumped parameters and `F` as written.
     pub fn equivalent(&self, desc: &Description) -> String {
         let slice = |s: Span| desc.text.get(s.start..s.end).unwrap_or("").to_string();
-        let n_link_params = self.tree.params().len();
+        let n_link_params = self.tree.params().len().min(desc.params.len());
         let extra = Extra {
-            params: desc.params[n_link_params.min(desc.params.len())..]
+            overrides: desc.params[..n_link_params]
+                .iter()
+                .filter(|p| desc.overridden.contains(&p.name.value))
+                .map(|p| (p.name.value.clone(), p.value.value))
+                .collect(),
+            params: desc.params[n_link_params..]
                 .iter()
                 .map(|p| (p.name.value.clone(), p.value.value, p.unit.value.clone()))
                 .collect(),
