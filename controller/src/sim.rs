@@ -517,7 +517,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             return false;
         };
         let y = self.measure(x);
-        if !(basin.ratio(&y) <= r.gate) {
+        let ratio = basin.ratio(&y);
+        if ratio.is_nan() || ratio > r.gate {
             return false;
         }
         self.next_rollout = t + r.period;

@@ -569,7 +569,7 @@ impl Visitor for TuneV {
                 .collect();
             let _ = writeln!(
                 o,
-                "LQR (Bryson's weights): Q = {:?}, R = {:?}; poles {}",
+                "LQR weights: Q = {:?}, R = {:?}; poles {}",
                 w.q,
                 w.r,
                 ps.join(", ")
@@ -741,9 +741,9 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         let k = ((quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
         let score = times[k];
         tried.push(format!(
-            "Q1 x {qa}, R x {c}: {} s, log-volume {logvol:.2}",
+            "Q1 x {qa}, R x {c}: {}, log-volume {logvol:.2}",
             if score.is_finite() {
-                format!("{score:.2}")
+                format!("{score:.2} s")
             } else {
                 "not caught".into()
             }
