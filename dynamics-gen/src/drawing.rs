@@ -316,32 +316,36 @@ fn chain_rule(model: &Model, points: &[PointDef]) -> (Vec<[usize; 2]>, Vec<Optio
     (segments, joints)
 }
 
-/// Whether the distance between two points is the same at every sampled configuration.
-fn rigid(model: &Model, a: &[Id], b: &[Id]) -> bool {
-    let mut rng = Rng::new(0xD2A7);
+/// The distance between two points at `SAMPLES` configurations drawn from `seed` (parameters
+/// at their values); infinite where it is not finite.
+pub(crate) fn sampled_distances(model: &Model, a: &[Id], b: &[Id], seed: u64) -> Vec<f64> {
+    let mut rng = Rng::new(seed);
     let mut v = model.default_values();
     let coords = model.coords();
-    let mut first = None;
-    for _ in 0..SAMPLES {
-        for s in &coords {
-            v[s.0 as usize] = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
-        }
-        let d2: f64 = a
-            .iter()
-            .zip(b)
-            .map(|(&x, &y)| (model.graph.eval(x, &v) - model.graph.eval(y, &v)).powi(2))
-            .sum();
-        if !d2.is_finite() {
-            return false;
-        }
-        let d = d2.sqrt();
-        match first {
-            None => first = Some(d),
-            Some(f) if (d - f).abs() > 1e-9 * (1.0 + f) => return false,
-            _ => {}
-        }
-    }
-    true
+    (0..SAMPLES)
+        .map(|_| {
+            for s in &coords {
+                v[s.0 as usize] = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            }
+            let d2: f64 = a
+                .iter()
+                .zip(b)
+                .map(|(&x, &y)| (model.graph.eval(x, &v) - model.graph.eval(y, &v)).powi(2))
+                .sum();
+            if d2.is_finite() {
+                d2.sqrt()
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
+/// Whether the distance between two points is the same at every sampled configuration.
+fn rigid(model: &Model, a: &[Id], b: &[Id]) -> bool {
+    let d = sampled_distances(model, a, b, 0xD2A7);
+    d.iter()
+        .all(|x| x.is_finite() && (x - d[0]).abs() <= 1e-9 * (1.0 + d[0]))
 }
 
 /// A `[drawing]` point that is not finite at a sampled configuration is an error at the table.

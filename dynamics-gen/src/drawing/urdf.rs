@@ -15,7 +15,7 @@
 //! - the joint of a coordinate is its joint's point; links fixed to another by fixed joints
 //!   are part of it.
 
-use super::{rigid, SAMPLES};
+use super::rigid;
 use crate::drawn::{DrawingDef, PointDef, PointKind};
 use crate::expr::Id;
 use crate::model::{Model, Rng};
@@ -27,26 +27,9 @@ pub const ON_LINE: f64 = 0.01;
 /// Largest distance between two points over sampled configurations (parameters at their
 /// values).
 fn max_distance(model: &Model, a: &[Id], b: &[Id]) -> f64 {
-    let mut rng = Rng::new(0x0D1F);
-    let mut v = model.default_values();
-    let coords = model.coords();
-    let mut worst: f64 = 0.0;
-    for _ in 0..SAMPLES {
-        for s in &coords {
-            v[s.0 as usize] = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
-        }
-        let d2: f64 = a
-            .iter()
-            .zip(b)
-            .map(|(&x, &y)| (model.graph.eval(x, &v) - model.graph.eval(y, &v)).powi(2))
-            .sum();
-        worst = worst.max(if d2.is_finite() {
-            d2.sqrt()
-        } else {
-            f64::INFINITY
-        });
-    }
-    worst
+    super::sampled_distances(model, a, b, 0x0D1F)
+        .into_iter()
+        .fold(0.0, f64::max)
 }
 
 /// `name`, or `name_2`, `name_3`, ... when a point already has it.
