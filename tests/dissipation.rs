@@ -162,3 +162,65 @@ fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The catch is designed on the plant it runs on: the double pendulum's linearization carries
+/// its joint damping (`A`'s velocity block is the conservative one minus `M^-1 D`, checked
+/// here against finite differences of the damped accelerations), and the LQR designed on it
+/// holds the pendulum from 0.05 rad with the URDF's damping in the plant (the LQR designed on
+/// the conservative model was lost from 0.001 rad in 0.33 s, its elbow at 141 rad/s).
+#[test]
+fn the_catch_of_a_damped_plant_is_designed_on_the_damped_linearization() {
+    use controller::switch::{holding_input, linear_model};
+    let s = systems::DoublePendulum::default();
+    let d = System::dissipation(&s).expect("the URDF's damping");
+    let def = s.defaults().expect("defaults");
+    let up = State::new(def.upright_q1, def.upright_q2, Vector::zeros(), 0.0);
+    let u = holding_input(&s, &up);
+    let (a, _) = linear_model(&s, &up, &u);
+    // Finite differences of the damped accelerations in the velocities, at the upright.
+    let h = 1e-6;
+    let acc = |x: &State<1>| {
+        let t = x.terms(&s);
+        let (q1dd, q2dd) = d.accelerations(&t, &x.q1dot, x.q2dot, &u);
+        [q1dd[0], q2dd]
+    };
+    for (col, bump) in [(2usize, [h, 0.0]), (3, [0.0, h])] {
+        let mut p = up;
+        p.q1dot[0] += bump[0];
+        p.q2dot += bump[1];
+        let mut m = up;
+        m.q1dot[0] -= bump[0];
+        m.q2dot -= bump[1];
+        let (fp, fm) = (acc(&p), acc(&m));
+        for row in 0..2 {
+            let fd = (fp[row] - fm[row]) / (2.0 * h);
+            let lin = a[(2 + row, col)];
+            assert!(
+                (fd - lin).abs() <= 1e-6 * fd.abs().max(1.0),
+                "d qdd_{row} / d qd_{col}: finite differences {fd}, linearization {lin}"
+            );
+        }
+    }
+    let out = simulate(&[
+        "simulate",
+        "double-pendulum",
+        "--gains",
+        "kp=1 kd=0.05 kc=0.01 ke=0.01",
+        "--switch",
+        "box",
+        "--x0=0,0.05,0,0",
+        "--switch-angle",
+        "0.1",
+        "--t-end",
+        "5",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let js: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(js["end"], "completed", "{js}");
+    assert_eq!(js["caught"], serde_json::Value::Bool(true), "{js}");
+}

@@ -580,7 +580,11 @@ pub struct LinearLaw<const N: usize> {
 }
 
 /// The linearization `xdot = A x + B u` of (19) about a state and input, from the system's
-/// Jacobians of (9a)-(9b), in the order of (18).
+/// Jacobians of (9a)-(9b), in the order of (18). A system with viscous damping
+/// ([`System::dissipation`]) has it in `A`: `d qdd / d qd` gains `-M^-1 D` (the plant's
+/// `M qdd + h + D qd = [u; 0]`), so that the catch is designed on the plant it runs on (a
+/// low-gain LQR designed on the conservative model can be undone by the damping). Coulomb
+/// friction is left out: its smoothed sign has no physical slope at rest.
 pub fn linear_model<const N: usize, S: System<N>>(
     system: &S,
     x: &State<N>,
@@ -611,6 +615,27 @@ pub fn linear_model<const N: usize, S: System<N>>(
     }
     a[(r, N)] = l.dq2dd_dq2;
     a[(r, 2 * N + 1)] = l.dq2dd_dq2dot;
+    if let Some(d) = system.dissipation().filter(|d| !d.is_none()) {
+        let t = system.terms(&x.q1, x.q2, &x.q1dot, x.q2dot);
+        let m = DMatrix::from_fn(N + 1, N + 1, |i, j| match (i < N, j < N) {
+            (true, true) => t.m11[(i, j)],
+            (true, false) => t.m12[i],
+            (false, true) => t.m12[j],
+            (false, false) => t.m22,
+        });
+        let damping = DMatrix::from_fn(N + 1, N + 1, |i, j| match (i == j, i < N) {
+            (true, true) => d.damping_q1[i],
+            (true, false) => d.damping_q2,
+            _ => 0.0,
+        });
+        if let Some(md) = m.lu().solve(&damping) {
+            for i in 0..=N {
+                for j in 0..=N {
+                    a[(N + 1 + i, N + 1 + j)] -= md[(i, j)];
+                }
+            }
+        }
+    }
     (a, b)
 }
 
