@@ -46,6 +46,8 @@ fn bench_system<const N: usize, S: System<N> + Sync>(
         margin: 0.05,
         margin_iii,
         quantile: 0.9,
+        dissipation: true,
+        damped_law: None,
     };
     let p = Problem::new(s, task, gains.ke).unwrap();
     let ev = p.evaluate(&gains);

@@ -77,8 +77,18 @@ fn key<const N: usize, S: System<N>>(
     k.f(opts.horizon.unwrap_or(-1.0));
     k.bytes(&(opts.bisections as u64).to_le_bytes());
     k.f(opts.lost_ratio);
+    k.bytes(&[u8::from(opts.dissipation)]);
+    // The plant's damping and friction (not in the terms above).
+    if let Some(d) = s.dissipation() {
+        d.damping_q1
+            .iter()
+            .chain(d.friction_q1.iter())
+            .for_each(|v| k.f(*v));
+        k.f(d.damping_q2);
+        k.f(d.friction_q2);
+    }
     // The estimate's own version: bump when roa's checks change.
-    k.bytes(b"roa-2");
+    k.bytes(b"roa-3");
     k.0
 }
 

@@ -121,6 +121,11 @@ pub struct SimArgs {
     /// the paper's conservative model).
     #[arg(long)]
     pub compensate_damping: bool,
+    /// The swing law on the model's damping and friction (controller::damped): the active
+    /// joints pay their own damping and, above this speed (rad/s or m/s), the passive joint's
+    /// loss; without it the law is the paper's conservative one. For damped robots.
+    #[arg(long, allow_negative_numbers = true, value_name = "SPEED")]
+    pub damped_law: Option<f64>,
     /// Limit on each motor torque (N m); default: the description's `[control] torque_limit`.
     #[arg(long, allow_negative_numbers = true)]
     pub torque_limit: Option<f64>,
@@ -179,6 +184,7 @@ impl SimArgs {
             rate: None,
             no_dissipation: false,
             compensate_damping: false,
+            damped_law: None,
             torque_limit: None,
             catch: CatchArg::Lqr,
             lqr_q: None,

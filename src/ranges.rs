@@ -27,6 +27,9 @@ pub const TOLERANCE: (f64, f64) = (1e-12, 1e6);
 /// `sweep --brake-delay` and `--brake-dwell` (s): from the braking decision to the brake
 /// acting, and the brake's shortest engagement.
 pub const BRAKE_DELAY: (f64, f64) = (0.0, 1e3);
+/// `--damped-law` (rad/s or m/s): the active speed above which the passive joint's loss is
+/// routed through the active joints.
+pub const DAMPED_SPEED: (f64, f64) = (1e-9, 1e6);
 /// `--brake-time` (s): the brake's time constant.
 pub const BRAKE_TIME: (f64, f64) = (1e-9, 1e3);
 /// Runs of one sweep (starts times laws): `runs.csv` stays under its 1 GiB read limit and the

@@ -212,6 +212,10 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
     cfg.rate = a.rate;
     cfg.dissipation = !a.no_dissipation;
     cfg.compensate_damping = a.compensate_damping;
+    if let Some(speed) = a.damped_law {
+        crate::ranges::within("--damped-law", speed, crate::ranges::DAMPED_SPEED)?;
+        cfg.damped_law = Some(controller::damped::DampedLaw { speed });
+    }
     cfg.solver.max_steps = a.max_steps;
     cfg.torque_limit = a.torque_limit.or(d.and_then(|d| d.torque_limit));
     let tol = Tolerances {
@@ -312,6 +316,7 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         let opts = controller::roa::Options {
             boundary: a.basin_samples,
             interior: a.basin_samples / 2,
+            dissipation: cfg.dissipation,
             ..Default::default()
         };
         let (est, hit) = crate::cache::basin(s, &ls, law, &cost, cfg.torque_limit, &opts)

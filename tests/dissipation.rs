@@ -224,3 +224,65 @@ fn the_catch_of_a_damped_plant_is_designed_on_the_damped_linearization() {
     assert_eq!(js["end"], "completed", "{js}");
     assert_eq!(js["caught"], serde_json::Value::Bool(true), "{js}");
 }
+
+/// The swing law on the damped model (`controller::damped`): along a damped run, between
+/// events, `V` changes at `-q1dd' Kc q1dot - Ke (E - Edes) R`, with `q1dd` the plant's damped
+/// accelerations under the recorded torque and `R` the passive loss the active joint cannot
+/// pay; on a conservative system the law is the paper's, run for run.
+#[test]
+fn the_damped_law_changes_v_at_its_derived_rate() {
+    use controller::damped::DampedLaw;
+    let dp = systems::DoublePendulum::default();
+    let up = dp.potential(&Vector::<1>::zeros(), 0.0);
+    let gains = Gains::<1>::new(&[0.1], &[0.0027], &[1e-4], 0.4452).unwrap();
+    let ls = LevelSet::new(gains, up).unwrap();
+    let law = DampedLaw { speed: 1.0 };
+    let x0 = State::new(Vector::<1>::zeros(), -3.0, Vector::<1>::zeros(), 0.5);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 3.0);
+    cfg.solver.h_max = 0.0005;
+    cfg.damped_law = Some(law);
+    let run = controller::simulate(&dp, &x0, &cfg, None).unwrap();
+    let end = run.events.first().map_or(f64::INFINITY, |e| e.t);
+    let samples: Vec<_> = run.samples.iter().take_while(|s| s.t < end).collect();
+    assert!(
+        samples.len() > 100,
+        "{} samples before the first event",
+        samples.len()
+    );
+    let d = dp.dissipation();
+    let rate = |s: &controller::Sample<1>| {
+        let x = &s.x;
+        let t = dp.terms(&x.q1, x.q2, &x.q1dot, x.q2dot);
+        let (q1dd, _) = d.accelerations(&t, &x.q1dot, x.q2dot, &s.u);
+        -q1dd.dot(&ls.gains.kc.component_mul(&x.q1dot))
+            - ls.gains.ke * (t.energy - ls.e_des) * law.residual(x, &d)
+    };
+    let (mut integral, mut scale) = (0.0, 0.0);
+    for w in samples.windows(2) {
+        let h = w[1].t - w[0].t;
+        integral += 0.5 * h * (rate(w[0]) + rate(w[1]));
+        scale += 0.5 * h * (rate(w[0]).abs() + rate(w[1]).abs());
+    }
+    let dv = samples.last().unwrap().v - samples[0].v;
+    assert!(scale > 1e-4, "V moved: {scale}");
+    assert!(
+        (dv - integral).abs() < 1e-3 * scale,
+        "dV = {dv}, derived {integral}, scale {scale}"
+    );
+    // The paper's law alone does not have this rate: the damped terms matter.
+    let mut paper = cfg.clone();
+    paper.damped_law = None;
+    let p = controller::simulate(&dp, &x0, &paper, None).unwrap();
+    assert_ne!(p.samples.len(), run.samples.len());
+
+    let ac = systems::Acrobot::default();
+    assert!(ac.dissipation().is_none(), "the acrobot is conservative");
+    let d_ac = ac.defaults().unwrap();
+    let ls = LevelSet::new(Gains::from_defaults(&d_ac).unwrap(), d_ac.energy_target).unwrap();
+    let x0 = State::new(Vector::<1>::zeros(), -3.0, Vector::<1>::zeros(), 0.0);
+    let mut cfg = Config::new(SwingLaw::LevelSet(ls), 5.0);
+    let paper = controller::simulate(&ac, &x0, &cfg, None).unwrap();
+    cfg.damped_law = Some(law);
+    let damped = controller::simulate(&ac, &x0, &cfg, None).unwrap();
+    assert_eq!(paper.samples, damped.samples);
+}

@@ -38,6 +38,8 @@ fn task<const N: usize, S: System<N>>(s: &S, spread: f64, margin_iii: f64) -> Ta
         margin: 0.05,
         margin_iii,
         quantile: 0.9,
+        dissipation: true,
+        damped_law: None,
     }
 }
 

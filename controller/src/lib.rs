@@ -24,6 +24,7 @@ pub mod brake;
 pub mod certify;
 pub mod conditions;
 pub mod conventions;
+pub mod damped;
 pub mod dopri;
 pub mod events;
 pub mod levelset;

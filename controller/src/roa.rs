@@ -48,6 +48,9 @@ pub struct Options {
     pub bisections: usize,
     /// A run whose cost exceeds `lost_ratio rho` is lost.
     pub lost_ratio: f64,
+    /// The plant's dissipation acts in the sampled runs and the decrease check (as
+    /// [`Config::dissipation`]); `false` estimates the basin on the conservative plant.
+    pub dissipation: bool,
 }
 
 impl Default for Options {
@@ -59,6 +62,7 @@ impl Default for Options {
             horizon: None,
             bisections: 10,
             lost_ratio: 2.0,
+            dissipation: true,
         }
     }
 }
@@ -181,6 +185,7 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
     cfg.record = false;
     cfg.hold = horizon;
     cfg.solver.max_steps = 200_000;
+    cfg.dissipation = opts.dissipation;
     cfg.catch = Some(Catch {
         law: law.clone(),
         rule: SwitchRule::always(law.x_eq.q1, law.x_eq.q2),
@@ -227,7 +232,11 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
             if !t.is_finite() {
                 return false;
             }
-            let (q1dd, q2dd) = t.accelerations(&sat(law.input(&x)));
+            let u = sat(law.input(&x));
+            let (q1dd, q2dd) = match system.dissipation().filter(|_| opts.dissipation) {
+                Some(d) => d.accelerations(&t, &x.q1dot, x.q2dot, &u),
+                None => t.accelerations(&u),
+            };
             let xdot = State::new(x.q1dot, x.q2dot, q1dd, q2dd);
             let rate = basin.cost_rate(&x, &xdot);
             rate.is_finite() && rate < 0.0

@@ -99,15 +99,20 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         match self.mode {
             Mode::Braking => Ok(Vector::zeros()),
             Mode::Swing => {
+                let view = self.swing_view(terms, x);
+                let (law_terms, pi) = match &view {
+                    Some((v, pi)) => (v, *pi),
+                    None => (terms, Vector::zeros()),
+                };
                 let u = self
                     .cfg
                     .swing
-                    .input(terms, x)
+                    .input(law_terms, x)
                     .ok_or_else(|| Error::SingularLaw {
                         t,
                         state: x.to_string(),
                     })?;
-                Ok(saturate(u, self.cfg.torque_limit))
+                Ok(saturate(u + pi, self.cfg.torque_limit))
             }
             Mode::Caught => {
                 let law = &self
@@ -126,11 +131,32 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         self.plant.dissipation().filter(|_| self.cfg.dissipation)
     }
 
-    /// The torque `D1 q1dot` that compensates the model's active damping, when asked.
+    /// The torque `D1 q1dot` that compensates the model's active damping, when asked (the
+    /// damped law pays it itself).
     fn compensation(&self, x: &State<N>) -> Vector<N> {
         match self.model.dissipation() {
-            Some(m) if self.cfg.compensate_damping => m.damping_q1.component_mul(&x.q1dot),
+            Some(m) if self.cfg.compensate_damping && self.cfg.damped_law.is_none() => {
+                m.damping_q1.component_mul(&x.q1dot)
+            }
             _ => Vector::zeros(),
+        }
+    }
+
+    /// The swing law's view of the model's terms and the torque `pi` the motor adds to its
+    /// output, under [`Config::damped_law`] and a model with dissipation; `None` otherwise
+    /// (the paper's law on the terms themselves).
+    fn swing_view(&self, terms: &Terms<N>, x: &State<N>) -> Option<(Terms<N>, Vector<N>)> {
+        let law = self.cfg.damped_law?;
+        let d = self.model.dissipation()?;
+        Some(law.view(terms, x, &d))
+    }
+
+    /// `Vdot` of (24) for the input `u` (motor plus brake) on the swing law's view: the
+    /// paper's on the model's terms, or its damped form ([`crate::damped`]).
+    fn law_vdot(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
+        match self.swing_view(terms, x) {
+            Some((view, pi)) => self.ls().vdot(&view, x, &(u - pi)),
+            None => self.ls().vdot(terms, x, u),
         }
     }
 
@@ -207,7 +233,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             v: ls.v(&a.terms, x),
             // Only the recorded time series shows Vdot; a summary run does not compute it.
             vdot: if self.cfg.record {
-                ls.vdot(&a.terms, x, &w)
+                self.law_vdot(&a.terms, x, &w)
             } else {
                 f64::NAN
             },
@@ -328,7 +354,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
 
     /// Braking condition as a function `>= 0` in `Z1` (with `|q1dot| > mu` for a real brake).
     fn brake_value(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
-        let vd = self.ls().vdot(terms, x, u);
+        let vd = self.law_vdot(terms, x, u);
         match self.cfg.brake {
             Brake::Ideal => vd,
             b => vd.min(x.q1dot.norm() - b.mu()),
@@ -535,6 +561,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         cfg.lost_ratio = self.cfg.lost_ratio * r.gate;
         cfg.dissipation = self.cfg.dissipation;
         cfg.compensate_damping = self.cfg.compensate_damping;
+        cfg.damped_law = self.cfg.damped_law;
         cfg.solver = self.cfg.solver;
         cfg.solver.max_steps = cfg.solver.max_steps.min(ROLLOUT_MAX_STEPS);
         let held = match simulate(self.model, &y, &cfg, None) {

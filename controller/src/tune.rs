@@ -76,6 +76,10 @@ pub struct Task<const N: usize> {
     pub margin_iii: f64,
     /// Quantile of the catch times that is minimized.
     pub quantile: f64,
+    /// The plant's dissipation acts in the runs ([`Config::dissipation`]).
+    pub dissipation: bool,
+    /// The swing law on the model's dissipation ([`Config::damped_law`]).
+    pub damped_law: Option<crate::damped::DampedLaw>,
 }
 
 /// How the search runs.
@@ -424,6 +428,8 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
         cfg.hold = t.hold;
         cfg.record = false;
         cfg.level = t.catch.rule.v_level(ls);
+        cfg.dissipation = t.dissipation;
+        cfg.damped_law = t.damped_law;
         let e_swing = t.catch.rule.energy.map_or(1.0, |w| w.e_swing);
         match simulate(self.system, x0, &cfg, None) {
             Ok(run) => {

@@ -69,6 +69,12 @@ pub struct Args {
     /// The basin switch without its rollout check (as `simulate --no-rollout`).
     #[arg(long)]
     pub no_rollout: bool,
+    /// The runs use the swing law on the model's damping (as `simulate --damped-law`).
+    #[arg(long, allow_negative_numbers = true, value_name = "SPEED")]
+    pub damped_law: Option<f64>,
+    /// The runs on the conservative plant (as `simulate --no-dissipation`).
+    #[arg(long)]
+    pub no_dissipation: bool,
     /// Keep the LQR weights as they are (the description's, else Bryson's) instead of choosing
     /// the scaling of R whose basin is largest.
     #[arg(long)]
@@ -166,8 +172,9 @@ impl Args {
             controller: ControllerArg::LevelSet,
             kdelta: None,
             rate: None,
-            no_dissipation: false,
+            no_dissipation: self.no_dissipation,
             compensate_damping: false,
+            damped_law: self.damped_law,
             torque_limit: self.torque_limit,
             catch: CatchArg::Lqr,
             lqr_q: None,
@@ -416,6 +423,8 @@ impl Visitor for TuneV {
             // (iii) relaxed for the probe: the starting gains are repaired for (i) and (ii).
             margin_iii: -1e6,
             quantile: a.quantile,
+            dissipation: st.cfg.dissipation,
+            damped_law: st.cfg.damped_law,
         };
         let probe = Problem::new(s, task.clone(), initial.ke).context("setting up the tuner")?;
         let (initial, doublings) = probe
@@ -574,7 +583,15 @@ impl Visitor for TuneV {
                 w.r,
                 ps.join(", ")
             );
-            let _ = writeln!(o, "simulate --gains \"{}\"", gains_arg(g));
+            let law = a
+                .damped_law
+                .map_or(String::new(), |w| format!(" --damped-law {w}"))
+                + if a.no_dissipation {
+                    " --no-dissipation"
+                } else {
+                    ""
+                };
+            let _ = writeln!(o, "simulate --gains \"{}\"{law}", gains_arg(g));
             let _ = write!(o, "{snippet}");
             print!("{o}");
         }
@@ -648,6 +665,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
     let full = controller::roa::Options {
         boundary: samples,
         interior: samples / 2,
+        dissipation: st.cfg.dissipation,
         ..Default::default()
     };
     let opts = controller::roa::Options {

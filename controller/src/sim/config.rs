@@ -158,6 +158,10 @@ pub struct Config<const N: usize> {
     pub dissipation: bool,
     /// The motor adds `D1 q1dot` (the model's active damping) to the law's torque.
     pub compensate_damping: bool,
+    /// The swing law on the model's dissipation ([`crate::damped`]); `None` keeps the paper's
+    /// conservative law. It includes the active damping, so it supersedes
+    /// [`Config::compensate_damping`].
+    pub damped_law: Option<crate::damped::DampedLaw>,
 }
 
 /// The default physical bound of a run: `|E - Edes| <= 100 max(E_swing, |E(x0) - Edes|)`,
@@ -192,6 +196,7 @@ impl<const N: usize> Config<N> {
             energy_bound: None,
             dissipation: true,
             compensate_damping: false,
+            damped_law: None,
         }
     }
 
@@ -208,6 +213,9 @@ impl<const N: usize> Config<N> {
         }
         if let Some(r) = self.rate {
             pos("controller rate", r)?;
+        }
+        if let Some(l) = self.damped_law {
+            pos("damped law's speed", l.speed)?;
         }
         for (name, v) in [
             ("hold", self.hold),
