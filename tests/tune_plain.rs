@@ -42,7 +42,7 @@ fn plain(system: &str, limit: &str, goal: f64) {
         "--lqr-r",
         &list(&w["r"]),
         "--t-end",
-        "60",
+        &format!("{}", goal + 10.0),
         "--json",
     ]);
     let ts = run["t_caught"].as_f64().expect("simulate: caught");
@@ -68,4 +68,21 @@ fn plain_tune_of_the_pendubot_catches_within_10_s_under_7_n_m() {
 #[ignore = "about 9 minutes on 2 cores; run by hand (see the doc comment)"]
 fn plain_tune_of_the_cart_pole_catches_within_13_s_under_10_n() {
     plain("cart-pole", "10", 13.0);
+}
+
+/// About 2 minutes of search on 2 cores (a 300 s horizon from the start's run): run by hand
+/// with `cargo test --release --test tune_plain -- --ignored`.
+#[test]
+#[ignore = "a few minutes on 2 cores; run by hand (see the doc comment)"]
+fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
+    plain("reaction-wheel", "0.4", 50.0);
+}
+
+/// About 1.5 minutes of search on 2 cores; the certified acrobot is slow ((ii) bounds `Kp`,
+/// docs/results/catch.md): run by hand with `cargo test --release --test tune_plain --
+/// --ignored`.
+#[test]
+#[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
+fn plain_tune_of_the_acrobot_catches_within_120_s_under_20_n_m() {
+    plain("acrobot", "20", 120.0);
 }

@@ -631,7 +631,21 @@ fn verdict<const N: usize>(best: &Evaluation<N>, horizon: f64) -> Result<()> {
     Ok(())
 }
 
-/// Chooses the scaling `c` of the LQR's `R` (`c` in 1e-2 .. 1e2 by decades) whose basin
+/// A scaling of the LQR weights tried by [`widest_basin`].
+struct Candidate<const N: usize> {
+    /// `log(rho^(n/2) / sqrt(det S))`, the tie-break.
+    log_volume: f64,
+    /// The active coordinates' `Q` and `R` scaled by `10^a` and `10^d`, `(a, d)`.
+    scaling: (i32, i32),
+    weights: controller::Weights,
+    law: controller::LinearLaw<N>,
+    /// The quantile of the held-catch times (infinite when not caught).
+    score: f64,
+}
+
+/// Chooses the scalings of the LQR's weights (the active coordinates' `Q` by decades from 1
+/// to 1e-3 and `R` from 0.1 to 10; or, when Bryson's `R` asks for less than 3% of the torque
+/// limit, `R` by decades down to `0.1 / limit^2` first) whose basin
 /// catches the starting gains' runs soonest: the `quantile` of the times to a held catch from
 /// `starts` within `horizon` under the basin rule (ties, and runs never caught, by the basin's
 /// volume `rho^(n/2) / sqrt(det S)`), and puts its law and basin rule into the set-up. The
@@ -674,24 +688,12 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         bisections: 8,
         ..full
     };
-    #[allow(clippy::type_complexity)]
-    let mut best: Option<(
-        f64,
-        (f64, f64),
-        controller::Weights,
-        controller::LinearLaw<N>,
-        controller::roa::Estimate<N>,
-        bool,
-        f64,
-    )> = None;
     let mut tried = Vec::new();
-    let scalings = [0, -1, -2, -3]
-        .iter()
-        .flat_map(|a| [-1, 0, 1].map(move |d| (10f64.powi(*a), 10f64.powi(d))));
-    for (qa, c) in scalings {
+    // One candidate: the active coordinates' weights (q1 and q1dot) scaled by `qa` (a basin
+    // wide in the directions the swing-up moves most) and R by `c`, `10^a` and `10^d`.
+    let mut candidate = |a: i32, d: i32| -> Option<Candidate<N>> {
+        let (qa, c) = (10f64.powi(a), 10f64.powi(d));
         let r: Vec<f64> = w0.r.iter().map(|v| round4(v * c)).collect();
-        // The active coordinates' weights (q1 and q1dot) scaled by qa: a basin that is wide
-        // in the directions the swing-up moves most.
         let q: Vec<f64> =
             w0.q.iter()
                 .enumerate()
@@ -704,25 +706,24 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
                 })
                 .collect();
         let Ok(w) = controller::Weights::new::<N>(&q, &r) else {
-            continue;
+            return None;
         };
         let Ok(law) = controller::LinearLaw::lqr(s, up.q1, up.q2, &w.q_matrix(), &w.r_matrix())
         else {
-            continue;
+            return None;
         };
         let Ok(cost) = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r))) else {
-            continue;
+            return None;
         };
-        let Ok((est, hit)) =
-            crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
+        let Ok((est, _)) = crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
         else {
-            tried.push(format!("Q1 x {qa}, R x {c}: no basin"));
-            continue;
+            tried.push(format!("Q1 x 1e{a}, R x 1e{d}: no basin"));
+            return None;
         };
         let n = (2 * N + 2) as f64;
         let logdet: f64 = match cost.clone().cholesky() {
             Some(ch) => 2.0 * ch.l().diagonal().iter().map(|v| v.ln()).sum::<f64>(),
-            None => continue,
+            None => return None,
         };
         let logvol = 0.5 * n * est.basin.rho.ln() - 0.5 * logdet;
         let rule = with_rollout(
@@ -759,22 +760,74 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         let k = ((quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
         let score = times[k];
         tried.push(format!(
-            "Q1 x {qa}, R x {c}: {}, log-volume {logvol:.2}",
+            "Q1 x 1e{a}, R x 1e{d}: {}, log-volume {logvol:.2}",
             if score.is_finite() {
                 format!("{score:.2} s")
             } else {
                 "not caught".into()
             }
         ));
-        let better = best
-            .as_ref()
-            .is_none_or(|b| score < b.6 || (score == b.6 && logvol > b.0));
-        if better {
-            best = Some((logvol, (qa, c), w, law, est, hit, score));
+        Some(Candidate {
+            log_volume: logvol,
+            scaling: (a, d),
+            weights: w,
+            law,
+            score,
+        })
+    };
+    let better = |a: &Candidate<N>, b: &Option<Candidate<N>>| {
+        b.as_ref().is_none_or(|b| {
+            a.score < b.score || (a.score == b.score && a.log_volume > b.log_volume)
+        })
+    };
+    let mut best: Option<Candidate<N>> = None;
+    let keep = |cand: Option<Candidate<N>>, best: &mut Option<Candidate<N>>| {
+        if let Some(cand) = cand {
+            if better(&cand, best) {
+                *best = Some(cand);
+            }
+        }
+    };
+    // When Bryson's rule from the switching region asks for less than 3% of the torque limit
+    // (`R > 1e3 / limit^2`; the reaction wheel's asks for 1e-4 of it), R by decades from
+    // 0.1 / limit^2 (three times the limit) up to 10 times the set-up's, the active weights as
+    // they are, then the active weights by decades at the best R and its neighbours; else the
+    // active weights by 1 to 1e-3 and R by 0.1 to 10 around the set-up's. (A lower R than the
+    // region needs makes the basin smaller and the rollout checks more frequent: slower runs
+    // for no faster catch.)
+    let r_low = w0.r.iter().copied().fold(f64::INFINITY, f64::min);
+    let low_decades = match st.cfg.torque_limit {
+        Some(l) if r_low.is_finite() && r_low * l * l > 1e3 => {
+            Some(((0.1 / (l * l) / r_low).log10().ceil() as i32).clamp(-6, 0))
+        }
+        _ => None,
+    };
+    match low_decades {
+        Some(d_low) => {
+            for d in d_low..=1 {
+                keep(candidate(0, d), &mut best);
+            }
+            let d_best = best.as_ref().map_or(0, |b| b.scaling.1);
+            for a in -3..=-1 {
+                for d in (d_best - 1).max(d_low)..=d_best + 1 {
+                    keep(candidate(a, d), &mut best);
+                }
+            }
+        }
+        None => {
+            for a in (-3..=0).rev() {
+                for d in -1..=1 {
+                    keep(candidate(a, d), &mut best);
+                }
+            }
         }
     }
-    let (_, c, w, law, _, _, _) =
-        best.context("no scaling of the LQR weights has a basin under the torque limit")?;
+    let Candidate {
+        scaling: c,
+        weights: w,
+        law,
+        ..
+    } = best.context("no scaling of the LQR weights has a basin under the torque limit")?;
     let cost = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r)))?;
     let (est, hit) = crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &full)?;
     st.rule = with_rollout(
@@ -792,7 +845,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
     st.weights = Some(w);
     st.basin = Some((est, hit));
     Ok(format!(
-        "LQR weights: the active coordinates' Q scaled by {}, R by {}: the soonest catch of the starting gains of {} scalings ({})",
+        "LQR weights: the active coordinates' Q scaled by 1e{}, R by 1e{}: the soonest catch of the starting gains of {} scalings ({})",
         c.0,
         c.1,
         tried.len(),
