@@ -23,7 +23,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
+pub mod erased;
 pub mod trig;
+
+pub use erased::{AnySystem, DynSystem, Erased, Registry};
 
 /// A vector of `N` reals (active coordinates, velocities, inputs).
 pub type Vector<const N: usize> = SVector<f64, N>;

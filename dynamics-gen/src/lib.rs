@@ -449,7 +449,8 @@ fn write_if_changed(path: &Path, text: &str) -> std::io::Result<()> {
 /// Largest generated file compared before it is rewritten.
 const MAX_GENERATED_BYTES: u64 = 256 << 20;
 
-/// The registry: one module per system, re-exports, `NAMES` and `visit`.
+/// The registry: one module per system, re-exports, `NAMES`, `visit`, and the erased
+/// `erased` and `REGISTRY` for the command line.
 fn registry(all: &[Generated]) -> String {
     use quote::{format_ident, quote};
     let mods: Vec<_> = all
@@ -494,6 +495,21 @@ fn registry(all: &[Generated]) -> String {
                 _ => None,
             }
         }
+
+        /// The default-parameter system named `name`, its type erased (see
+        /// [`dynamics_api::erased`]); `None` for an unknown name.
+        pub fn erased(name: &str) -> Option<dynamics_api::AnySystem> {
+            match name {
+                #(#names => dynamics_api::AnySystem::new(#tys::default()),)*
+                _ => None,
+            }
+        }
+
+        /// Every system here, for the command line.
+        pub const REGISTRY: dynamics_api::Registry = dynamics_api::Registry {
+            names: NAMES,
+            get: erased,
+        };
     };
     let parsed: syn::File = syn::parse2(file).unwrap_or_else(|_| syn::File {
         shebang: None,
