@@ -122,7 +122,7 @@ mod tests {
     #[test]
     fn cli_reference() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(super::PATH);
-        let now = super::markdown(&crate::Cli::command());
+        let now = super::markdown(&underactuated_cli::Cli::command());
         if std::env::var_os("UPDATE_DOCS").is_some() {
             std::fs::write(&path, &now).expect("write docs/reference/cli.md");
             return;
@@ -137,7 +137,7 @@ mod tests {
 
     #[test]
     fn the_reference_lists_every_command_and_option() {
-        let cmd = crate::Cli::command();
+        let cmd = underactuated_cli::Cli::command();
         let md = super::markdown(&cmd);
         for sub in cmd.get_subcommands() {
             assert!(md.contains(&format!("\n## underactuated {}\n", sub.get_name())));

@@ -4,21 +4,27 @@
 //! Layout: `cmd::<command>` holds one command each; `report` holds the text, JSON, CSV and
 //! figure output they share; `options` and `setup` turn the shared simulation options and a
 //! description's `[control]` defaults into a run.
+//!
+//! The crate names no system: the binary passes the [`Registry`] of the systems it links to
+//! [`main`], and every command runs on an erased system ([`dynamics_api::Erased`]), so that
+//! its code is compiled once per number of active coordinates, here, and editing a
+//! description does not rebuild it (docs/internals/workspace.md).
 
 use clap::{Parser, Subcommand};
+use dynamics_api::Registry;
+use std::sync::OnceLock;
 
 mod cache;
-#[cfg(test)]
-mod cli_reference;
 mod cmd;
 mod options;
 mod ranges;
 mod report;
 mod setup;
 
+/// The command line's definitions (for the reference in docs/reference/cli.md).
 #[derive(Parser)]
 #[command(name = "underactuated", version, about)]
-struct Cli {
+pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -51,7 +57,21 @@ enum Command {
     PlotTradeoff(cmd::plot_tradeoff::Args),
 }
 
-fn main() {
+/// The systems the binary links, set once by [`main`].
+static SYSTEMS: OnceLock<&'static Registry> = OnceLock::new();
+
+/// The linked systems (none before [`main`] runs).
+fn registry() -> &'static Registry {
+    const NONE: Registry = Registry {
+        names: &[],
+        get: |_| None,
+    };
+    SYSTEMS.get().copied().unwrap_or(&NONE)
+}
+
+/// Runs the command line over `systems` and exits non-zero with the error's chain on failure.
+pub fn main(systems: &'static Registry) {
+    let _ = SYSTEMS.set(systems);
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Generate(args)) => cmd::generate::run(&args),

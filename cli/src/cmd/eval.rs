@@ -97,14 +97,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "B": e.b, "A": e.a, "F": e.f, "E": e.e,
         })
     } else {
-        match systems::visit(&args.target, EvalVisitor(args)) {
-            Some(v) => v?,
-            None => bail!(
-                "unknown system `{}`; known: {}",
-                args.target,
-                systems::NAMES.join(", ")
-            ),
-        }
+        super::built(&args.target)?.visit(EvalVisitor(args))?
     };
     let bad = non_finite(&value, "");
     if !bad.is_empty() {

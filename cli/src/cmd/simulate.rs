@@ -165,8 +165,7 @@ pub fn default_run() -> Result<()> {
         html: None,
         gif: None,
     };
-    let paper = systems::visit("tiptoebot", SimulateV(paper, Job::Main { verbose: true }))
-        .ok_or_else(|| super::unknown("tiptoebot"))??;
+    let paper = super::built("tiptoebot")?.visit(SimulateV(paper, Job::Main { verbose: true }))?;
     let sim = best_tiptoebot();
     let gif = sim.out.as_ref().map(|d| d.join("tiptoebot-best.gif"));
     let best = Args {
@@ -174,8 +173,7 @@ pub fn default_run() -> Result<()> {
         html: None,
         gif: gif.clone(),
     };
-    let best = systems::visit("tiptoebot", SimulateV(best, Job::Main { verbose: false }))
-        .ok_or_else(|| super::unknown("tiptoebot"))??;
+    let best = super::built("tiptoebot")?.visit(SimulateV(best, Job::Main { verbose: false }))?;
     if let Some(gif) = &gif {
         copy_to_assets(gif)?;
     }

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 
 /// The names of the generated systems.
 pub fn names() -> &'static [&'static str] {
-    ::systems::NAMES
+    crate::registry().names
 }
 
 struct ListV;
@@ -82,8 +82,8 @@ impl Visitor for ListV {
 /// `systems`.
 pub fn run() -> Result<()> {
     for n in names() {
-        if let Some(t) = ::systems::visit(n, ListV) {
-            println!("{t}");
+        if let Some(s) = (crate::registry().get)(n) {
+            println!("{}", s.visit(ListV));
         }
     }
     Ok(())

@@ -12,7 +12,7 @@ static FONT: Once = Once::new();
 /// Registers the bundled DejaVu Sans as the font for every figure.
 pub fn font() {
     FONT.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+        let bytes: &'static [u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
         // A broken font file is a build defect; the figures then lack text but still draw.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
     });
