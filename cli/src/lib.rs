@@ -92,3 +92,20 @@ pub fn main(systems: &'static Registry) {
         std::process::exit(1);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// The edit-run loop's premise: an edited description rebuilds `systems` and the thin
+    /// binary, not this crate, which must therefore not depend on `systems`.
+    #[test]
+    fn the_command_line_does_not_depend_on_the_generated_systems() {
+        let manifest = include_str!("../Cargo.toml");
+        for line in manifest.lines().map(str::trim) {
+            let key = line.split(['=', ' ', '.']).next().unwrap_or("");
+            assert!(
+                key != "systems" && !line.contains("dependencies.systems"),
+                "cli/Cargo.toml: {line}"
+            );
+        }
+    }
+}

@@ -20,7 +20,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 /// Most active coordinates an interpreted system may have (each count is one more copy of
-/// every command's code in the binary).
+/// the interpreter in the binary; the command line, which erases it, is compiled per count up
+/// to `dynamics_api::AnySystem::MAX_ACTIVE` anyway).
 pub const MAX_ACTIVE: usize = 3;
 
 /// One instruction of a tape: the value of one node from earlier slots.
