@@ -1,74 +1,10 @@
-//! The `underactuated` command line: generate and inspect system dynamics, simulate the
-//! energy-level-set controller, check gains.
-//!
-//! Layout: `cmd::<command>` holds one command each; `report` holds the text, JSON, CSV and
-//! figure output they share; `options` and `setup` turn the shared simulation options and a
-//! description's `[control]` defaults into a run.
+//! The `underactuated` binary: the command line of `underactuated-cli` over the systems of
+//! `systems`. Kept this thin so that editing a description rebuilds `systems` and this file
+//! only, then relinks (docs/internals/workspace.md).
 
-use clap::{Parser, Subcommand};
-
-mod cache;
 #[cfg(test)]
 mod cli_reference;
-mod cmd;
-mod options;
-mod ranges;
-mod report;
-mod setup;
-
-#[derive(Parser)]
-#[command(name = "underactuated", version, about)]
-struct Cli {
-    #[command(subcommand)]
-    command: Option<Command>,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Print the Rust that a description file generates, with operation counts.
-    Generate(cmd::generate::Args),
-    /// Evaluate M11 M12 M22 h1 h2 B A F E at one state and print them as JSON.
-    Eval(cmd::eval::Args),
-    /// Simulate a system under the level-set controller (or the baseline) and print a summary.
-    Simulate(cmd::simulate::Args),
-    /// Report the conditions of Theorem 2 for a system's gains and initial state.
-    CheckGains(cmd::check_gains::Args),
-    /// Compare the level-set law with braking and the Fantoni-Lozano law (Remark 6).
-    Compare(options::SimArgs),
-    /// Print the description a URDF file becomes, with `[[body]]` entries, to read and edit.
-    Import(cmd::import::Args),
-    /// List the generated systems with coordinates, parameters and the paper's gains.
-    Systems,
-    /// Run many simulations over initial states, parameters and imperfections (region of
-    /// attraction, robustness, Remark 6 as statistics), in parallel, resumable, shardable.
-    Sweep(cmd::sweep::Args),
-    /// Search for gains that satisfy Theorem 2 with a margin (certified for all q) and catch
-    /// fastest under a torque limit (CMA-ES over the simulated starts).
-    Tune(cmd::tune::Args),
-    /// Join the shard directories of a sweep into the files of one unsharded run.
-    Merge(cmd::sweep::MergeArgs),
-    /// Draw the tiptoebot trade-off figure from scripts/tradeoff/tiptoebot.sh's CSV.
-    PlotTradeoff(cmd::plot_tradeoff::Args),
-}
 
 fn main() {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Some(Command::Generate(args)) => cmd::generate::run(&args),
-        Some(Command::Eval(args)) => cmd::eval::run(&args),
-        Some(Command::Simulate(args)) => cmd::simulate::run(args),
-        Some(Command::CheckGains(args)) => cmd::check_gains::run(args),
-        Some(Command::Compare(args)) => cmd::compare::run(args),
-        Some(Command::Import(args)) => cmd::import::run(&args),
-        Some(Command::Systems) => cmd::systems::run(),
-        Some(Command::Sweep(args)) => cmd::sweep::run(args),
-        Some(Command::Merge(args)) => cmd::merge::run(args),
-        Some(Command::Tune(args)) => cmd::tune::run(args),
-        Some(Command::PlotTradeoff(args)) => cmd::plot_tradeoff::run(args),
-        None => cmd::simulate::default_run(),
-    };
-    if let Err(e) = result {
-        eprintln!("{e:#}");
-        std::process::exit(1);
-    }
+    underactuated_cli::main(&systems::REGISTRY);
 }
