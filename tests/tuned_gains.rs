@@ -241,6 +241,6 @@ fn pendubot_tuned_gains_catch_in_22_4_s_under_7_n_m() {
 }
 
 #[test]
-fn reaction_wheel_tuned_gains_catch_in_44_s_under_0_4_n_m_with_the_basin_switch() {
-    committed_with("reaction-wheel", "basin", 0.4, 43.9, 43.3, 0.004);
+fn reaction_wheel_tuned_gains_catch_in_40_s_under_0_4_n_m_with_the_basin_switch() {
+    committed_with("reaction-wheel", "basin", 0.4, 40.5, 39.5, 0.004);
 }
