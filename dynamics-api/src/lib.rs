@@ -23,6 +23,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+pub mod lanes;
 pub mod trig;
 
 /// A vector of `N` reals (active coordinates, velocities, inputs).
@@ -337,6 +338,19 @@ pub trait System<const N: usize> {
 
     /// Every term at once, sharing subexpressions.
     fn terms(&self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N>;
+
+    /// [`System::terms`] at four states (`q1[l]`, `q2[l]`, `q1dot[l]`, `q2dot[l]`) at once.
+    /// Generated systems evaluate the four in SIMD lanes ([`lanes::X4`]), each result equal
+    /// to `terms` of its state bit for bit; by default `terms` is called four times.
+    fn terms_x4(
+        &self,
+        q1: &[Vector<N>; 4],
+        q2: &[f64; 4],
+        q1dot: &[Vector<N>; 4],
+        q2dot: &[f64; 4],
+    ) -> [Terms<N>; 4] {
+        core::array::from_fn(|l| self.terms(&q1[l], q2[l], &q1dot[l], q2dot[l]))
+    }
 
     /// Potential energy `F(q)`.
     fn potential(&self, q1: &Vector<N>, q2: f64) -> f64;

@@ -63,13 +63,13 @@ fn within_two_ulp_on_the_angles_the_dynamics_see() {
 fn within_two_ulp_up_to_the_reduction_bound() {
     let mut rng = SmallRng::seed_from_u64(2);
     check(
-        "uniform on [-2^20, 2^20]",
+        "uniform on [-2^18, 2^18]",
         (0..1_000_000).map(|_| rng.gen_range(-REDUCTION_BOUND..=REDUCTION_BOUND)),
     );
     check(
-        "log-uniform magnitudes 2^-30 to 2^20, both signs",
+        "log-uniform magnitudes 2^-30 to 2^18, both signs",
         (0..1_000_000).map(|_| {
-            let m = 2f64.powf(rng.gen_range(-30.0..20.0));
+            let m = 2f64.powf(rng.gen_range(-30.0..18.0));
             if rng.gen() {
                 m
             } else {
@@ -81,7 +81,7 @@ fn within_two_ulp_up_to_the_reduction_bound() {
 
 /// Near the zeros of `sin` and `cos` (the f64 nearest `k pi/2` and its neighbours) the
 /// results are small and their ulp fine, so this is where an imprecise reduction shows; also
-/// the table's boundaries, the odd multiples of pi/32.
+/// the table's boundaries, the odd multiples of pi/128.
 #[test]
 fn within_two_ulp_near_zeros_and_table_boundaries() {
     let mut xs = Vec::new();
@@ -98,16 +98,16 @@ fn within_two_ulp_near_zeros_and_table_boundaries() {
     let mut rng = SmallRng::seed_from_u64(3);
     for k in -2000i64..=2000 {
         push_around(k as f64 * PI / 2.0);
-        push_around((2 * k + 1) as f64 * PI / 32.0);
+        push_around((2 * k + 1) as f64 * PI / 128.0);
     }
     for _ in 0..20_000 {
-        let k = rng.gen_range(-667_000i64..=667_000);
+        let k = rng.gen_range(-167_000i64..=167_000);
         push_around(k as f64 * (PI / 2.0));
         let k = rng.gen_range(-5_300_000i64..=5_300_000);
-        push_around((2 * k + 1) as f64 * (PI / 32.0));
+        push_around((2 * k + 1) as f64 * (PI / 128.0));
     }
     xs.retain(|x| x.abs() <= REDUCTION_BOUND);
-    check("near k pi/2 and (2k+1) pi/32", xs.into_iter());
+    check("near k pi/2 and (2k+1) pi/128", xs.into_iter());
 }
 
 #[test]
