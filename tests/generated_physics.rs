@@ -333,3 +333,57 @@ fn energy_is_conserved_without_input() {
         );
     }
 }
+
+/// `terms_x4` (the generated code over SIMD lanes) against `terms` at each of its four
+/// states, bit for bit, at random states and with one lane past the trigonometric reduction's
+/// bound (where that lane, and so all four, take the scalar path).
+struct LanesMatchScalar;
+
+impl Visitor for LanesMatchScalar {
+    type Output = ();
+
+    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(self, s: &S) {
+        let name = s.info().name;
+        let bits = |t: &Terms<N>| -> Vec<u64> {
+            let mut v: Vec<f64> = Vec::new();
+            v.extend(t.m11.iter());
+            v.extend(t.m12.iter());
+            v.push(t.m22);
+            v.extend(t.h1.iter());
+            v.push(t.h2);
+            v.extend(t.b.iter());
+            v.extend(t.a.iter());
+            v.push(t.potential);
+            v.push(t.energy);
+            v.into_iter().map(f64::to_bits).collect()
+        };
+        let mut rng = SmallRng::seed_from_u64(13);
+        for round in 0..64 {
+            let mut st: Vec<State<N>> = (0..4).map(|_| random_state::<N>(&mut rng)).collect();
+            if round == 0 {
+                st[2].q2 = 3.0e5;
+                st[1].q1[0] = -1.0e6;
+            }
+            let q1 = core::array::from_fn(|l| st[l].q1);
+            let q2 = core::array::from_fn(|l| st[l].q2);
+            let q1dot = core::array::from_fn(|l| st[l].q1dot);
+            let q2dot = core::array::from_fn(|l| st[l].q2dot);
+            let lanes = s.terms_x4(&q1, &q2, &q1dot, &q2dot);
+            for (l, x) in st.iter().enumerate() {
+                let one = s.terms(&x.q1, x.q2, &x.q1dot, x.q2dot);
+                assert_eq!(
+                    bits(&lanes[l]),
+                    bits(&one),
+                    "{name}: lane {l}, round {round}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn terms_x4_equals_terms_bit_for_bit() {
+    for name in systems::NAMES {
+        systems::visit(name, LanesMatchScalar).unwrap();
+    }
+}

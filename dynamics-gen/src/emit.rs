@@ -14,6 +14,7 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 mod assemble;
+mod lanes;
 mod points;
 mod tokens;
 
@@ -77,9 +78,13 @@ enum Scope {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum Trig {
     /// `dynamics_api::trig` (inlined, one shared range reduction; within 2 ulp of the C
-    /// library, see its documentation).
+    /// library, see its documentation), the angles of one block together in SIMD lanes
+    /// (`trig::sin_cos_n`) when there are two or more.
     #[default]
     Inline,
+    /// As [`Trig::Inline`] with one `trig::sin_cos` per angle (the code before the lanes):
+    /// for comparisons. Both give the same values bit for bit.
+    InlineEach,
     /// `f64::sin_cos`, `f64::sin`, `f64::cos` (the C library): for comparisons.
     Std,
 }
@@ -89,6 +94,8 @@ struct Emitter<'m> {
     trig: Trig,
     /// Set when the code calls `trig::` (so that the file imports it only then).
     trig_used: std::cell::Cell<bool>,
+    /// Set while emitting `terms_x4`: state-dependent values are `dynamics_api::lanes::X4`.
+    x4: std::cell::Cell<bool>,
     g: Graph,
     lowering: TrigLowering,
     /// Local name of each coordinate and velocity.
@@ -141,6 +148,7 @@ impl<'m> Emitter<'m> {
             model,
             trig,
             trig_used: std::cell::Cell::new(false),
+            x4: std::cell::Cell::new(false),
             g,
             lowering: TrigLowering::new(&model.coords()),
             state_names,
@@ -259,7 +267,11 @@ impl<'m> Emitter<'m> {
     /// `f(a)`: a method call, or `trig::sin(a)` and `trig::cos(a)` (see [`Trig`]).
     fn call(&self, f: Func, a: Id, named: &FastMap<Id, TokenStream>, scope: Scope) -> TokenStream {
         let m = ident(f.name());
-        if self.trig == Trig::Inline && matches!(f, Func::Sin | Func::Cos) {
+        if self.x4.get() {
+            let (arg, _) = self.render(a, named, scope);
+            return lanes::call_x4(f, arg);
+        }
+        if self.trig != Trig::Std && matches!(f, Func::Sin | Func::Cos) {
             let (arg, _) = self.render(a, named, scope);
             self.trig_used.set(true);
             return quote!(trig::#m(#arg));
@@ -270,7 +282,11 @@ impl<'m> Emitter<'m> {
 
     /// `(sin a, cos a)` in one call.
     fn sin_cos(&self, a: Id, named: &FastMap<Id, TokenStream>, scope: Scope) -> TokenStream {
-        if self.trig == Trig::Inline {
+        if self.x4.get() {
+            let (arg, _) = self.render(a, named, scope);
+            return quote!(dynamics_api::lanes::x4(#arg).sin_cos());
+        }
+        if self.trig != Trig::Std {
             let (arg, _) = self.render(a, named, scope);
             self.trig_used.set(true);
             return quote!(trig::sin_cos(#arg));
@@ -290,6 +306,9 @@ impl<'m> Emitter<'m> {
     ) -> TokenStream {
         let base = self.render(b, named, scope);
         let atomic_name = named.contains_key(&b) || matches!(self.g.node(b), Node::Sym(_));
+        if self.x4.get() && e.as_int() != Some(1) && !(e.as_int() == Some(2) && atomic_name) {
+            return lanes::power_x4(base.0, e);
+        }
         let t = match e.as_int() {
             Some(1) => {
                 let t = wrap(base, if divisor { Prec::Atom } else { Prec::Product });
@@ -389,6 +408,7 @@ impl<'m> Emitter<'m> {
         let mut counter = 0usize;
         let mut paired: FastSet<Id> = FastSet::default();
         let bound_set: FastSet<Id> = bound.iter().copied().collect();
+        self.group_angles(&bound, named, taken, scope, &mut stmts, &mut paired);
         for &id in &bound {
             if paired.contains(&id) {
                 continue;
@@ -493,7 +513,13 @@ impl<'m> Emitter<'m> {
                 }
                 flags[flag] = true;
                 let n = ident(&self.state_names[s]);
-                if flag == 1 || flag == 3 {
+                if self.x4.get() {
+                    out.push(lanes::bind_x4(
+                        &n,
+                        &src,
+                        (flag == 0 || flag == 2).then_some(i),
+                    ));
+                } else if flag == 1 || flag == 3 {
                     out.push(quote!(let #n = #src;));
                 } else {
                     let i = proc_macro2::Literal::usize_unsuffixed(i);
@@ -695,7 +721,8 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
             }
         });
     }
-    // `terms`: everything at once.
+    // `terms`: everything at once (and `terms_x4`, the same at four states in SIMD lanes).
+    let (mut x4_method, mut x4_item) = (None, None);
     {
         let roots = cat(&[
             &l.m11,
@@ -736,6 +763,11 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
         .iter()
         .flat_map(|&(n, k)| labels_for(n, k, na))
         .collect();
+        if em.trig != Trig::Std {
+            let (method, item) = lanes::terms_x4(&em, &roots, &labels, na);
+            x4_method = Some(method);
+            x4_item = Some(item);
+        }
         let blk = em.block(&roots, &labels, &mut named, &mut taken, Scope::Method);
         stats.functions.push(FnStats {
             name: "terms".into(),
@@ -783,6 +815,7 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
                 }
             }
         });
+        methods.extend(x4_method);
     }
 
     // `linearize`: implicit differentiation with a numeric Cholesky solve.
@@ -880,6 +913,7 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
     }
 
     let mut trait_items = TokenStream::new();
+    trait_items.extend(x4_item);
     if !dissipation.is_empty() {
         let mut named = FastMap::default();
         let mut taken = FastSet::default();
