@@ -3,9 +3,10 @@
 //! formulation of `(q, qd)` alone, see `dynamics_gen::casadi::Inputs`), writes CasADi's
 //! generated C, compiles it with `cc -O3`, and writes the Rust wrappers. Also writes our own
 //! generated code without the race's levers, for its before-and-after in one process (only
-//! the bench includes them): `ours_std/<file>.rs` with the C library's `sin_cos` in place of
-//! `dynamics_api::trig`, and `ours_before/<file>.rs` also with the textbook two divisions for
-//! `B` and `A` (see `dynamics_gen::Options`).
+//! the bench includes them): `ours_each/<file>.rs` with one `trig::sin_cos` per angle instead of
+//! the angles of a call together in SIMD lanes, `ours_std/<file>.rs` with the C library's
+//! `sin_cos` in place of `dynamics_api::trig`, and `ours_before/<file>.rs` also with the
+//! textbook two divisions for `B` and `A` (see `dynamics_gen::Options`).
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     #[cfg(feature = "casadi")]
@@ -66,6 +67,13 @@ mod race {
             build.flag(f);
         }
         let variants_of_ours = [
+            (
+                "ours_each",
+                dynamics_gen::Options {
+                    trig: dynamics_gen::Trig::InlineEach,
+                    ..Default::default()
+                },
+            ),
             (
                 "ours_std",
                 dynamics_gen::Options {

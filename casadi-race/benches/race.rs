@@ -3,11 +3,14 @@
 //! three variants: parameters as an input (as ours: they are fields of the system), the
 //! default parameters folded in as constants, and the textbook formulation (a function of
 //! `q`, `qd` alone, parameters folded, `h` by `gradient`); the interleaved line names the
-//! fastest of the three per system and our ratio to it. Ours runs three times, so that each lever is
-//! measured in the same process: as generated (`ours`), with the C library's `sin_cos` in
-//! place of `dynamics_api::trig` (`ours_std`), and also with the textbook two divisions for
-//! `B` and `A` (`ours_before`, the code before both levers); the build script writes the
-//! last two with `dynamics_gen::Options`. `race/sin_cos` times the two `sin_cos` alone.
+//! fastest of the three per system and our ratio to it. Ours runs five times, so that each lever is
+//! measured in the same process: as generated (`ours`), its `terms_x4` over the same states four
+//! at a time (`ours_x4`, ns per state; CasADi's generated C has no batched entry point), with one
+//! `trig::sin_cos` per angle instead of the angles together in SIMD lanes (`ours_each`), with
+//! the C library's `sin_cos` in place of `dynamics_api::trig` (`ours_std`), and also with the
+//! textbook two divisions for `B` and `A` (`ours_before`, the code before the levers); the
+//! build script writes the last three with `dynamics_gen::Options`. `race/sin_cos` times the
+//! `sin_cos` variants alone.
 //! Also prints the instruction counts after CSE and the generation times of both.
 
 use casadi_race::{Evaluator, Generated, State};
@@ -41,6 +44,9 @@ macro_rules! variant_of_ours {
         }
         casadi_race::for_each_system!(include_variant);
     };
+}
+mod ours_each {
+    variant_of_ours!("ours_each");
 }
 mod ours_std {
     variant_of_ours!("ours_std");
@@ -124,28 +130,32 @@ fn report(file: &str) {
     );
 }
 
-/// Our three variants (see the module documentation).
-struct Ours<'a, S, T, U> {
+/// Our generated variants (see the module documentation).
+struct Ours<'a, S, E, T, U> {
     ours: &'a S,
+    ours_each: &'a E,
     ours_std: &'a T,
     ours_before: &'a U,
 }
 
-fn race<const N: usize, S, T, U, I: Generated<N>, F: Generated<N>, X: Generated<N>>(
+fn race<const N: usize, S, E, T, U, I: Generated<N>, F: Generated<N>, X: Generated<N>>(
     c: &mut Criterion<ThreadCpu>,
     file: &str,
-    ours: Ours<S, T, U>,
+    ours: Ours<S, E, T, U>,
     params: &[f64],
 ) where
     S: System<N>,
+    E: System<N>,
     T: System<N>,
     U: System<N>,
 {
     report(file);
     let xs = states::<N>();
-    interleaved::<N, S, T, U, I, F, X>(file, &ours, params, &xs);
+    interleaved::<N, S, E, T, U, I, F, X>(file, &ours, params, &xs);
     let mut group = c.benchmark_group(format!("race/{file}"));
     ours_side(&mut group, "ours", ours.ours, &xs);
+    ours_x4_side(&mut group, ours.ours, &xs);
+    ours_side(&mut group, "ours_each", ours.ours_each, &xs);
     ours_side(&mut group, "ours_std", ours.ours_std, &xs);
     ours_side(&mut group, "ours_before", ours.ours_before, &xs);
     casadi_side::<N, I>(&mut group, "casadi_c", params, &xs);
@@ -174,6 +184,52 @@ fn ours_pass<const N: usize, S: System<N>>(
     ThreadCpu::now() - start
 }
 
+/// `terms_x4` as called through a function pointer.
+type TermsX4<S, const N: usize> =
+    fn(&S, &[Vector<N>; 4], &[f64; 4], &[Vector<N>; 4], &[f64; 4]) -> [Terms<N>; 4];
+
+/// The states of `xs` four at a time, as `terms_x4` takes them.
+struct Quads<const N: usize> {
+    q1: Vec<[Vector<N>; 4]>,
+    q2: Vec<[f64; 4]>,
+    q1dot: Vec<[Vector<N>; 4]>,
+    q2dot: Vec<[f64; 4]>,
+}
+
+fn quads<const N: usize>(xs: &[State<N>]) -> Quads<N> {
+    let c = xs.chunks_exact(4);
+    Quads {
+        q1: c
+            .clone()
+            .map(|c| core::array::from_fn(|l| c[l].q1))
+            .collect(),
+        q2: c
+            .clone()
+            .map(|c| core::array::from_fn(|l| c[l].q2))
+            .collect(),
+        q1dot: c
+            .clone()
+            .map(|c| core::array::from_fn(|l| c[l].q1dot))
+            .collect(),
+        q2dot: c.map(|c| core::array::from_fn(|l| c[l].q2dot)).collect(),
+    }
+}
+
+/// One pass of `terms_x4` over the states, four per call, in thread CPU time.
+fn ours_x4_pass<const N: usize, S: System<N>>(
+    terms: TermsX4<S, N>,
+    ours: &S,
+    x: &Quads<N>,
+) -> Duration {
+    let start = ThreadCpu::now();
+    for j in 0..x.q2.len() {
+        let (q1, q2) = hint::black_box((&x.q1[j], &x.q2[j]));
+        let (q1dot, q2dot) = hint::black_box((&x.q1dot[j], &x.q2dot[j]));
+        hint::black_box(terms(ours, q1, q2, q1dot, q2dot));
+    }
+    ThreadCpu::now() - start
+}
+
 /// One pass of CasADi's C over its argument tables, in thread CPU time.
 fn casadi_pass<const N: usize, G: Generated<N>>(
     ev: &mut Evaluator<G, N>,
@@ -190,18 +246,19 @@ fn casadi_pass<const N: usize, G: Generated<N>>(
     ThreadCpu::now() - start
 }
 
-/// The six sides in turns: each round times one pass over the 1,024 states per side (the
+/// The eight sides in turns: each round times one pass over the 1,024 states per side (the
 /// side that goes first rotates), so that a change in the machine's load between rounds
-/// falls on all sides alike. Prints the median ns per call of each side over the rounds and
-/// the median over rounds of each round's ratio (a paired estimate), and which CasADi variant
-/// was fastest (lowest median) with our ratio to it.
-fn interleaved<const N: usize, S, T, U, I, F, X>(
+/// falls on all sides alike. Prints the median ns per call (per state for `ours_x4`) of each
+/// side over the rounds and the median over rounds of each round's ratio (a paired
+/// estimate), and which CasADi variant was fastest (lowest median) with our ratio to it.
+fn interleaved<const N: usize, S, E, T, U, I, F, X>(
     file: &str,
-    ours: &Ours<S, T, U>,
+    ours: &Ours<S, E, T, U>,
     params: &[f64],
     xs: &[State<N>],
 ) where
     S: System<N>,
+    E: System<N>,
     T: System<N>,
     U: System<N>,
     I: Generated<N>,
@@ -211,40 +268,50 @@ fn interleaved<const N: usize, S, T, U, I, F, X>(
     let t0: fn(&S, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = S::terms;
     let t1: fn(&T, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = T::terms;
     let t2: fn(&U, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = U::terms;
-    let (t0, t1, t2) = (
+    let te: fn(&E, &Vector<N>, f64, &Vector<N>, f64) -> Terms<N> = E::terms;
+    let t4: TermsX4<S, N> = S::terms_x4;
+    let (t0, t1, t2, te, t4) = (
         hint::black_box(t0),
         hint::black_box(t1),
         hint::black_box(t2),
+        hint::black_box(te),
+        hint::black_box(t4),
     );
+    let qs = quads(xs);
     let mut ev_i = Evaluator::<I, N>::new(params).unwrap();
     let tables_i = ev_i.arg_tables(xs);
     let mut ev_f = Evaluator::<F, N>::new(params).unwrap();
     let tables_f = ev_f.arg_tables(xs);
     let mut ev_x = Evaluator::<X, N>::new(params).unwrap();
     let tables_x = ev_x.arg_tables(xs);
-    const NAMES: [&str; 6] = [
+    const NAMES: [&str; SIDES] = [
         "ours",
         "ours_std",
         "ours_before",
         "casadi_c",
         "casadi_c_folded",
         "casadi_c_textbook",
+        "ours_each",
+        "ours_x4",
     ];
-    let mut ns = (0..6)
+    const SIDES: usize = 8;
+    let mut ns = (0..SIDES)
         .map(|_| Vec::with_capacity(ROUNDS))
         .collect::<Vec<_>>();
     let start = ThreadCpu::now();
     let mut round = 0;
     while round <= ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
-        for k in 0..6 {
-            let side = (k + round) % 6;
+        for k in 0..SIDES {
+            let side = (k + round) % SIDES;
             let t = match side {
                 0 => ours_pass(t0, ours.ours, xs),
                 1 => ours_pass(t1, ours.ours_std, xs),
                 2 => ours_pass(t2, ours.ours_before, xs),
                 3 => casadi_pass(&mut ev_i, &tables_i),
                 4 => casadi_pass(&mut ev_f, &tables_f),
-                _ => casadi_pass(&mut ev_x, &tables_x),
+                5 => casadi_pass(&mut ev_x, &tables_x),
+                6 => ours_pass(te, ours.ours_each, xs),
+                _ => ours_x4_pass(t4, ours.ours, &qs),
             };
             // The first round warms up.
             if round > 0 {
@@ -262,7 +329,7 @@ fn interleaved<const N: usize, S, T, U, I, F, X>(
         let r: Vec<f64> = ns[a].iter().zip(&ns[b]).map(|(x, y)| x / y).collect();
         med(&r)
     };
-    let times: Vec<String> = (0..6)
+    let times: Vec<String> = (0..SIDES)
         .map(|k| format!("{} {:.1}", NAMES[k], med(&ns[k])))
         .collect();
     let fastest = (3..6)
@@ -270,7 +337,8 @@ fn interleaved<const N: usize, S, T, U, I, F, X>(
         .unwrap();
     println!(
         "interleaved/{file}: ns per call: {}; fastest CasADi: {} ({:.1} ns), ours/fastest {:.3}, \
-         ours_before/fastest {:.3}; ratios: ours/casadi_c {:.3}, ours/casadi_c_folded {:.3}, ours/casadi_c_textbook {:.3}, \
+         ours_before/fastest {:.3}, ours_each/fastest {:.3}, ours_x4/fastest {:.3}; ratios: ours/ours_each {:.3}, \
+         ours_x4/ours {:.3}, ours/casadi_c {:.3}, ours/casadi_c_folded {:.3}, ours/casadi_c_textbook {:.3}, \
          ours_before/casadi_c {:.3}, ours_before/casadi_c_folded {:.3}, ours/ours_std {:.3}, ours_std/ours_before {:.3} \
          ({} rounds of {STATES} states)",
         times.join(", "),
@@ -278,6 +346,10 @@ fn interleaved<const N: usize, S, T, U, I, F, X>(
         med(&ns[fastest]),
         ratio(0, fastest),
         ratio(2, fastest),
+        ratio(6, fastest),
+        ratio(7, fastest),
+        ratio(0, 6),
+        ratio(7, 0),
         ratio(0, 3),
         ratio(0, 4),
         ratio(0, 5),
@@ -307,6 +379,28 @@ fn ours_side<const N: usize, S: System<N>>(
             for j in 0..iters as usize {
                 let x = hint::black_box(&xs[j % STATES]);
                 hint::black_box(terms(ours, &x.q1, x.q2, &x.q1dot, x.q2dot));
+            }
+            ThreadCpu::now() - start
+        })
+    });
+}
+
+/// Our `terms_x4`, four states per iteration, cycling through `xs`.
+fn ours_x4_side<const N: usize, S: System<N>>(
+    group: &mut BenchmarkGroup<ThreadCpu>,
+    ours: &S,
+    xs: &[State<N>],
+) {
+    let terms: TermsX4<S, N> = S::terms_x4;
+    let terms = hint::black_box(terms);
+    let x = quads(xs);
+    let n = x.q2.len();
+    group.bench_function("ours_x4 (4 states per iteration)", |b| {
+        b.iter_custom(|iters| {
+            let start = ThreadCpu::now();
+            for j in 0..iters as usize {
+                let j = hint::black_box(j % n);
+                hint::black_box(terms(ours, &x.q1[j], &x.q2[j], &x.q1dot[j], &x.q2dot[j]));
             }
             ThreadCpu::now() - start
         })
@@ -351,6 +445,7 @@ fn all(c: &mut Criterion<ThreadCpu>) {
                 _,
                 _,
                 _,
+                _,
                 casadi_race::$module::Input,
                 casadi_race::$module::Folded,
                 casadi_race::$module::Textbook,
@@ -359,6 +454,7 @@ fn all(c: &mut Criterion<ThreadCpu>) {
                 $file,
                 Ours {
                     ours: &systems::$ty::default(),
+                    ours_each: &ours_each::$module::$ty::default(),
                     ours_std: &ours_std::$module::$ty::default(),
                     ours_before: &ours_before::$module::$ty::default(),
                 },
@@ -382,19 +478,32 @@ fn sin_cos(c: &mut Criterion<ThreadCpu>) {
         }
         (ThreadCpu::now() - start).as_secs_f64() * 1e9 / STATES as f64
     };
-    // Through a function pointer each, as `terms` is called; interleaved as in `interleaved`.
-    let (mut ours, mut libm) = (Vec::new(), Vec::new());
-    let start = ThreadCpu::now();
-    while ours.len() < ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
-        ours.push(pass(dynamics_api::trig::sin_cos));
-        libm.push(pass(f64::sin_cos));
+    /// The angles `K` at a time through `sin_cos_n`, in ns per angle.
+    fn lanes_pass<const K: usize>(xs: &[f64]) -> f64 {
+        let f: fn([f64; K]) -> ([f64; K], [f64; K]) = dynamics_api::trig::sin_cos_n::<K>;
+        let f = hint::black_box(f);
+        let start = ThreadCpu::now();
+        for c in xs.chunks_exact(K) {
+            hint::black_box(f(hint::black_box(c.try_into().unwrap())));
+        }
+        (ThreadCpu::now() - start).as_secs_f64() * 1e9 / xs.len() as f64
     }
-    ours.sort_by(f64::total_cmp);
-    libm.sort_by(f64::total_cmp);
+    // Through a function pointer each, as `terms` is called; interleaved as in `interleaved`.
+    let mut t: [Vec<f64>; 4] = Default::default();
+    let start = ThreadCpu::now();
+    while t[0].len() < ROUNDS || ThreadCpu::now() - start < INTERLEAVED_CPU {
+        t[0].push(pass(dynamics_api::trig::sin_cos));
+        t[1].push(pass(f64::sin_cos));
+        t[2].push(lanes_pass::<2>(&xs));
+        t[3].push(lanes_pass::<4>(&xs));
+    }
+    let [ours, libm, two, four] = t.map(|mut v| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    });
     println!(
-        "interleaved/sin_cos: ns per call (through a function pointer): dynamics_api::trig {:.1}, f64::sin_cos {:.1}",
-        ours[ours.len() / 2],
-        libm[libm.len() / 2]
+        "interleaved/sin_cos: ns per angle (through a function pointer): dynamics_api::trig {ours:.1}, \
+         f64::sin_cos {libm:.1}, trig::sin_cos_n of 2 angles {two:.1}, of 4 angles {four:.1}"
     );
     let mut group = c.benchmark_group("race/sin_cos");
     sin_cos_side(
