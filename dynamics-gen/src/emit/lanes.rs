@@ -125,24 +125,44 @@ pub(super) fn terms_x4(
         .iter()
         .zip(&blk.exprs)
         .map(|(o, e)| quote!(let #o = dynamics_api::lanes::x4(#e).to_array();));
-    let mut at = 0;
-    let mut take = |k: usize| {
-        let v: Vec<TokenStream> = outs[at..at + k].iter().map(|o| quote!(#o[l])).collect();
-        at += k;
-        v
-    };
-    let (m11, m12, m22, h1, h2, f, e) = (
-        take(na * na),
-        take(na),
-        take(1),
-        take(na),
-        take(1),
-        take(1),
-        take(1),
-    );
-    let (b, a) = (take(na * na), take(na));
-    let (m22, h2, f, e) = (&m22[0], &h2[0], &f[0], &e[0]);
     let n = proc_macro2::Literal::usize_unsuffixed(na);
+    // Four struct literals, not `array::from_fn` over a closure: the compiler then neither
+    // calls the closure per lane nor copies each `Terms` through memcpy.
+    let lane_terms: Vec<TokenStream> = (0..4)
+        .map(|l| {
+            let l = proc_macro2::Literal::usize_unsuffixed(l);
+            let mut at = 0;
+            let mut take = |k: usize| {
+                let v: Vec<TokenStream> = outs[at..at + k].iter().map(|o| quote!(#o[#l])).collect();
+                at += k;
+                v
+            };
+            let (m11, m12, m22, h1, h2, f, e) = (
+                take(na * na),
+                take(na),
+                take(1),
+                take(na),
+                take(1),
+                take(1),
+                take(1),
+            );
+            let (b, a) = (take(na * na), take(na));
+            let (m22, h2, f, e) = (&m22[0], &h2[0], &f[0], &e[0]);
+            quote! {
+                Terms {
+                    m11: Matrix::<#n>::from_row_slice(&[#(#m11),*]),
+                    b: Matrix::<#n>::from_row_slice(&[#(#b),*]),
+                    a: Vector::<#n>::from_row_slice(&[#(#a),*]),
+                    m12: Vector::<#n>::from_row_slice(&[#(#m12),*]),
+                    m22: #m22,
+                    h1: Vector::<#n>::from_row_slice(&[#(#h1),*]),
+                    h2: #h2,
+                    potential: #f,
+                    energy: #e,
+                }
+            }
+        })
+        .collect();
     let arg = |k: usize, s: &str| {
         if used[k] {
             ident(s)
@@ -165,17 +185,7 @@ pub(super) fn terms_x4(
             #(#inputs)*
             #(#stmts)*
             #(#binds)*
-            core::array::from_fn(|l| Terms {
-                m11: Matrix::<#n>::from_row_slice(&[#(#m11),*]),
-                b: Matrix::<#n>::from_row_slice(&[#(#b),*]),
-                a: Vector::<#n>::from_row_slice(&[#(#a),*]),
-                m12: Vector::<#n>::from_row_slice(&[#(#m12),*]),
-                m22: #m22,
-                h1: Vector::<#n>::from_row_slice(&[#(#h1),*]),
-                h2: #h2,
-                potential: #f,
-                energy: #e,
-            })
+            [#(#lane_terms),*]
         }
     };
     let ty = format_ident!("{}", em.model.type_name);
