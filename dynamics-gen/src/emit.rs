@@ -21,8 +21,8 @@ mod tokens;
 use assemble::assemble;
 pub use assemble::doc_text;
 use tokens::{
-    field, float, grouped_product, grouped_sum, ident, num_tokens, sanitize, to_upper_snake, wrap,
-    Prec, MAX_FLAT,
+    field, float, grouped_product, grouped_sum, ident, labels_for, num_tokens, sanitize, signature,
+    to_upper_snake, wrap, Prec, Shape, MAX_FLAT,
 };
 
 /// Operation counts of one generated function.
@@ -970,41 +970,3 @@ fn cat_ids(parts: &[&[Id]]) -> Vec<Id> {
 /// A simple method: name, doc, lowered roots, roots before lowering, whether it takes the
 /// velocities, and what it returns.
 type MethodSpec<'a> = (&'a str, &'a str, &'a [Id], &'a [Id], bool, Shape);
-
-/// What a method returns.
-#[derive(Clone, Copy)]
-enum Shape {
-    Matrix,
-    Vector,
-    Scalar,
-}
-
-/// Names for the outputs of a method: `m11_0_1` for matrices, `h1_0` for vectors, the
-/// method's name for a scalar.
-fn labels_for(name: &str, shape: Shape, n: usize) -> Vec<String> {
-    match shape {
-        Shape::Matrix => (0..n)
-            .flat_map(|i| (0..n).map(move |j| format!("{name}_{i}_{j}")))
-            .collect(),
-        Shape::Vector => (0..n).map(|i| format!("{name}_{i}")).collect(),
-        Shape::Scalar => vec![name.to_string()],
-    }
-}
-
-/// The argument list of a method; unused inputs get a leading underscore.
-fn signature(used: [bool; 4], velocities: bool, n: &proc_macro2::Literal) -> TokenStream {
-    let name = |i: usize, s: &str| {
-        if used[i] {
-            ident(s)
-        } else {
-            format_ident!("_{}", s)
-        }
-    };
-    let (q1, q2) = (name(0, "q1"), name(1, "q2"));
-    if velocities {
-        let (q1d, q2d) = (name(2, "q1dot"), name(3, "q2dot"));
-        quote!(#q1: &Vector<#n>, #q2: f64, #q1d: &Vector<#n>, #q2d: f64)
-    } else {
-        quote!(#q1: &Vector<#n>, #q2: f64)
-    }
-}

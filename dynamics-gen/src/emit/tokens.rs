@@ -1,4 +1,5 @@
-//! Token helpers of the emitter: literals, identifiers, operator precedence, grouped chains.
+//! Token helpers of the emitter: literals, identifiers, operator precedence, grouped chains,
+//! the names of a method's outputs and its argument list.
 
 use crate::num::Num;
 use proc_macro2::TokenStream;
@@ -141,4 +142,46 @@ pub(super) fn to_upper_snake(name: &str) -> String {
         out.extend(c.to_uppercase());
     }
     out
+}
+
+/// What a method returns.
+#[derive(Clone, Copy)]
+pub(super) enum Shape {
+    Matrix,
+    Vector,
+    Scalar,
+}
+
+/// Names for the outputs of a method: `m11_0_1` for matrices, `h1_0` for vectors, the
+/// method's name for a scalar.
+pub(super) fn labels_for(name: &str, shape: Shape, n: usize) -> Vec<String> {
+    match shape {
+        Shape::Matrix => (0..n)
+            .flat_map(|i| (0..n).map(move |j| format!("{name}_{i}_{j}")))
+            .collect(),
+        Shape::Vector => (0..n).map(|i| format!("{name}_{i}")).collect(),
+        Shape::Scalar => vec![name.to_string()],
+    }
+}
+
+/// The argument list of a method; unused inputs get a leading underscore.
+pub(super) fn signature(
+    used: [bool; 4],
+    velocities: bool,
+    n: &proc_macro2::Literal,
+) -> TokenStream {
+    let name = |i: usize, s: &str| {
+        if used[i] {
+            ident(s)
+        } else {
+            format_ident!("_{}", s)
+        }
+    };
+    let (q1, q2) = (name(0, "q1"), name(1, "q2"));
+    if velocities {
+        let (q1d, q2d) = (name(2, "q1dot"), name(3, "q2dot"));
+        quote!(#q1: &Vector<#n>, #q2: f64, #q1d: &Vector<#n>, #q2d: f64)
+    } else {
+        quote!(#q1: &Vector<#n>, #q2: f64)
+    }
 }
