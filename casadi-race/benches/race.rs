@@ -478,9 +478,11 @@ fn sin_cos(c: &mut Criterion<ThreadCpu>) {
         }
         (ThreadCpu::now() - start).as_secs_f64() * 1e9 / STATES as f64
     };
+    /// `sin_cos_n` as called through a function pointer.
+    type SinCosN<const K: usize> = fn([f64; K]) -> ([f64; K], [f64; K]);
     /// The angles `K` at a time through `sin_cos_n`, in ns per angle.
     fn lanes_pass<const K: usize>(xs: &[f64]) -> f64 {
-        let f: fn([f64; K]) -> ([f64; K], [f64; K]) = dynamics_api::trig::sin_cos_n::<K>;
+        let f: SinCosN<K> = dynamics_api::trig::sin_cos_n::<K>;
         let f = hint::black_box(f);
         let start = ThreadCpu::now();
         for c in xs.chunks_exact(K) {
