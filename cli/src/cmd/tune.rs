@@ -789,12 +789,12 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         }
     };
     // When Bryson's rule from the switching region asks for less than 3% of the torque limit
-    // (`R > 1e3 / limit^2`; the reaction wheel's asks for 1e-4 of it), R by decades from
+    // (`R > 1e3 / limit^2`; the reaction wheel's asks for 3e-4 of it), R by decades from
     // 0.1 / limit^2 (three times the limit) up to 10 times the set-up's, the active weights as
     // they are, then the active weights by decades at the best R and its neighbours; else the
-    // active weights by 1 to 1e-3 and R by 0.1 to 10 around the set-up's. (A lower R than the
-    // region needs makes the basin smaller and the rollout checks more frequent: slower runs
-    // for no faster catch.)
+    // active weights by 1 to 1e-3 and R by 0.1 to 10 around the set-up's. (Scanning that low
+    // always made the rotary pendulum's plain tune take minutes instead of seconds: a lower R
+    // gave it a smaller basin, so many more rollout checks per run.)
     let r_low = w0.r.iter().copied().fold(f64::INFINITY, f64::min);
     let low_decades = match st.cfg.torque_limit {
         Some(l) if r_low.is_finite() && r_low * l * l > 1e3 => {
