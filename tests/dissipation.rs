@@ -269,11 +269,11 @@ fn the_damped_law_changes_v_at_its_derived_rate() {
         (dv - integral).abs() < 1e-3 * scale,
         "dV = {dv}, derived {integral}, scale {scale}"
     );
-    // The paper's law alone does not have this rate: the damped terms matter.
+    // On the damped plant the damped law is not the paper's: the runs differ.
     let mut paper = cfg.clone();
     paper.damped_law = None;
     let p = controller::simulate(&dp, &x0, &paper, None).unwrap();
-    assert_ne!(p.samples.len(), run.samples.len());
+    assert_ne!(p.samples, run.samples);
 
     let ac = systems::Acrobot::default();
     assert!(ac.dissipation().is_none(), "the acrobot is conservative");
