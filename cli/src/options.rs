@@ -20,6 +20,9 @@ pub enum ControllerArg {
     LevelSet,
     /// The baseline of Remark 6.
     FantoniLozano,
+    /// Spong's collocated partial feedback linearization with an energy pump
+    /// (controller::spong), no braking; gains from --spong-gains.
+    Spong,
 }
 
 /// Linear laws at the top.
@@ -110,6 +113,12 @@ pub struct SimArgs {
     /// Damping Kdelta of the Fantoni-Lozano law (diagonal); default Kc.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub kdelta: Option<Vec<f64>>,
+    /// Gains of `--controller spong`, "kp=.. kd=.. ke=.. sat=..", each one value or one per
+    /// active joint (ke signed: < 0 pumps an acrobot, Spong 1996's sign; sat bounds the
+    /// pump term); default kp=50 kd=5 ke = -250 / (E_des - E(hanging)) (Drake's acrobot
+    /// gains rescaled by the energy to bring) and no bound.
+    #[arg(long)]
+    pub spong_gains: Option<String>,
     /// Controller rate (Hz) with zero-order hold; default continuous-time.
     #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
@@ -181,6 +190,7 @@ impl SimArgs {
             brake_dwell: 0.04,
             controller: ControllerArg::LevelSet,
             kdelta: None,
+            spong_gains: None,
             rate: None,
             no_dissipation: false,
             compensate_damping: false,

@@ -72,6 +72,66 @@ fn parse_gains<const N: usize>(text: &str, base: &mut [Vec<f64>; 3], ke: &mut f6
     Ok(())
 }
 
+/// The gains of `--controller spong` from "kp=.. kd=.. ke=.. sat=..", each one value (for
+/// every active joint) or one per active joint; missing ones default to Drake's acrobot
+/// gains (kp 50, kd 5), ke to -250 / `bring` (Spong 1996's sign, Drake's |ke| = 5 times its
+/// acrobot's 49 J swing-up over the energy this system must gain from hanging), and the
+/// pump's bound `sat` to none.
+fn parse_spong<const N: usize>(text: &str, bring: f64) -> Result<([Vec<f64>; 3], f64)> {
+    let mut out = [vec![50.0; N], vec![5.0; N], vec![]];
+    let mut sat = f64::INFINITY;
+    let mut seen: Vec<String> = Vec::new();
+    for item in text.split([' ', ';']).filter(|s| !s.is_empty()) {
+        let (k, v) = item
+            .split_once('=')
+            .with_context(|| format!("--spong-gains: `{item}` is not name=values"))?;
+        let key = k.to_ascii_lowercase();
+        if seen.contains(&key) {
+            bail!("--spong-gains: `{k}` is given twice");
+        }
+        seen.push(key.clone());
+        let mut vals: Vec<f64> = v
+            .split(',')
+            .map(|x| {
+                x.trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("--spong-gains {k}: `{x}` is not a number"))
+            })
+            .collect::<Result<_>>()?;
+        // Zero or not finite gets the law's own error.
+        for x in vals.iter().filter(|x| x.is_finite() && **x != 0.0) {
+            let what = format!("--spong-gains |{k}| =");
+            crate::ranges::within(&what, x.abs(), crate::ranges::GAIN)?;
+        }
+        if vals.len() == 1 {
+            vals = vec![vals[0]; N];
+        }
+        if vals.len() != N {
+            bail!(
+                "--spong-gains {k}: expected 1 or {N} values (one per active joint), got {}",
+                vals.len()
+            );
+        }
+        match key.as_str() {
+            "kp" => out[0] = vals,
+            "kd" => out[1] = vals,
+            "ke" => out[2] = vals,
+            "sat" if vals.iter().all(|v| *v == vals[0]) => sat = vals[0],
+            "sat" => bail!("--spong-gains sat: one value (the pump's bound for every joint)"),
+            other => bail!("--spong-gains: unknown gain `{other}` (use kp, kd, ke, sat)"),
+        }
+    }
+    if out[2].is_empty() {
+        if !(bring.is_finite() && bring > 0.0) {
+            bail!(
+                "--controller spong: the energy target is not above the hanging state's (by {bring}), so ke has no default; give it in --spong-gains"
+            );
+        }
+        out[2] = vec![-250.0 / bring; N];
+    }
+    Ok((out, sat))
+}
+
 /// The hanging start used when neither the description nor `--x0` gives one: the upright's
 /// active coordinates, the passive angle half a turn from the upright (inside the domain
 /// (22)) plus 0.1 rad, at rest.
@@ -145,8 +205,14 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         None => [vec![], vec![], vec![]],
     };
     let mut ke = dg.map_or(f64::NAN, |g| g.ke);
+    let spong = a.controller == ControllerArg::Spong;
     match &a.gains {
         Some(t) => parse_gains::<N>(t, &mut g, &mut ke)?,
+        // Spong's law does not use them: V is then reported with unit gains.
+        None if dg.is_none() && spong => {
+            g = [vec![1.0; N], vec![1.0; N], vec![1.0; N]];
+            ke = 1.0;
+        }
         None if dg.is_none() => bail!(
             "{name}'s description gives no gains: pass --gains \"kp=.. kd=.. kc=.. ke=..\", or find some with `underactuated tune {name}`"
         ),
@@ -177,6 +243,13 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
                 .clone()
                 .unwrap_or_else(|| ls.gains.kc.iter().copied().collect::<Vec<f64>>());
             SwingLaw::FantoniLozano(FantoniLozano::new(ls, &kdelta).context("--kdelta")?)
+        }
+        ControllerArg::Spong => {
+            let hanging = hanging_start(up_q1, up_q2);
+            let bring = e_des - hanging.terms(s).energy;
+            let ([kp, kd, ke], sat) =
+                parse_spong::<N>(a.spong_gains.as_deref().unwrap_or(""), bring)?;
+            SwingLaw::Spong(Spong::new(ls, &kp, &kd, &ke, sat).context("--spong-gains")?)
         }
     };
     let mut cfg = Config::new(swing, a.t_end.unwrap_or(20_000.0));

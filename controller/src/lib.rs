@@ -34,6 +34,7 @@ pub mod outcome;
 pub mod record;
 pub mod roa;
 pub mod sim;
+pub mod spong;
 pub mod state;
 pub mod switch;
 pub mod tune;
@@ -50,6 +51,7 @@ pub use sim::{
     normal_draw, simulate, simulate_plant, Catch, Config, Event, EventKind, Mode, Noise, Run,
     Sample, Stats, Summary, SwingLaw,
 };
+pub use spong::Spong;
 pub use state::{wrap_angle, State};
 pub use switch::{LinearLaw, SwitchRule, Tolerances, Weights};
 

@@ -142,6 +142,7 @@ impl Visitor for SweepV {
             let name = match a.sim.controller {
                 ControllerArg::LevelSet => "level-set",
                 ControllerArg::FantoniLozano => "fantoni-lozano",
+                ControllerArg::Spong => "spong",
             };
             vec![(name.to_string(), st.cfg.swing)]
         };

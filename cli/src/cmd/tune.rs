@@ -171,6 +171,7 @@ impl Args {
             mu: 0.1,
             controller: ControllerArg::LevelSet,
             kdelta: None,
+            spong_gains: None,
             rate: None,
             no_dissipation: self.no_dissipation,
             compensate_damping: false,

@@ -21,6 +21,7 @@ pub fn summary_json<const N: usize, S: System<N>>(
     let ctrl = match st.cfg.swing {
         SwingLaw::LevelSet(_) => "level-set",
         SwingLaw::FantoniLozano(_) => "fantoni-lozano",
+        SwingLaw::Spong(_) => "spong",
     };
     let out = Outcome::of(s, run, &st.rule, st.cfg.hold);
     let poles: Vec<[f64; 2]> = st

@@ -6,6 +6,7 @@ use crate::baseline::FantoniLozano;
 use crate::brake::Brake;
 use crate::dopri::Options;
 use crate::levelset::LevelSet;
+use crate::spong::Spong;
 use crate::state::State;
 use crate::switch::{LinearLaw, SwitchRule};
 use crate::Error;
@@ -19,6 +20,8 @@ pub enum SwingLaw<const N: usize> {
     LevelSet(LevelSet<N>),
     /// The Fantoni-Lozano baseline of Remark 6 (no braking).
     FantoniLozano(FantoniLozano<N>),
+    /// Spong's collocated partial feedback linearization with an energy pump (no braking).
+    Spong(Spong<N>),
 }
 
 impl<const N: usize> SwingLaw<N> {
@@ -27,6 +30,7 @@ impl<const N: usize> SwingLaw<N> {
         match self {
             SwingLaw::LevelSet(l) => l,
             SwingLaw::FantoniLozano(f) => &f.level_set,
+            SwingLaw::Spong(s) => &s.level_set,
         }
     }
 
@@ -35,6 +39,7 @@ impl<const N: usize> SwingLaw<N> {
         match self {
             SwingLaw::LevelSet(l) => l.law(terms, x),
             SwingLaw::FantoniLozano(f) => f.law(terms, x),
+            SwingLaw::Spong(s) => s.law(terms, x),
         }
     }
 
