@@ -107,16 +107,17 @@ pub struct SimArgs {
     /// braking (Sect. 6.3).
     #[arg(long, default_value_t = 0.04, allow_negative_numbers = true)]
     pub brake_dwell: f64,
-    /// Swing-up law.
-    #[arg(long, value_enum, default_value = "level-set")]
-    pub controller: ControllerArg,
+    /// Swing-up law; default the description's `[control] swing_law`, else level-set.
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
     /// Damping Kdelta of the Fantoni-Lozano law (diagonal); default Kc.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub kdelta: Option<Vec<f64>>,
     /// Gains of `--controller spong`, "kp=.. kd=.. ke=.. sat=..", each one value or one per
     /// active joint (ke signed: < 0 pumps an acrobot, Spong 1996's sign; sat bounds the
-    /// pump term); default kp=50 kd=5 ke = -250 / (E_des - E(hanging)) (Drake's acrobot
-    /// gains rescaled by the energy to bring) and no bound.
+    /// pump term); each defaults to the description's `[control] spong`, else kp=50 kd=5
+    /// ke = -250 / (E_des - E(hanging)) (Drake's acrobot gains rescaled by the energy to
+    /// bring) and no bound.
     #[arg(long)]
     pub spong_gains: Option<String>,
     /// Controller rate (Hz) with zero-order hold; default continuous-time.
@@ -188,7 +189,7 @@ impl SimArgs {
             mu: 0.1,
             brake_time: None,
             brake_dwell: 0.04,
-            controller: ControllerArg::LevelSet,
+            controller: Some(ControllerArg::LevelSet),
             kdelta: None,
             spong_gains: None,
             rate: None,

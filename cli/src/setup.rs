@@ -73,13 +73,22 @@ fn parse_gains<const N: usize>(text: &str, base: &mut [Vec<f64>; 3], ke: &mut f6
 }
 
 /// The gains of `--controller spong` from "kp=.. kd=.. ke=.. sat=..", each one value (for
-/// every active joint) or one per active joint; missing ones default to Drake's acrobot
-/// gains (kp 50, kd 5), ke to -250 / `bring` (Spong 1996's sign, Drake's |ke| = 5 times its
-/// acrobot's 49 J swing-up over the energy this system must gain from hanging), and the
-/// pump's bound `sat` to none.
-fn parse_spong<const N: usize>(text: &str, bring: f64) -> Result<([Vec<f64>; 3], f64)> {
-    let mut out = [vec![50.0; N], vec![5.0; N], vec![]];
-    let mut sat = f64::INFINITY;
+/// every active joint) or one per active joint; missing ones default to the description's
+/// (`base`), else to Drake's acrobot gains (kp 50, kd 5), ke to -250 / `bring` (Spong
+/// 1996's sign, Drake's |ke| = 5 times its acrobot's 49 J swing-up over the energy this
+/// system must gain from hanging), and the pump's bound `sat` to none.
+fn parse_spong<const N: usize>(
+    text: &str,
+    base: Option<dynamics_api::SpongGains<N>>,
+    bring: f64,
+) -> Result<([Vec<f64>; 3], f64)> {
+    let (mut out, mut sat) = match base {
+        Some(b) => (
+            [b.kp, b.kd, b.ke].map(|v| v.iter().copied().collect::<Vec<f64>>()),
+            b.sat,
+        ),
+        None => ([vec![50.0; N], vec![5.0; N], vec![]], f64::INFINITY),
+    };
     let mut seen: Vec<String> = Vec::new();
     for item in text.split([' ', ';']).filter(|s| !s.is_empty()) {
         let (k, v) = item
@@ -205,7 +214,11 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         None => [vec![], vec![], vec![]],
     };
     let mut ke = dg.map_or(f64::NAN, |g| g.ke);
-    let spong = a.controller == ControllerArg::Spong;
+    let law = a.controller.unwrap_or(match d.and_then(|d| d.swing_law) {
+        Some(dynamics_api::SwingLawKind::Spong) => ControllerArg::Spong,
+        _ => ControllerArg::LevelSet,
+    });
+    let spong = law == ControllerArg::Spong;
     match &a.gains {
         Some(t) => parse_gains::<N>(t, &mut g, &mut ke)?,
         // Spong's law does not use them: V is then reported with unit gains.
@@ -235,7 +248,7 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         (None, Some(x)) => State::from(x),
         (None, None) => hanging_start(up_q1, up_q2),
     };
-    let swing = match a.controller {
+    let swing = match law {
         ControllerArg::LevelSet => SwingLaw::LevelSet(ls),
         ControllerArg::FantoniLozano => {
             let kdelta = a
@@ -247,8 +260,9 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         ControllerArg::Spong => {
             let hanging = hanging_start(up_q1, up_q2);
             let bring = e_des - hanging.terms(s).energy;
-            let ([kp, kd, ke], sat) =
-                parse_spong::<N>(a.spong_gains.as_deref().unwrap_or(""), bring)?;
+            let base = d.and_then(|d| d.spong);
+            let text = a.spong_gains.as_deref().unwrap_or("");
+            let ([kp, kd, ke], sat) = parse_spong::<N>(text, base, bring)?;
             SwingLaw::Spong(Spong::new(ls, &kp, &kd, &ke, sat).context("--spong-gains")?)
         }
     };
@@ -286,6 +300,9 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
     cfg.dissipation = !a.no_dissipation;
     cfg.compensate_damping = a.compensate_damping;
     if let Some(speed) = a.damped_law {
+        if spong {
+            bail!("--damped-law is for the paper's law: Spong's law (--controller spong) already linearizes the model with its damping and friction");
+        }
         crate::ranges::within("--damped-law", speed, crate::ranges::DAMPED_SPEED)?;
         cfg.damped_law = Some(controller::damped::DampedLaw { speed });
     }

@@ -32,7 +32,7 @@ const ROLLOUT_MAX_STEPS: usize = 200_000;
 
 pub use crate::record::{Event, EventKind, Mode, Run, Sample, Stats, Summary};
 
-pub use config::{energy_bound, normal_draw, Catch, Config, Noise, SwingLaw};
+pub use config::{energy_bound, normal_draw, uniform_draw, Catch, Config, Noise, SwingLaw};
 
 fn saturate<const N: usize>(u: Vector<N>, limit: Option<f64>) -> Vector<N> {
     match limit {
@@ -134,8 +134,9 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     /// The torque `D1 q1dot` that compensates the model's active damping, when asked (the
     /// damped law pays it itself).
     fn compensation(&self, x: &State<N>) -> Vector<N> {
+        let own = self.cfg.damped_law.is_some() || matches!(self.cfg.swing, SwingLaw::Spong(_));
         match self.model.dissipation() {
-            Some(m) if self.cfg.compensate_damping && self.cfg.damped_law.is_none() => {
+            Some(m) if self.cfg.compensate_damping && !own => {
                 m.damping_q1.component_mul(&x.q1dot)
             }
             _ => Vector::zeros(),
@@ -144,10 +145,21 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
 
     /// The swing law's view of the model's terms and the torque `pi` the motor adds to its
     /// output, under [`Config::damped_law`] and a model with dissipation; `None` otherwise
-    /// (the paper's law on the terms themselves).
+    /// (the paper's law on the terms themselves). Spong's law linearizes the model as it
+    /// is: with its damping and friction (while the plant's are on), its drift is the damped
+    /// model's `A_d`, so its active accelerations are the ones it asks for.
     fn swing_view(&self, terms: &Terms<N>, x: &State<N>) -> Option<(Terms<N>, Vector<N>)> {
-        let law = self.cfg.damped_law?;
         let d = self.model.dissipation()?;
+        if let SwingLaw::Spong(_) = self.cfg.swing {
+            if !self.cfg.dissipation {
+                return None;
+            }
+            let (a_d, _) = d.accelerations(terms, &x.q1dot, x.q2dot, &Vector::zeros());
+            let mut damped = *terms;
+            damped.a = a_d;
+            return Some((damped, Vector::zeros()));
+        }
+        let law = self.cfg.damped_law?;
         Some(law.view(terms, x, &d))
     }
 

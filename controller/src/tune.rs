@@ -35,6 +35,8 @@
 //! **Stopping.** After `budget` evaluations, after `stall` generations without an improvement
 //! of the best objective, or when CMA-ES itself terminates (its step size collapsed).
 
+pub mod spong;
+
 use crate::certify::{bound_condition_i, Bound, Lipschitz};
 use crate::conditions::{self, condition_ii, ConditionII};
 use crate::levelset::{Gains, LevelSet};
@@ -322,17 +324,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             q1_up: t.catch.law.x_eq.q1,
         };
         ev.runs = t.starts.iter().map(|x| self.run(&ls, x)).collect();
-        let mut times: Vec<f64> = ev
-            .runs
-            .iter()
-            .map(|r| {
-                r.t_caught
-                    .unwrap_or_else(|| uncaught(t.horizon, r.energy_error))
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        let k = ((t.quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
-        ev.objective = times[k];
+        ev.objective = quantile_of(&ev.runs, t.horizon, t.quantile);
         ev
     }
 
@@ -421,44 +413,71 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
 
     /// One start, summary only.
     pub fn run(&self, ls: &LevelSet<N>, x0: &State<N>) -> StartRun {
-        let t = &self.task;
-        let mut cfg = Config::new(SwingLaw::LevelSet(*ls), t.horizon);
-        cfg.catch = Some(t.catch.clone());
-        cfg.torque_limit = t.torque_limit;
-        cfg.hold = t.hold;
-        cfg.record = false;
-        cfg.level = t.catch.rule.v_level(ls);
-        cfg.dissipation = t.dissipation;
-        cfg.damped_law = t.damped_law;
-        let e_swing = t.catch.rule.energy.map_or(1.0, |w| w.e_swing);
-        match simulate(self.system, x0, &cfg, None) {
-            Ok(run) => {
-                // Held as every report counts it: the hold simulated, inside the rule at
-                // the end, the passive angle within pi/4 of the upright throughout.
-                let held = run.t_switch.is_some_and(|ts| {
-                    run.stats.last.t >= ts + t.hold * (1.0 - 1e-12)
-                        && run.caught(Some(&t.catch.rule))
-                        && run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
-                });
-                StartRun {
-                    t_level_set: run.t_level_set,
-                    t_caught: run.t_switch.filter(|_| held),
-                    brakings: run.stats.brakings,
-                    peak_torque: run.stats.peak_torque.amax(),
-                    energy_error: (run.stats.last.energy - t.e_des).abs() / e_swing,
-                    error: None,
-                }
-            }
-            Err(e) => StartRun {
-                t_level_set: None,
-                t_caught: None,
-                brakings: 0,
-                peak_torque: f64::NAN,
-                energy_error: f64::INFINITY,
-                error: Some(e.to_string()),
-            },
-        }
+        run_start(self.system, &self.task, SwingLaw::LevelSet(*ls), x0)
     }
+}
+
+/// One start of `task` under the swing law `swing`, summary only.
+pub(crate) fn run_start<const N: usize, S: System<N>>(
+    system: &S,
+    t: &Task<N>,
+    swing: SwingLaw<N>,
+    x0: &State<N>,
+) -> StartRun {
+    let ls = *swing.level_set();
+    let mut cfg = Config::new(swing, t.horizon);
+    cfg.catch = Some(t.catch.clone());
+    cfg.torque_limit = t.torque_limit;
+    cfg.hold = t.hold;
+    cfg.record = false;
+    cfg.level = t.catch.rule.v_level(&ls);
+    cfg.dissipation = t.dissipation;
+    cfg.damped_law = t.damped_law;
+    let e_swing = t.catch.rule.energy.map_or(1.0, |w| w.e_swing);
+    match simulate(system, x0, &cfg, None) {
+        Ok(run) => {
+            // Held as every report counts it: the hold simulated, inside the rule at the end,
+            // the passive angle within pi/4 of the upright throughout.
+            let held = run.t_switch.is_some_and(|ts| {
+                run.stats.last.t >= ts + t.hold * (1.0 - 1e-12)
+                    && run.caught(Some(&t.catch.rule))
+                    && run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
+            });
+            StartRun {
+                t_level_set: run.t_level_set,
+                t_caught: run.t_switch.filter(|_| held),
+                brakings: run.stats.brakings,
+                peak_torque: run.stats.peak_torque.amax(),
+                energy_error: (run.stats.last.energy - t.e_des).abs() / e_swing,
+                error: None,
+            }
+        }
+        Err(e) => StartRun {
+            t_level_set: None,
+            t_caught: None,
+            brakings: 0,
+            peak_torque: f64::NAN,
+            energy_error: f64::INFINITY,
+            error: Some(e.to_string()),
+        },
+    }
+}
+
+/// The `quantile` of the runs' catch times, a run not caught counting as [`uncaught`].
+pub(crate) fn quantile_of(runs: &[StartRun], horizon: f64, quantile: f64) -> f64 {
+    let mut times: Vec<f64> = runs
+        .iter()
+        .map(|r| {
+            r.t_caught
+                .unwrap_or_else(|| uncaught(horizon, r.energy_error))
+        })
+        .collect();
+    if times.is_empty() {
+        return PENALTY;
+    }
+    times.sort_by(f64::total_cmp);
+    let k = ((quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
+    times[k]
 }
 
 /// The value of a start that was not caught: `2 horizon` plus a term that grows with the
@@ -498,14 +517,102 @@ pub struct Tuned<const N: usize> {
     pub stop: Stop,
 }
 
-struct Objective<'p, 'a, const N: usize, S: System<N>>(&'p Problem<'a, N, S>);
+/// A search's objective as CMA-ES takes it.
+struct Objective<'f>(&'f (dyn Fn(&[f64]) -> f64 + Sync));
 
-impl<const N: usize, S: System<N> + Sync> cmaes::ParallelObjectiveFunction
-    for Objective<'_, '_, N, S>
-{
+impl cmaes::ParallelObjectiveFunction for Objective<'_> {
     fn evaluate_parallel(&self, x: &DVector<f64>) -> f64 {
-        self.0.evaluate(&self.0.gains_of(x.as_slice())).objective
+        (self.0)(x.as_slice())
     }
+}
+
+/// What [`minimize`] found: the best point and value (the start's when nothing beat it).
+pub(crate) struct Found {
+    pub(crate) x: Vec<f64>,
+    pub(crate) value: f64,
+    pub(crate) evaluations: usize,
+    pub(crate) generations: usize,
+    pub(crate) stop: Stop,
+}
+
+/// CMA-ES on `f` from `x0` (whose value is `f0`, counted as one evaluation) within the
+/// search's budget, stall and step size, on the current rayon pool;
+/// `progress(evaluations, best)` after each generation.
+pub(crate) fn minimize(
+    x0: Vec<f64>,
+    f0: f64,
+    f: &(dyn Fn(&[f64]) -> f64 + Sync),
+    search: &Search,
+    progress: &mut (dyn FnMut(usize, f64) + Send),
+) -> Result<Found, Error> {
+    crate::positive("sigma", search.sigma)?;
+    if search.budget == 0 {
+        return Err(Error::BadParameter {
+            name: "budget",
+            value: 0.0,
+            why: "must be at least 1 evaluation",
+        });
+    }
+    let mut best_x = x0.clone();
+    let mut best = f0;
+    let mut cm = cmaes::CMAESOptions::new(x0, search.sigma)
+        .seed(search.seed)
+        .max_function_evals(search.budget.max(2))
+        .build(Objective(f))
+        .map_err(|e| Error::Linear(format!("CMA-ES options: {e:?}")))?;
+    let mut evals = 1;
+    let mut generations = 0;
+    let mut since = 0;
+    let stop = loop {
+        if evals >= search.budget {
+            break Stop::Budget;
+        }
+        let done = cm.next_parallel();
+        generations += 1;
+        evals += cm.parameters().lambda();
+        if let Some(ind) = cm.current_best_individual() {
+            if ind.value < best {
+                best = ind.value;
+                best_x = ind.point.as_slice().to_vec();
+                since = 0;
+            } else {
+                since += 1;
+            }
+        }
+        progress(evals, best);
+        if let Some(d) = done {
+            let budget = d.reasons.iter().any(|r| {
+                matches!(
+                    r,
+                    cmaes::TerminationReason::MaxFunctionEvals
+                        | cmaes::TerminationReason::MaxGenerations
+                )
+            });
+            break if budget {
+                Stop::Budget
+            } else {
+                Stop::Converged
+            };
+        }
+        if since >= search.stall {
+            break Stop::Stalled;
+        }
+    };
+    Ok(Found {
+        x: best_x,
+        value: best,
+        evaluations: evals,
+        generations,
+        stop,
+    })
+}
+
+/// A rayon pool of `threads` threads (0: all cores).
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Linear(format!("thread pool: {e}")))
 }
 
 impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
@@ -517,11 +624,7 @@ impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
         search: &Search,
         progress: &mut (dyn FnMut(usize, f64) + Send),
     ) -> Result<Tuned<N>, Error> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(search.threads)
-            .build()
-            .map_err(|e| Error::Linear(format!("thread pool: {e}")))?;
-        pool.install(|| self.search(initial, search, progress))
+        pool(search.threads)?.install(|| self.search(initial, search, progress))
     }
 
     fn search(
@@ -530,14 +633,6 @@ impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
         search: &Search,
         progress: &mut (dyn FnMut(usize, f64) + Send),
     ) -> Result<Tuned<N>, Error> {
-        crate::positive("sigma", search.sigma)?;
-        if search.budget == 0 {
-            return Err(Error::BadParameter {
-                name: "budget",
-                value: 0.0,
-                why: "must be at least 1 evaluation",
-            });
-        }
         let x0 = self.point_of(initial);
         if x0.iter().any(|v| !v.is_finite()) {
             return Err(Error::GainSign {
@@ -547,62 +642,19 @@ impl<const N: usize, S: System<N> + Sync> Problem<'_, N, S> {
             });
         }
         let init = self.evaluate(&self.gains_of(&x0));
-        let mut best_x = x0.clone();
-        let mut best = init.objective;
-        let mut cm = cmaes::CMAESOptions::new(x0, search.sigma)
-            .seed(search.seed)
-            .max_function_evals(search.budget.max(2))
-            .build(Objective(self))
-            .map_err(|e| Error::Linear(format!("CMA-ES options: {e:?}")))?;
-        let mut evals = 1;
-        let mut generations = 0;
-        let mut since = 0;
-        let stop = loop {
-            if evals >= search.budget {
-                break Stop::Budget;
-            }
-            let done = cm.next_parallel();
-            generations += 1;
-            evals += cm.parameters().lambda();
-            if let Some(ind) = cm.current_best_individual() {
-                if ind.value < best {
-                    best = ind.value;
-                    best_x = ind.point.as_slice().to_vec();
-                    since = 0;
-                } else {
-                    since += 1;
-                }
-            }
-            progress(evals, best);
-            if let Some(d) = done {
-                let budget = d.reasons.iter().any(|r| {
-                    matches!(
-                        r,
-                        cmaes::TerminationReason::MaxFunctionEvals
-                            | cmaes::TerminationReason::MaxGenerations
-                    )
-                });
-                break if budget {
-                    Stop::Budget
-                } else {
-                    Stop::Converged
-                };
-            }
-            if since >= search.stall {
-                break Stop::Stalled;
-            }
-        };
-        let best_eval = if best < init.objective {
-            self.evaluate(&self.gains_of(&best_x))
+        let f = |x: &[f64]| self.evaluate(&self.gains_of(x)).objective;
+        let found = minimize(x0, init.objective, &f, search, progress)?;
+        let best_eval = if found.value < init.objective {
+            self.evaluate(&self.gains_of(&found.x))
         } else {
             init.clone()
         };
         Ok(Tuned {
             best: best_eval,
             initial: init,
-            evaluations: evals,
-            generations,
-            stop,
+            evaluations: found.evaluations,
+            generations: found.generations,
+            stop: found.stop,
         })
     }
 }

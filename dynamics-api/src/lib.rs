@@ -170,6 +170,32 @@ pub struct Defaults<const N: usize> {
     pub lqr_r: Option<&'static [f64]>,
     /// The actuators' torque (or force) limit.
     pub torque_limit: Option<f64>,
+    /// The swing-up law a plain run uses, when the description names one.
+    pub swing_law: Option<SwingLawKind>,
+    /// The gains of Spong's law, when the description gives them.
+    pub spong: Option<SpongGains<N>>,
+}
+
+/// The swing-up laws a description can choose for its plain runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwingLawKind {
+    /// The paper's law (23a) with braking (23b).
+    LevelSet,
+    /// Spong's collocated partial feedback linearization with an energy pump.
+    Spong,
+}
+
+/// Gains of Spong's law: `v = -Kp (q1 - q1*) - Kd q1dot + sat(ke (E_des - E) q2dot)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpongGains<const N: usize> {
+    /// Diagonal of the servo's stiffness `Kp`.
+    pub kp: Vector<N>,
+    /// Diagonal of the servo's damping `Kd`.
+    pub kd: Vector<N>,
+    /// The pump's gain per active coordinate (signed).
+    pub ke: Vector<N>,
+    /// The pump term's bound (infinite for none).
+    pub sat: f64,
 }
 
 impl<const N: usize> Defaults<N> {
@@ -187,6 +213,8 @@ impl<const N: usize> Defaults<N> {
             lqr_q: None,
             lqr_r: None,
             torque_limit: None,
+            swing_law: None,
+            spong: None,
         }
     }
 }

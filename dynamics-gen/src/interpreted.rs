@@ -418,6 +418,16 @@ impl<const N: usize> System<N> for Interpreted<N> {
         d.lqr_q = c.lqr_q.clone().map(leak);
         d.lqr_r = c.lqr_r.clone().map(leak);
         d.torque_limit = c.torque_limit;
+        d.swing_law = c.swing_law.map(|l| match l {
+            crate::desc::SwingLawName::LevelSet => dynamics_api::SwingLawKind::LevelSet,
+            crate::desc::SwingLawName::Spong => dynamics_api::SwingLawKind::Spong,
+        });
+        d.spong = c.spong.as_ref().map(|g| dynamics_api::SpongGains {
+            kp: Vector::<N>::from_row_slice(&g.kp),
+            kd: Vector::<N>::from_row_slice(&g.kd),
+            ke: Vector::<N>::from_row_slice(&g.ke),
+            sat: g.sat,
+        });
         Some(d)
     }
 

@@ -72,10 +72,28 @@ pub struct ControlDef {
     pub torque_limit: Option<f64>,
     /// The equilibrium check's relative tolerance, when the table gives one.
     pub equilibrium_tolerance: Option<f64>,
+    /// The plain runs' swing-up law, when the table names one.
+    pub swing_law: Option<crate::desc::SwingLawName>,
+    /// Spong's gains, when given.
+    pub spong: Option<SpongDef>,
     /// Where the table's checks point: the header, `upright` and `energy_target`.
     pub spans: ControlSpans,
     /// The file says why `energy_target` is not `F(upright)`.
     pub energy_target_differs: bool,
+}
+
+/// Spong's gains of a `[control]` table: `kp`, `kd`, `ke` (one per active coordinate) and
+/// the pump's bound (infinite for none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpongDef {
+    /// The servo's stiffness.
+    pub kp: Vec<f64>,
+    /// The servo's damping.
+    pub kd: Vec<f64>,
+    /// The pump's gains (signed).
+    pub ke: Vec<f64>,
+    /// The pump term's bound.
+    pub sat: f64,
 }
 
 /// The swing-up gains of a `[control]` table: diagonals of `Kp`, `Kd`, `Kc`, and `Ke`.

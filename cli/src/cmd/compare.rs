@@ -22,7 +22,7 @@ impl Visitor for CompareV {
         let mut rows = Vec::new();
         let mut runs = Vec::new();
         for c in [ControllerArg::LevelSet, ControllerArg::FantoniLozano] {
-            a.controller = c;
+            a.controller = Some(c);
             let st = setup(s, &a)?;
             let run = run_with_progress(s, &st, &format!("{c:?}"))
                 .with_context(|| format!("the {c:?} run"))?;

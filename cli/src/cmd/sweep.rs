@@ -2,7 +2,7 @@
 //! parallel, resumable and shardable; writes `runs.csv`, `summary.json`, `timing.csv` and
 //! the figures into `--out`.
 
-use crate::options::{ControllerArg, SimArgs};
+use crate::options::SimArgs;
 use crate::ranges;
 use crate::report;
 use crate::setup::setup;
@@ -139,10 +139,10 @@ impl Visitor for SweepV {
                 ("fantoni-lozano".to_string(), fl),
             ]
         } else {
-            let name = match a.sim.controller {
-                ControllerArg::LevelSet => "level-set",
-                ControllerArg::FantoniLozano => "fantoni-lozano",
-                ControllerArg::Spong => "spong",
+            let name = match st.cfg.swing {
+                SwingLaw::LevelSet(_) => "level-set",
+                SwingLaw::FantoniLozano(_) => "fantoni-lozano",
+                SwingLaw::Spong(_) => "spong",
             };
             vec![(name.to_string(), st.cfg.swing)]
         };

@@ -15,6 +15,8 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 
+mod spong;
+
 /// Arguments of `tune`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct Args {
@@ -96,6 +98,14 @@ pub struct Args {
     pub quantile: f64,
     #[command(flatten)]
     pub tolerances: SwitchTolerances,
+    /// The swing-up law to tune: level-set (the paper's, certified by Theorem 2) or spong
+    /// (Spong's, by its runs alone); default the description's `[control] swing_law`, else
+    /// level-set.
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Starting gains of `--controller spong`, as `simulate --spong-gains`.
+    #[arg(long)]
+    pub spong_gains: Option<String>,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -169,9 +179,9 @@ impl Args {
             brake_time: None,
             brake_dwell: 0.04,
             mu: 0.1,
-            controller: ControllerArg::LevelSet,
+            controller: Some(ControllerArg::LevelSet),
             kdelta: None,
-            spong_gains: None,
+            spong_gains: self.spong_gains.clone(),
             rate: None,
             no_dissipation: self.no_dissipation,
             compensate_damping: false,
@@ -374,6 +384,17 @@ impl Visitor for TuneV {
     ) -> Result<()> {
         let a = self.0;
         let name = s.info().name;
+        let law = a.controller.unwrap_or(match s.defaults().and_then(|d| d.swing_law) {
+            Some(dynamics_api::SwingLawKind::Spong) => ControllerArg::Spong,
+            _ => ControllerArg::LevelSet,
+        });
+        match law {
+            ControllerArg::Spong => return spong::tune(s, a),
+            ControllerArg::FantoniLozano => {
+                bail!("tune tunes the paper's law (level-set) or Spong's (spong), not the Fantoni-Lozano baseline")
+            }
+            ControllerArg::LevelSet => {}
+        }
         let mut sim = a.sim();
         let defaults = s.defaults();
         let heuristic =
@@ -596,23 +617,23 @@ impl Visitor for TuneV {
             let _ = write!(o, "{snippet}");
             print!("{o}");
         }
-        verdict(&best, horizon)
+        if !best.feasible {
+            bail!("no gain set satisfies conditions (i)-(iii) with the margins asked: the gains printed are NOT certified (relax --margin / --margin-iii, raise --torque-limit or --budget)");
+        }
+        verdict(&best.runs, horizon)
     }
 }
 
-/// `Err` (a non-zero exit) when the tuned gains are not usable: not certified, or not caught
-/// from x0 within the horizon; a warning on stderr when fewer than half the starts are caught.
-fn verdict<const N: usize>(best: &Evaluation<N>, horizon: f64) -> Result<()> {
-    if !best.feasible {
-        bail!("no gain set satisfies conditions (i)-(iii) with the margins asked: the gains printed are NOT certified (relax --margin / --margin-iii, raise --torque-limit or --budget)");
-    }
-    let caught = best.runs.iter().filter(|r| r.t_caught.is_some()).count();
-    let levels: Vec<f64> = best.runs.iter().filter_map(|r| r.t_level_set).collect();
+/// `Err` (a non-zero exit) when the tuned gains are not usable: not caught from x0 within the
+/// horizon; a warning on stderr when fewer than half the starts are caught.
+fn verdict(runs: &[tune::StartRun], horizon: f64) -> Result<()> {
+    let caught = runs.iter().filter(|r| r.t_caught.is_some()).count();
+    let levels: Vec<f64> = runs.iter().filter_map(|r| r.t_level_set).collect();
     let propose = levels.iter().copied().fold(f64::NAN, f64::max).max(0.0);
-    if caught * 2 < best.runs.len() {
+    if caught * 2 < runs.len() {
         eprintln!(
             "warning: only {caught} of {} starts were caught within the horizon of {horizon} s{}",
-            best.runs.len(),
+            runs.len(),
             if propose > 0.0 {
                 format!(
                     "; the level set came by {propose:.1} s at the latest: try --horizon {:.0}",
@@ -626,7 +647,7 @@ fn verdict<const N: usize>(best: &Evaluation<N>, horizon: f64) -> Result<()> {
             }
         );
     }
-    if best.runs.first().is_none_or(|r| r.t_caught.is_none()) {
+    if runs.first().is_none_or(|r| r.t_caught.is_none()) {
         bail!("the tuned gains do not catch x0 within the horizon of {horizon} s: not a usable controller (a longer --horizon, a larger --torque-limit)");
     }
     Ok(())

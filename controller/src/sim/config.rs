@@ -86,6 +86,12 @@ pub fn normal_draw(seed: u64, k: u64, i: u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
 }
 
+/// A uniform draw in `[0, 1)` indexed by `(seed, k, i)`, a pure function of them.
+pub fn uniform_draw(seed: u64, k: u64, i: u64) -> f64 {
+    let base = splitmix(seed ^ splitmix(k.wrapping_mul(0x1000_0000_01b3) ^ (i << 1) ^ 1));
+    (splitmix(base) >> 11) as f64 / (1u64 << 53) as f64
+}
+
 impl<const N: usize> Noise<N> {
     /// The noise added at sample instant `k`.
     pub fn at(&self, k: u64) -> State<N> {

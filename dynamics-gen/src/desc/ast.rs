@@ -383,8 +383,34 @@ pub struct Control {
     /// The equilibrium check's tolerance on `|dF/dq|`, relative to its scale over the
     /// configurations (default [`crate::conventions::EQUILIBRIUM_TOLERANCE`]).
     pub equilibrium_tolerance: Option<Spanned<f64>>,
+    /// The swing-up law of the plain runs, when named.
+    pub swing_law: Option<Spanned<SwingLawName>>,
+    /// Spong's gains, when given.
+    pub spong: Option<SpongDesc>,
     /// Span of the `[control]` header.
     pub span: Span,
+}
+
+/// The swing-up laws `[control] swing_law` can name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwingLawName {
+    /// `"level-set"`: the paper's law.
+    LevelSet,
+    /// `"spong"`: Spong's partial feedback linearization with an energy pump.
+    Spong,
+}
+
+/// `[control] spong`: the gains of Spong's law, one entry per active coordinate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpongDesc {
+    /// The servo's stiffness.
+    pub kp: Spanned<Vec<f64>>,
+    /// The servo's damping.
+    pub kd: Spanned<Vec<f64>>,
+    /// The pump's gains (signed, not zero).
+    pub ke: Spanned<Vec<f64>>,
+    /// The pump term's bound.
+    pub sat: Option<Spanned<f64>>,
 }
 
 /// The swing-up gains of a `[control]` table: diagonals of `Kp`, `Kd`, `Kc` (length

@@ -141,6 +141,14 @@ pub(super) fn assemble(
             };
             let (lq, lr) = (slice(&c.lqr_q), slice(&c.lqr_r));
             let tl = option(c.torque_limit.map(float));
+            let law = option(c.swing_law.map(|l| match l {
+                crate::desc::SwingLawName::LevelSet => quote!(dynamics_api::SwingLawKind::LevelSet),
+                crate::desc::SwingLawName::Spong => quote!(dynamics_api::SwingLawKind::Spong),
+            }));
+            let spong = option(c.spong.as_ref().map(|g| {
+                let (kp, kd, ke, sat) = (vector(&g.kp), vector(&g.kd), vector(&g.ke), float(g.sat));
+                quote!(dynamics_api::SpongGains { kp: #kp, kd: #kd, ke: #ke, sat: #sat })
+            }));
             quote! {
                 let upright_q1 = #up1;
                 let upright_q2 = #up2;
@@ -156,6 +164,8 @@ pub(super) fn assemble(
                     lqr_q: #lq,
                     lqr_r: #lr,
                     torque_limit: #tl,
+                    swing_law: #law,
+                    spong: #spong,
                 })
             }
         }

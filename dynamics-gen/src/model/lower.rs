@@ -271,6 +271,13 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
             lqr_r: c.lqr_r.as_ref().map(|x| x.value.clone()),
             torque_limit: c.torque_limit.as_ref().map(|x| x.value),
             equilibrium_tolerance: c.equilibrium_tolerance.as_ref().map(|x| x.value),
+            swing_law: c.swing_law.as_ref().map(|x| x.value),
+            spong: c.spong.as_ref().map(|s| SpongDef {
+                kp: s.kp.value.clone(),
+                kd: s.kd.value.clone(),
+                ke: s.ke.value.clone(),
+                sat: s.sat.as_ref().map_or(f64::INFINITY, |x| x.value),
+            }),
             spans: ControlSpans {
                 header: c.span,
                 upright: c.upright.span,

@@ -18,10 +18,12 @@
 //! lqr_r = [2]
 //! torque_limit = 11.0                      # N m (or N), for the catch's default weights
 //! equilibrium_tolerance = 1e-9             # |dF/dq| at the upright, relative to its scale
+//! swing_law = "spong"                      # the plain runs' swing law: "level-set" (default) or "spong"
+//! spong = { kp = [20.0], kd = [5.0], ke = [-10.0], sat = 100.0 }   # Spong's law; sat optional
 //! ```
 
 use super::{span, Allow, Cx, Decl, Numbers, Result, TStr};
-use crate::desc::{Control, ControlGains, ErrorKind, Spanned};
+use crate::desc::{Control, ControlGains, ErrorKind, Spanned, SpongDesc, SwingLawName};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -42,6 +44,18 @@ pub(super) struct RawControl {
     lqr_r: Option<Numbers>,
     torque_limit: Option<toml::Spanned<f64>>,
     equilibrium_tolerance: Option<toml::Spanned<f64>>,
+    swing_law: Option<TStr>,
+    spong: Option<toml::Spanned<RawSpong>>,
+}
+
+/// `spong = { kp = [..], kd = [..], ke = [..], sat = .. }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSpong {
+    kp: Option<Numbers>,
+    kd: Option<Numbers>,
+    ke: Option<Numbers>,
+    sat: Option<toml::Spanned<f64>>,
 }
 
 impl Cx<'_> {
@@ -113,6 +127,34 @@ impl Cx<'_> {
                 )?;
             }
         }
+        let spong = c.spong.map(|t| self.spong(t, n)).transpose()?;
+        let swing_law = match c.swing_law {
+            None => None,
+            Some(l) => {
+                let at = span(l.span());
+                let value = match l.get_ref().as_str() {
+                    "level-set" => SwingLawName::LevelSet,
+                    "spong" => SwingLawName::Spong,
+                    other => {
+                        return Err(self.err(
+                            ErrorKind::InvalidValue,
+                            at,
+                            format!("unknown swing law `{}`", other.escape_debug()),
+                            "give \"level-set\" (the paper's law, the default) or \"spong\"",
+                        ))
+                    }
+                };
+                if value == SwingLawName::Spong && spong.is_none() {
+                    return Err(self.err(
+                        ErrorKind::MissingBlock,
+                        at,
+                        "`swing_law = \"spong\"` without its gains",
+                        "add `spong = { kp = [..], kd = [..], ke = [..] }` to [control]",
+                    ));
+                }
+                Some(Spanned { value, span: at })
+            }
+        };
         Ok(Control {
             upright,
             energy_target,
@@ -129,6 +171,8 @@ impl Cx<'_> {
             lqr_r,
             torque_limit: positive(c.torque_limit, "torque_limit")?,
             equilibrium_tolerance: positive(c.equilibrium_tolerance, "equilibrium_tolerance")?,
+            swing_law,
+            spong,
             span: self.header(at),
         })
     }
@@ -180,6 +224,46 @@ impl Cx<'_> {
             kc: vector(kc, "kc")?,
             ke,
         }))
+    }
+
+    /// Spong's gains: `kp`, `kd` positive, `ke` finite and not zero (signed), one per active
+    /// coordinate each; `sat` positive when given.
+    fn spong(&self, raw: toml::Spanned<RawSpong>, n: usize) -> Result<SpongDesc> {
+        let at = span(raw.span());
+        let r = raw.into_inner();
+        let table = "[control] spong";
+        let vector = |v: Option<Numbers>, key: &str| -> Result<Spanned<Vec<f64>>> {
+            let v = self.require(v, at, key, table)?;
+            self.numbers(&v, key, n, "one gain per active coordinate")
+        };
+        let (kp, kd, ke) = (vector(r.kp, "kp")?, vector(r.kd, "kd")?, vector(r.ke, "ke")?);
+        for (v, key) in [(&kp, "kp"), (&kd, "kd")] {
+            self.all_positive(v, key, "the servo's stiffness and damping: give positive numbers")?;
+        }
+        if ke.value.iter().any(|x| *x == 0.0) {
+            return Err(self.err(
+                ErrorKind::InvalidValue,
+                ke.span,
+                "`ke` has a zero entry: that joint would not pump",
+                "give a non-zero gain (negative pumps an acrobot, Spong 1996's sign)",
+            ));
+        }
+        let sat = match r.sat {
+            None => None,
+            Some(v) => {
+                let v = self.finite(&v)?;
+                if v.value <= 0.0 {
+                    return Err(self.err(
+                        ErrorKind::InvalidValue,
+                        v.span,
+                        format!("`sat` must be positive, got {}", v.value),
+                        "give the pump term's bound, or leave it out for none",
+                    ));
+                }
+                Some(v)
+            }
+        };
+        Ok(SpongDesc { kp, kd, ke, sat })
     }
 
     fn all_positive(&self, v: &Spanned<Vec<f64>>, key: &str, hint: &str) -> Result<()> {

@@ -149,3 +149,47 @@ fn empty_file_and_crlf() {
     );
     expect(&e, ErrorKind::UnknownIdentifier, 26, 9, "tth", "`tth`");
 }
+
+/// `[control] swing_law` and `spong`: the law named must exist and have its gains; the gains
+/// have one entry per active coordinate, the servo's positive, the pump's not zero.
+#[test]
+fn spong_gains_and_swing_law() {
+    let good = "ke = 3\nswing_law = \"spong\"\nspong = { kp = [20, 20], kd = [5, 5], ke = [-10, 4], sat = 50 }";
+    let text = replaced(BASE, "ke = 3", good);
+    let d = parse("test.toml", &text).unwrap();
+    let c = d.control.unwrap();
+    assert_eq!(c.swing_law.map(|l| l.value), Some(SwingLawName::Spong));
+    let s = c.spong.unwrap();
+    assert_eq!(s.ke.value, vec![-10.0, 4.0]);
+    assert_eq!(s.sat.map(|x| x.value), Some(50.0));
+
+    let e = err("ke = 3", "ke = 3\nswing_law = \"pfl\"");
+    expect(&e, ErrorKind::InvalidValue, 35, 13, "\"pfl\"", "unknown swing law `pfl`");
+    let e = err("ke = 3", "ke = 3\nswing_law = \"spong\"");
+    expect(&e, ErrorKind::MissingBlock, 35, 13, "\"spong\"", "without its gains");
+    let e = err(
+        "ke = 3",
+        "ke = 3\nspong = { kp = [20], kd = [5, 5], ke = [-10, 4] }",
+    );
+    expect(&e, ErrorKind::WrongSize, 35, 16, "[20]", "`kp`");
+    let e = err(
+        "ke = 3",
+        "ke = 3\nspong = { kp = [20, -1], kd = [5, 5], ke = [-10, 4] }",
+    );
+    expect(&e, ErrorKind::InvalidValue, 35, 16, "[20, -1]", "not positive");
+    let e = err(
+        "ke = 3",
+        "ke = 3\nspong = { kp = [20, 1], kd = [5, 5], ke = [0, 4] }",
+    );
+    expect(&e, ErrorKind::InvalidValue, 35, 43, "[0, 4]", "zero entry");
+    let e = err(
+        "ke = 3",
+        "ke = 3\nspong = { kp = [20, 1], kd = [5, 5], ke = [1, 4], sat = -2 }",
+    );
+    expect(&e, ErrorKind::InvalidValue, 35, 57, "-2", "`sat` must be positive");
+    let e = err(
+        "ke = 3",
+        "ke = 3\nspong = { kp = [20, 1], kd = [5, 5] }",
+    );
+    expect(&e, ErrorKind::MissingBlock, 35, 9, "{ kp = [20, 1], kd = [5, 5] }", "missing key `ke`");
+}

@@ -1,0 +1,239 @@
+//! `tune SYSTEM --controller spong`: gains for Spong's law (`controller::tune::spong`), with
+//! the same starts, horizon, LQR weights and report as the paper's law, and its own
+//! `[control]` snippet (`swing_law = "spong"`).
+
+use super::{default_horizon, round4, verdict, widest_basin, Args};
+use crate::options::ControllerArg;
+use crate::setup::setup;
+use anyhow::{bail, Context, Result};
+use controller::tune::spong::{SpongEvaluation, SpongProblem};
+use controller::tune::{self, Search, Task};
+use controller::{Spong, SwingLaw};
+use dynamics_api::{System, Vector};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+
+fn csv<const N: usize>(v: &Vector<N>) -> String {
+    v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",")
+}
+
+/// The gains as `simulate --spong-gains` takes them.
+fn gains_arg<const N: usize>(l: &Spong<N>) -> String {
+    let sat = if l.pump_limit.is_finite() {
+        format!(" sat={}", l.pump_limit)
+    } else {
+        String::new()
+    };
+    format!("kp={} kd={} ke={}{sat}", csv(&l.kp), csv(&l.kd), csv(&l.ke))
+}
+
+fn rounded<const N: usize>(l: &Spong<N>) -> Spong<N> {
+    Spong {
+        kp: l.kp.map(round4),
+        kd: l.kd.map(round4),
+        ke: l.ke.map(round4),
+        pump_limit: round4(l.pump_limit),
+        ..*l
+    }
+}
+
+fn eval_text<const N: usize>(o: &mut String, title: &str, e: &SpongEvaluation<N>) {
+    let _ = writeln!(
+        o,
+        "{title}: {} (objective, the quantile of the catch times, uncaught >= 2 x horizon: {:.3} s)",
+        gains_arg(&e.law),
+        e.objective
+    );
+    let _ = writeln!(o, "  {:>3}  {:>10}  {:>9}", "run", "caught", "peak |u|");
+    for (k, r) in e.runs.iter().enumerate() {
+        let t = r.t_caught.map_or("-".to_string(), |t| format!("{t:.3} s"));
+        let err = r.error.as_ref().map_or(String::new(), |e| format!("  ({e})"));
+        let _ = writeln!(o, "  {k:>3}  {t:>10}  {:>9.3}{err}", r.peak_torque);
+    }
+}
+
+fn eval_json<const N: usize>(e: &SpongEvaluation<N>, starts: &[controller::State<N>]) -> Value {
+    let runs: Vec<Value> = e
+        .runs
+        .iter()
+        .zip(starts)
+        .map(|(r, x)| {
+            json!({
+                "x0": x.to_vec(),
+                "t_caught": crate::report::json::opt(r.t_caught),
+                "peak_torque": r.peak_torque,
+                "error": r.error,
+            })
+        })
+        .collect();
+    json!({
+        "spong": {
+            "kp": e.law.kp.as_slice(),
+            "kd": e.law.kd.as_slice(),
+            "ke": e.law.ke.as_slice(),
+            "sat": if e.law.pump_limit.is_finite() { json!(e.law.pump_limit) } else { Value::Null },
+        },
+        "objective": e.objective,
+        "starts": runs,
+    })
+}
+
+/// Tunes Spong's gains for `s` and prints them.
+pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Result<()> {
+    let name = s.info().name;
+    let mut sim = a.sim();
+    sim.controller = Some(ControllerArg::Spong);
+    if a.damped_law.is_some() {
+        bail!("--damped-law is for the paper's law: Spong's law already linearizes the model with its damping and friction");
+    }
+    let mut st = setup(s, &sim)?;
+    controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
+    let SwingLaw::Spong(initial) = st.cfg.swing else {
+        bail!("internal: the set-up did not build Spong's law");
+    };
+    let mut notes: Vec<String> = Vec::new();
+    let starts = tune::starts(&st.x0, a.starts, a.spread, a.seed);
+    let horizon = match a.horizon {
+        Some(h) => h,
+        None => {
+            let h = default_horizon(s, &st, a.hold);
+            notes.push(h.1);
+            h.0
+        }
+    };
+    if st.basin.is_some() && !a.keep_weights {
+        let note = widest_basin(s, &mut st, a.basin_samples, &starts, horizon, a.hold, a.quantile)?;
+        notes.push(note);
+    }
+    let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
+    let task = Task {
+        e_des: st.ls.e_des,
+        catch,
+        starts: starts.clone(),
+        torque_limit: st.cfg.torque_limit,
+        horizon,
+        hold: a.hold,
+        margin: a.margin,
+        margin_iii: a.margin_iii.unwrap_or(a.margin),
+        quantile: a.quantile,
+        dissipation: st.cfg.dissipation,
+        damped_law: None,
+    };
+    let problem =
+        SpongProblem::new(s, task, st.ls, &initial).context("setting up the tuner")?;
+    let search = Search {
+        budget: a.budget,
+        seed: a.seed,
+        stall: a.stall,
+        sigma: 0.5,
+        threads: a.threads,
+    };
+    let scan = a.budget / 4;
+    let bar = ProgressBar::new(a.budget as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} evaluations, {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(format!("tune {name} (Spong)"));
+    let b2 = bar.clone();
+    let mut cb = move |evals: usize, best: f64| {
+        b2.set_position(evals as u64);
+        b2.set_message(format!("best {best:.3} s"));
+    };
+    let t0 = std::time::Instant::now();
+    let res = problem.tune(&initial, scan, &search, &mut cb)?;
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    // The printed gains are rounded to 4 digits when that catches x0 and as many starts.
+    let re = problem.evaluate(&rounded(&res.best.law));
+    let caught = |e: &SpongEvaluation<N>| e.runs.iter().filter(|r| r.t_caught.is_some()).count();
+    let best = if caught(&re) >= caught(&res.best) && re.runs[0].t_caught.is_some() {
+        re
+    } else {
+        res.best.clone()
+    };
+    let w = st.weights.clone().context("LQR weights")?;
+    let l = &best.law;
+    let floats = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{}", round4(*x)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let list = |v: &Vector<N>| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let sat = if l.pump_limit.is_finite() {
+        format!(", sat = {}", l.pump_limit)
+    } else {
+        String::new()
+    };
+    let limit = st
+        .cfg
+        .torque_limit
+        .map_or(String::new(), |t| format!("torque_limit = {t}\n"));
+    let snippet = format!(
+        "[control]\nswing_law = \"spong\"\nspong = {{ kp = [{}], kd = [{}], ke = [{}]{sat} }}\nlqr_q = [{}]\nlqr_r = [{}]\n{limit}",
+        list(&l.kp),
+        list(&l.kd),
+        list(&l.ke),
+        floats(&w.q),
+        floats(&w.r)
+    );
+    if a.json {
+        let mut js = eval_json(&best, &starts);
+        let m = js.as_object_mut().expect("object");
+        m.insert("system".into(), json!(name));
+        m.insert("swing_law".into(), json!("spong"));
+        m.insert("initial".into(), eval_json(&res.initial, &starts));
+        m.insert("lqr_weights".into(), json!({"q": w.q, "r": w.r}));
+        m.insert("evaluations".into(), json!(res.evaluations));
+        m.insert("scanned".into(), json!(res.scanned));
+        m.insert("generations".into(), json!(res.generations));
+        m.insert("stop".into(), json!(format!("{:?}", res.stop)));
+        m.insert("wall_seconds".into(), json!(wall));
+        m.insert("control_snippet".into(), json!(snippet));
+        m.insert("spong_gains_arg".into(), json!(gains_arg(l)));
+        m.insert("horizon".into(), json!(horizon));
+        m.insert("notes".into(), json!(notes));
+        m.insert("basin".into(), crate::report::json::basin_json(&st));
+        println!("{}", Value::Object(m.clone()));
+    } else {
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "{name}, Spong's law: {} starts (x0 and {} perturbations of {}), torque limit {}, horizon {} s, hold {} s",
+            starts.len(),
+            a.starts,
+            a.spread,
+            st.cfg.torque_limit.map_or("none".into(), |l| format!("{l} N m")),
+            horizon,
+            a.hold
+        );
+        for n in &notes {
+            let _ = writeln!(o, "note: {n}");
+        }
+        let _ = writeln!(
+            o,
+            "search: {} seeded points of the gain box (seed {}), then CMA-ES from the best: {} evaluations in all, {} generations, stopped: {:?}, {:.1} s",
+            res.scanned, a.seed, res.evaluations, res.generations, res.stop, wall
+        );
+        eval_text(&mut o, "starting gains", &res.initial);
+        eval_text(&mut o, "tuned gains", &best);
+        let _ = writeln!(o, "LQR weights: Q = {:?}, R = {:?}", w.q, w.r);
+        let _ = writeln!(
+            o,
+            "simulate --controller spong --spong-gains \"{}\"",
+            gains_arg(l)
+        );
+        let _ = write!(o, "{snippet}");
+        print!("{o}");
+    }
+    verdict(&best.runs, horizon)
+}
