@@ -45,7 +45,10 @@ fn the_active_joint_follows_the_reference_on_the_damped_plant() {
             checked += 1;
         }
         assert!(checked > 50, "{checked} samples");
-        assert!(worst < 1e-9, "damped {damped}: |q1dd - v| / |v| up to {worst}");
+        assert!(
+            worst < 1e-9,
+            "damped {damped}: |q1dd - v| / |v| up to {worst}"
+        );
     }
 }
 
@@ -91,11 +94,32 @@ fn plain_runs_of_the_spong_descriptions_are_caught() {
 /// Bad gains and combinations are refused with what to change.
 #[test]
 fn bad_spong_options_are_refused() {
-    let e = run_err(&["simulate", "acrobot", "--controller", "spong", "--spong-gains", "kp=-1"]);
+    let e = run_err(&[
+        "simulate",
+        "acrobot",
+        "--controller",
+        "spong",
+        "--spong-gains",
+        "kp=-1",
+    ]);
     assert!(e.contains("spong kp"), "{e}");
-    let e = run_err(&["simulate", "acrobot", "--controller", "spong", "--spong-gains", "ke=0"]);
+    let e = run_err(&[
+        "simulate",
+        "acrobot",
+        "--controller",
+        "spong",
+        "--spong-gains",
+        "ke=0",
+    ]);
     assert!(e.contains("spong ke"), "{e}");
-    let e = run_err(&["simulate", "acrobot", "--controller", "spong", "--spong-gains", "kq=1"]);
+    let e = run_err(&[
+        "simulate",
+        "acrobot",
+        "--controller",
+        "spong",
+        "--spong-gains",
+        "kq=1",
+    ]);
     assert!(e.contains("unknown gain `kq`"), "{e}");
     let e = run_err(&[
         "simulate",

@@ -120,6 +120,8 @@ fn tune_says_when_iii_cannot_have_the_margin_asked() {
     let e = run_err(&[
         "tune",
         "acrobot",
+        "--controller",
+        "level-set",
         "--heuristic",
         "--gains",
         "kp=1 kd=1 kc=1 ke=1",
@@ -132,6 +134,8 @@ fn tune_heuristic_starts_from_the_scales_even_when_the_description_has_gains() {
     let js = run_tune_json(&[
         "tune",
         "acrobot",
+        "--controller",
+        "level-set",
         "--switch",
         "box",
         "--keep-weights",

@@ -1,7 +1,7 @@
 //! A plain `tune SYSTEM --torque-limit L` (no other flag) gives a usable controller: exit 0,
-//! gains certified for (i)-(iii) with the margins it states, and a held catch from the
-//! description's start under the basin switch, which `simulate` with the printed gains and
-//! weights reproduces.
+//! gains certified for (i)-(iii) with the margins it states (for the paper's law; Spong's has
+//! no conditions), and a held catch from the description's start under the basin switch,
+//! which `simulate` with the printed gains and weights reproduces.
 
 mod common;
 
@@ -18,7 +18,16 @@ fn list(v: &Value) -> String {
 }
 
 fn plain(system: &str, limit: &str, goal: f64) {
-    let js = run_json(&["tune", system, "--torque-limit", limit, "--json"]);
+    plain_with(system, limit, goal, &[]);
+}
+
+fn plain_with(system: &str, limit: &str, goal: f64, extra: &[&str]) {
+    let args = [
+        &["tune", system, "--torque-limit", limit, "--json"][..],
+        extra,
+    ]
+    .concat();
+    let js = run_json(&args);
     assert_eq!(js["feasible"], Value::Bool(true), "{system}: {js}");
     let t = js["starts"][0]["t_caught"]
         .as_f64()
@@ -30,21 +39,27 @@ fn plain(system: &str, limit: &str, goal: f64) {
     // The printed set, simulated on its own, is caught at the same time.
     let gains = js["gains_arg"].as_str().expect("gains_arg").to_string();
     let w = &js["lqr_weights"];
-    let run = run_json(&[
-        "simulate",
-        system,
-        "--torque-limit",
-        limit,
-        "--gains",
-        &gains,
-        "--lqr-q",
-        &list(&w["q"]),
-        "--lqr-r",
-        &list(&w["r"]),
-        "--t-end",
-        &format!("{}", goal + 10.0),
-        "--json",
-    ]);
+    let (q, r, t_end) = (list(&w["q"]), list(&w["r"]), format!("{}", goal + 10.0));
+    let sim = [
+        &[
+            "simulate",
+            system,
+            "--torque-limit",
+            limit,
+            "--gains",
+            &gains,
+            "--lqr-q",
+            &q,
+            "--lqr-r",
+            &r,
+            "--t-end",
+            &t_end,
+            "--json",
+        ][..],
+        extra,
+    ]
+    .concat();
+    let run = run_json(&sim);
     let ts = run["t_caught"].as_f64().expect("simulate: caught");
     assert!(
         (ts - t).abs() < 1e-6 * t.max(1.0),
@@ -78,11 +93,64 @@ fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
     plain("reaction-wheel", "0.4", 50.0);
 }
 
-/// About 1.5 minutes of search on 2 cores; the certified acrobot is slow ((ii) bounds `Kp`,
-/// docs/results/catch.md): run by hand with `cargo test --release --test tune_plain --
-/// --ignored`.
+/// The acrobot's description chooses Spong's law, so its plain `tune` tunes that law
+/// (`controller::tune::spong`): exit 0 and a held catch from the start within 10 s under the
+/// limit, which `simulate` with the printed gains and weights reproduces.
+#[test]
+fn plain_tune_of_the_acrobot_tunes_spong_and_catches_within_10_s_under_20_n_m() {
+    plain_spong("acrobot", "20", 10.0, &[]);
+}
+
+/// The damped double pendulum (about 2.5 minutes on 2 cores): run by hand with
+/// `cargo test --release --test tune_plain -- --ignored`.
 #[test]
 #[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
-fn plain_tune_of_the_acrobot_catches_within_120_s_under_20_n_m() {
-    plain("acrobot", "20", 120.0);
+fn plain_tune_of_the_double_pendulum_catches_within_3_s_under_2_n_m() {
+    plain_spong("double-pendulum", "2", 3.0, &[]);
+}
+
+/// The certified acrobot is slow ((ii) bounds `Kp`, docs/results/catch.md); about 1.5
+/// minutes of search on 2 cores: run by hand with `cargo test --release --test tune_plain
+/// -- --ignored`.
+#[test]
+#[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
+fn tune_of_the_acrobot_with_the_papers_law_catches_within_120_s_under_20_n_m() {
+    plain_with("acrobot", "20", 120.0, &["--controller", "level-set"]);
+}
+
+fn plain_spong(system: &str, limit: &str, goal: f64, extra: &[&str]) {
+    let args = [
+        &["tune", system, "--torque-limit", limit, "--json"][..],
+        extra,
+    ]
+    .concat();
+    let js = run_json(&args);
+    assert_eq!(js["swing_law"], "spong", "{system}");
+    let t = js["starts"][0]["t_caught"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{system}: x0 not caught: {js}"));
+    assert!(t <= goal, "{system}: caught at {t} s, goal {goal} s");
+    let gains = js["spong_gains_arg"].as_str().expect("spong_gains_arg");
+    let w = &js["lqr_weights"];
+    let run = run_json(&[
+        "simulate",
+        system,
+        "--torque-limit",
+        limit,
+        "--spong-gains",
+        gains,
+        "--lqr-q",
+        &list(&w["q"]),
+        "--lqr-r",
+        &list(&w["r"]),
+        "--t-end",
+        &format!("{}", goal + 10.0),
+        "--json",
+    ]);
+    assert_eq!(run["controller"], "spong");
+    let ts = run["t_caught"].as_f64().expect("simulate catches");
+    assert!((ts - t).abs() <= 1e-6 * t.max(1.0), "{system}: {ts} vs {t}");
+    let peak = run["peak_torque_swing"][0].as_f64().expect("peak");
+    let l: f64 = limit.parse().expect("limit");
+    assert!(peak <= l * (1.0 + 1e-12), "{system}: peak {peak}");
 }

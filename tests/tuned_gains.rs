@@ -194,7 +194,15 @@ fn committed(system: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
 fn committed_with(system: &str, switch: &str, limit: f64, t_level: f64, t_catch: f64, iii: f64) {
     let t_end = format!("{}", 2.0 * t_catch + 10.0);
     let js = run_json(&[
-        "simulate", system, "--switch", switch, "--json", "--t-end", &t_end,
+        "simulate",
+        system,
+        "--controller",
+        "level-set",
+        "--switch",
+        switch,
+        "--json",
+        "--t-end",
+        &t_end,
     ]);
     let lvl = js["t_near_level_set"].as_f64().unwrap_or(f64::INFINITY);
     let caught = js["t_caught"].as_f64().unwrap_or(f64::INFINITY);

@@ -136,9 +136,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     fn compensation(&self, x: &State<N>) -> Vector<N> {
         let own = self.cfg.damped_law.is_some() || matches!(self.cfg.swing, SwingLaw::Spong(_));
         match self.model.dissipation() {
-            Some(m) if self.cfg.compensate_damping && !own => {
-                m.damping_q1.component_mul(&x.q1dot)
-            }
+            Some(m) if self.cfg.compensate_damping && !own => m.damping_q1.component_mul(&x.q1dot),
             _ => Vector::zeros(),
         }
     }

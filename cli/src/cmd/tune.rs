@@ -384,10 +384,12 @@ impl Visitor for TuneV {
     ) -> Result<()> {
         let a = self.0;
         let name = s.info().name;
-        let law = a.controller.unwrap_or(match s.defaults().and_then(|d| d.swing_law) {
-            Some(dynamics_api::SwingLawKind::Spong) => ControllerArg::Spong,
-            _ => ControllerArg::LevelSet,
-        });
+        let law = a
+            .controller
+            .unwrap_or(match s.defaults().and_then(|d| d.swing_law) {
+                Some(dynamics_api::SwingLawKind::Spong) => ControllerArg::Spong,
+                _ => ControllerArg::LevelSet,
+            });
         match law {
             ControllerArg::Spong => return spong::tune(s, a),
             ControllerArg::FantoniLozano => {

@@ -123,11 +123,7 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
     /// Every start under `law`.
     pub fn evaluate(&self, law: &Spong<N>) -> SpongEvaluation<N> {
         let t = &self.task;
-        let runs: Vec<StartRun> = t
-            .starts
-            .iter()
-            .map(|x| self.run(law, x))
-            .collect();
+        let runs: Vec<StartRun> = t.starts.iter().map(|x| self.run(law, x)).collect();
         let objective = quantile_of(&runs, t.horizon, t.quantile);
         SpongEvaluation {
             law: *law,
@@ -174,7 +170,11 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
             })
             .collect();
         let values: Vec<f64> = points.par_iter().map(|x| f(x)).collect();
-        progress(1 + scan, init.objective.min(values.iter().copied().fold(f64::INFINITY, f64::min)));
+        progress(
+            1 + scan,
+            init.objective
+                .min(values.iter().copied().fold(f64::INFINITY, f64::min)),
+        );
         let (mut x0, mut f0) = (self.point_of(initial), init.objective);
         for (x, v) in points.into_iter().zip(values) {
             if v < f0 {

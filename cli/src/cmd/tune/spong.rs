@@ -15,7 +15,10 @@ use serde_json::{json, Value};
 use std::fmt::Write as _;
 
 fn csv<const N: usize>(v: &Vector<N>) -> String {
-    v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(",")
+    v.iter()
+        .map(|x| format!("{x}"))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// The gains as `simulate --spong-gains` takes them.
@@ -48,7 +51,10 @@ fn eval_text<const N: usize>(o: &mut String, title: &str, e: &SpongEvaluation<N>
     let _ = writeln!(o, "  {:>3}  {:>10}  {:>9}", "run", "caught", "peak |u|");
     for (k, r) in e.runs.iter().enumerate() {
         let t = r.t_caught.map_or("-".to_string(), |t| format!("{t:.3} s"));
-        let err = r.error.as_ref().map_or(String::new(), |e| format!("  ({e})"));
+        let err = r
+            .error
+            .as_ref()
+            .map_or(String::new(), |e| format!("  ({e})"));
         let _ = writeln!(o, "  {k:>3}  {t:>10}  {:>9.3}{err}", r.peak_torque);
     }
 }
@@ -84,6 +90,9 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
     let name = s.info().name;
     let mut sim = a.sim();
     sim.controller = Some(ControllerArg::Spong);
+    if a.heuristic || a.gains.is_some() {
+        bail!("--heuristic and --gains start the paper's law; Spong's starts from --spong-gains (or pass --controller level-set to tune the paper's law)");
+    }
     if a.damped_law.is_some() {
         bail!("--damped-law is for the paper's law: Spong's law already linearizes the model with its damping and friction");
     }
@@ -103,7 +112,15 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         }
     };
     if st.basin.is_some() && !a.keep_weights {
-        let note = widest_basin(s, &mut st, a.basin_samples, &starts, horizon, a.hold, a.quantile)?;
+        let note = widest_basin(
+            s,
+            &mut st,
+            a.basin_samples,
+            &starts,
+            horizon,
+            a.hold,
+            a.quantile,
+        )?;
         notes.push(note);
     }
     let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
@@ -120,8 +137,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         dissipation: st.cfg.dissipation,
         damped_law: None,
     };
-    let problem =
-        SpongProblem::new(s, task, st.ls, &initial).context("setting up the tuner")?;
+    let problem = SpongProblem::new(s, task, st.ls, &initial).context("setting up the tuner")?;
     let search = Search {
         budget: a.budget,
         seed: a.seed,

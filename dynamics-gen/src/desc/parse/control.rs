@@ -236,9 +236,17 @@ impl Cx<'_> {
             let v = self.require(v, at, key, table)?;
             self.numbers(&v, key, n, "one gain per active coordinate")
         };
-        let (kp, kd, ke) = (vector(r.kp, "kp")?, vector(r.kd, "kd")?, vector(r.ke, "ke")?);
+        let (kp, kd, ke) = (
+            vector(r.kp, "kp")?,
+            vector(r.kd, "kd")?,
+            vector(r.ke, "ke")?,
+        );
         for (v, key) in [(&kp, "kp"), (&kd, "kd")] {
-            self.all_positive(v, key, "the servo's stiffness and damping: give positive numbers")?;
+            self.all_positive(
+                v,
+                key,
+                "the servo's stiffness and damping: give positive numbers",
+            )?;
         }
         if ke.value.iter().any(|x| *x == 0.0) {
             return Err(self.err(

@@ -164,9 +164,23 @@ fn spong_gains_and_swing_law() {
     assert_eq!(s.sat.map(|x| x.value), Some(50.0));
 
     let e = err("ke = 3", "ke = 3\nswing_law = \"pfl\"");
-    expect(&e, ErrorKind::InvalidValue, 35, 13, "\"pfl\"", "unknown swing law `pfl`");
+    expect(
+        &e,
+        ErrorKind::InvalidValue,
+        35,
+        13,
+        "\"pfl\"",
+        "unknown swing law `pfl`",
+    );
     let e = err("ke = 3", "ke = 3\nswing_law = \"spong\"");
-    expect(&e, ErrorKind::MissingBlock, 35, 13, "\"spong\"", "without its gains");
+    expect(
+        &e,
+        ErrorKind::MissingBlock,
+        35,
+        13,
+        "\"spong\"",
+        "without its gains",
+    );
     let e = err(
         "ke = 3",
         "ke = 3\nspong = { kp = [20], kd = [5, 5], ke = [-10, 4] }",
@@ -176,7 +190,14 @@ fn spong_gains_and_swing_law() {
         "ke = 3",
         "ke = 3\nspong = { kp = [20, -1], kd = [5, 5], ke = [-10, 4] }",
     );
-    expect(&e, ErrorKind::InvalidValue, 35, 16, "[20, -1]", "not positive");
+    expect(
+        &e,
+        ErrorKind::InvalidValue,
+        35,
+        16,
+        "[20, -1]",
+        "not positive",
+    );
     let e = err(
         "ke = 3",
         "ke = 3\nspong = { kp = [20, 1], kd = [5, 5], ke = [0, 4] }",
@@ -186,10 +207,21 @@ fn spong_gains_and_swing_law() {
         "ke = 3",
         "ke = 3\nspong = { kp = [20, 1], kd = [5, 5], ke = [1, 4], sat = -2 }",
     );
-    expect(&e, ErrorKind::InvalidValue, 35, 57, "-2", "`sat` must be positive");
-    let e = err(
-        "ke = 3",
-        "ke = 3\nspong = { kp = [20, 1], kd = [5, 5] }",
+    expect(
+        &e,
+        ErrorKind::InvalidValue,
+        35,
+        57,
+        "-2",
+        "`sat` must be positive",
     );
-    expect(&e, ErrorKind::MissingBlock, 35, 9, "{ kp = [20, 1], kd = [5, 5] }", "missing key `ke`");
+    let e = err("ke = 3", "ke = 3\nspong = { kp = [20, 1], kd = [5, 5] }");
+    expect(
+        &e,
+        ErrorKind::MissingBlock,
+        35,
+        9,
+        "{ kp = [20, 1], kd = [5, 5] }",
+        "missing key `ke`",
+    );
 }
