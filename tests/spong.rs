@@ -30,7 +30,7 @@ fn the_active_joint_follows_the_reference_on_the_damped_plant() {
         let mut cfg = Config::new(SwingLaw::Spong(law), 1.5);
         cfg.dissipation = damped;
         let run = controller::simulate(&dp, &x0, &cfg, None).unwrap();
-        let d = dp.dissipation().unwrap();
+        let d = System::<1>::dissipation(&dp).unwrap();
         let mut checked = 0;
         let mut worst: f64 = 0.0;
         for s in run.samples.iter().filter(|s| s.mode == Mode::Swing) {

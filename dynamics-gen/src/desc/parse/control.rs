@@ -19,7 +19,7 @@
 //! torque_limit = 11.0                      # N m (or N), for the catch's default weights
 //! equilibrium_tolerance = 1e-9             # |dF/dq| at the upright, relative to its scale
 //! swing_law = "spong"                      # the plain runs' swing law: "level-set" (default) or "spong"
-//! spong = { kp = [20.0], kd = [5.0], ke = [-10.0], sat = 100.0 }   # Spong's law; sat optional
+//! spong = { kp = [20.0], kd = [5.0], ke = [-10.0], sat = 100.0 }   # its gains (default: the command line's); sat optional
 //! ```
 
 use super::{span, Allow, Cx, Decl, Numbers, Result, TStr};
@@ -144,14 +144,6 @@ impl Cx<'_> {
                         ))
                     }
                 };
-                if value == SwingLawName::Spong && spong.is_none() {
-                    return Err(self.err(
-                        ErrorKind::MissingBlock,
-                        at,
-                        "`swing_law = \"spong\"` without its gains",
-                        "add `spong = { kp = [..], kd = [..], ke = [..] }` to [control]",
-                    ));
-                }
                 Some(Spanned { value, span: at })
             }
         };

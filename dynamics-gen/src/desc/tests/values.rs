@@ -150,8 +150,8 @@ fn empty_file_and_crlf() {
     expect(&e, ErrorKind::UnknownIdentifier, 26, 9, "tth", "`tth`");
 }
 
-/// `[control] swing_law` and `spong`: the law named must exist and have its gains; the gains
-/// have one entry per active coordinate, the servo's positive, the pump's not zero.
+/// `[control] swing_law` and `spong`: the law named must exist; the gains have one entry per
+/// active coordinate, the servo's positive, the pump's not zero.
 #[test]
 fn spong_gains_and_swing_law() {
     let good = "ke = 3\nswing_law = \"spong\"\nspong = { kp = [20, 20], kd = [5, 5], ke = [-10, 4], sat = 50 }";
@@ -172,15 +172,14 @@ fn spong_gains_and_swing_law() {
         "\"pfl\"",
         "unknown swing law `pfl`",
     );
-    let e = err("ke = 3", "ke = 3\nswing_law = \"spong\"");
-    expect(
-        &e,
-        ErrorKind::MissingBlock,
-        35,
-        13,
-        "\"spong\"",
-        "without its gains",
-    );
+    // The law without its gains: the command line's defaults (or --spong-gains) give them.
+    let text = replaced(BASE, "ke = 3", "ke = 3\nswing_law = \"spong\"");
+    assert!(parse("test.toml", &text)
+        .unwrap()
+        .control
+        .unwrap()
+        .spong
+        .is_none());
     let e = err(
         "ke = 3",
         "ke = 3\nspong = { kp = [20], kd = [5, 5], ke = [-10, 4] }",
