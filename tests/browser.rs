@@ -158,9 +158,12 @@ fn compare(a: &Image, b: &Image, st: [usize; 4]) -> (usize, usize, usize) {
 fn report(name: &str, system: &str, t_end: &str) -> (PathBuf, PathBuf) {
     let dir = scratch(name);
     let html = dir.join("report.html");
+    // The paper's law (it brakes; the acrobot's description chooses Spong's, which does not).
     run_ok(&[
         "simulate",
         system,
+        "--controller",
+        "level-set",
         "--switch",
         "box",
         "--t-end",

@@ -280,6 +280,8 @@ fn acrobot_urdf_report_joins_its_joints_where_the_kinematics_put_them() {
     run_ok(&[
         "simulate",
         "acrobot-urdf",
+        "--controller",
+        "level-set",
         "--t-end",
         "20",
         "--html",
