@@ -50,7 +50,7 @@ impl<const N: usize> Spong<N> {
         ke: &[f64],
         pump_limit: f64,
     ) -> Result<Self, Error> {
-        if !(pump_limit > 0.0) {
+        if pump_limit.is_nan() || pump_limit <= 0.0 {
             return Err(Error::BadParameter {
                 name: "spong pump limit",
                 value: pump_limit,

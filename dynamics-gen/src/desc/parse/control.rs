@@ -240,7 +240,7 @@ impl Cx<'_> {
                 "the servo's stiffness and damping: give positive numbers",
             )?;
         }
-        if ke.value.iter().any(|x| *x == 0.0) {
+        if ke.value.contains(&0.0) {
             return Err(self.err(
                 ErrorKind::InvalidValue,
                 ke.span,
