@@ -94,33 +94,23 @@ fn plain_runs_of_the_spong_descriptions_are_caught() {
 /// Bad gains and combinations are refused with what to change.
 #[test]
 fn bad_spong_options_are_refused() {
-    let e = run_err(&[
-        "simulate",
-        "acrobot",
-        "--controller",
-        "spong",
-        "--spong-gains",
-        "kp=-1",
-    ]);
-    assert!(e.contains("spong kp"), "{e}");
-    let e = run_err(&[
-        "simulate",
-        "acrobot",
-        "--controller",
-        "spong",
-        "--spong-gains",
-        "ke=0",
-    ]);
-    assert!(e.contains("spong ke"), "{e}");
-    let e = run_err(&[
-        "simulate",
-        "acrobot",
-        "--controller",
-        "spong",
-        "--spong-gains",
-        "kq=1",
-    ]);
-    assert!(e.contains("unknown gain `kq`"), "{e}");
+    for (gains, says) in [
+        ("kp=-1", "spong kp"),
+        ("ke=0", "spong ke"),
+        ("kq=1", "unknown gain `kq`"),
+        ("sat=0", "spong pump limit"),
+    ] {
+        let args = [
+            "simulate",
+            "acrobot",
+            "--controller",
+            "spong",
+            "--spong-gains",
+            gains,
+        ];
+        let e = run_err(&args);
+        assert!(e.contains(says), "{gains}: {e}");
+    }
     let e = run_err(&[
         "simulate",
         "double-pendulum",

@@ -410,46 +410,10 @@ impl Visitor for TuneV {
         } else {
             setup(s, &sim)?.ls.gains
         };
-        let st = setup(s, &sim)?;
-        controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
-        let mut notes: Vec<String> = Vec::new();
-        let mut st = st;
-        let starts = tune::starts(&st.x0, a.starts, a.spread, a.seed);
-        let horizon = match a.horizon {
-            Some(h) => h,
-            None => {
-                let h = default_horizon(s, &st, a.hold);
-                notes.push(h.1);
-                h.0
-            }
-        };
-        if st.basin.is_some() && !a.keep_weights {
-            let note = widest_basin(
-                s,
-                &mut st,
-                a.basin_samples,
-                &starts,
-                horizon,
-                a.hold,
-                a.quantile,
-            )?;
-            notes.push(note);
-        }
-        let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
-        let mut task = Task {
-            e_des: st.ls.e_des,
-            catch,
-            starts: starts.clone(),
-            torque_limit: st.cfg.torque_limit,
-            horizon,
-            hold: a.hold,
-            margin: a.margin,
-            // (iii) relaxed for the probe: the starting gains are repaired for (i) and (ii).
-            margin_iii: -1e6,
-            quantile: a.quantile,
-            dissipation: st.cfg.dissipation,
-            damped_law: st.cfg.damped_law,
-        };
+        let mut st = setup(s, &sim)?;
+        let (starts, horizon, mut notes, mut task) = prepare(s, &a, &mut st)?;
+        // (iii) relaxed for the probe: the starting gains are repaired for (i) and (ii).
+        task.margin_iii = -1e6;
         let probe = Problem::new(s, task.clone(), initial.ke).context("setting up the tuner")?;
         let (initial, doublings) = probe
             .feasible_start(&initial)
@@ -502,23 +466,7 @@ impl Visitor for TuneV {
             sigma: 1.0,
             threads: a.threads,
         };
-        let bar = ProgressBar::new(a.budget as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} evaluations, {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar.set_prefix(format!("tune {name}"));
-        let b2 = bar.clone();
-        let mut cb = move |evals: usize, best: f64| {
-            b2.set_position(evals as u64);
-            b2.set_message(if best < tune::PENALTY {
-                format!("best {best:.3} s")
-            } else {
-                "no feasible gains yet".to_string()
-            });
-        };
+        let (bar, mut cb) = progress(format!("tune {name}"), a.budget, "no feasible gains yet");
         let t0 = std::time::Instant::now();
         let res = problem.tune(&initial, &search, &mut cb)?;
         bar.finish_and_clear();
@@ -624,6 +572,71 @@ impl Visitor for TuneV {
         }
         verdict(&best.runs, horizon)
     }
+}
+
+/// What both laws' searches start from: the starts, the horizon (with a note when it was
+/// chosen here), the LQR weights of the widest basin (unless `--keep-weights`), and the task.
+fn prepare<const N: usize, S: System<N> + Sync>(
+    s: &S,
+    a: &Args,
+    st: &mut crate::setup::Setup<N>,
+) -> Result<(Vec<controller::State<N>>, f64, Vec<String>, Task<N>)> {
+    controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
+    let mut notes: Vec<String> = Vec::new();
+    let starts = tune::starts(&st.x0, a.starts, a.spread, a.seed);
+    let horizon = match a.horizon {
+        Some(h) => h,
+        None => {
+            let h = default_horizon(s, st, a.hold);
+            notes.push(h.1);
+            h.0
+        }
+    };
+    if st.basin.is_some() && !a.keep_weights {
+        let note = widest_basin(s, st, a.basin_samples, &starts, horizon, a.hold, a.quantile)?;
+        notes.push(note);
+    }
+    let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
+    let task = Task {
+        e_des: st.ls.e_des,
+        catch,
+        starts: starts.clone(),
+        torque_limit: st.cfg.torque_limit,
+        horizon,
+        hold: a.hold,
+        margin: a.margin,
+        margin_iii: a.margin_iii.unwrap_or(a.margin),
+        quantile: a.quantile,
+        dissipation: st.cfg.dissipation,
+        damped_law: st.cfg.damped_law,
+    };
+    Ok((starts, horizon, notes, task))
+}
+
+/// A progress bar of `budget` evaluations and the search's callback that moves it.
+fn progress(
+    title: String,
+    budget: usize,
+    idle: &'static str,
+) -> (ProgressBar, impl FnMut(usize, f64) + Send) {
+    let bar = ProgressBar::new(budget as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} evaluations, {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(title);
+    let b2 = bar.clone();
+    let cb = move |evals: usize, best: f64| {
+        b2.set_position(evals as u64);
+        b2.set_message(if best < tune::PENALTY {
+            format!("best {best:.3} s")
+        } else {
+            idle.to_string()
+        });
+    };
+    (bar, cb)
 }
 
 /// `Err` (a non-zero exit) when the tuned gains are not usable: not caught from x0 within the

@@ -2,15 +2,14 @@
 //! the same starts, horizon, LQR weights and report as the paper's law, and its own
 //! `[control]` snippet (`swing_law = "spong"`).
 
-use super::{default_horizon, round4, verdict, widest_basin, Args};
+use super::{prepare, progress, round4, verdict, Args};
 use crate::options::ControllerArg;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
 use controller::tune::spong::{SpongEvaluation, SpongProblem};
-use controller::tune::{self, Search, Task};
+use controller::tune::Search;
 use controller::{Spong, SwingLaw};
 use dynamics_api::{System, Vector};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 
@@ -97,46 +96,10 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         bail!("--damped-law is for the paper's law: Spong's law already linearizes the model with its damping and friction");
     }
     let mut st = setup(s, &sim)?;
-    controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
     let SwingLaw::Spong(initial) = st.cfg.swing else {
         bail!("internal: the set-up did not build Spong's law");
     };
-    let mut notes: Vec<String> = Vec::new();
-    let starts = tune::starts(&st.x0, a.starts, a.spread, a.seed);
-    let horizon = match a.horizon {
-        Some(h) => h,
-        None => {
-            let h = default_horizon(s, &st, a.hold);
-            notes.push(h.1);
-            h.0
-        }
-    };
-    if st.basin.is_some() && !a.keep_weights {
-        let note = widest_basin(
-            s,
-            &mut st,
-            a.basin_samples,
-            &starts,
-            horizon,
-            a.hold,
-            a.quantile,
-        )?;
-        notes.push(note);
-    }
-    let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
-    let task = Task {
-        e_des: st.ls.e_des,
-        catch,
-        starts: starts.clone(),
-        torque_limit: st.cfg.torque_limit,
-        horizon,
-        hold: a.hold,
-        margin: a.margin,
-        margin_iii: a.margin_iii.unwrap_or(a.margin),
-        quantile: a.quantile,
-        dissipation: st.cfg.dissipation,
-        damped_law: None,
-    };
+    let (starts, horizon, notes, task) = prepare(s, &a, &mut st)?;
     let problem = SpongProblem::new(s, task, st.ls, &initial).context("setting up the tuner")?;
     let search = Search {
         budget: a.budget,
@@ -146,19 +109,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         threads: a.threads,
     };
     let scan = a.budget / 4;
-    let bar = ProgressBar::new(a.budget as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} evaluations, {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_prefix(format!("tune {name} (Spong)"));
-    let b2 = bar.clone();
-    let mut cb = move |evals: usize, best: f64| {
-        b2.set_position(evals as u64);
-        b2.set_message(format!("best {best:.3} s"));
-    };
+    let (bar, mut cb) = progress(format!("tune {name} (Spong)"), a.budget, "");
     let t0 = std::time::Instant::now();
     let res = problem.tune(&initial, scan, &search, &mut cb)?;
     bar.finish_and_clear();
