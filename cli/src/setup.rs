@@ -32,25 +32,33 @@ pub struct Setup<const N: usize> {
     pub basin: Option<(controller::roa::Estimate<N>, bool)>,
 }
 
-fn parse_gains<const N: usize>(text: &str, base: &mut [Vec<f64>; 3], ke: &mut f64) -> Result<()> {
-    let mut seen: Vec<String> = Vec::new();
+/// The `name=values` items of an option's text (separated by spaces or `;`, values by
+/// commas): `(name lowercased, name as given, values)`, each name at most once.
+fn name_values(option: &str, text: &str) -> Result<Vec<(String, String, Vec<f64>)>> {
+    let mut out: Vec<(String, String, Vec<f64>)> = Vec::new();
     for item in text.split([' ', ';']).filter(|s| !s.is_empty()) {
         let (k, v) = item
             .split_once('=')
-            .with_context(|| format!("--gains: `{item}` is not name=values"))?;
+            .with_context(|| format!("{option}: `{item}` is not name=values"))?;
         let key = k.to_ascii_lowercase();
-        if seen.contains(&key) {
-            bail!("--gains: `{k}` is given twice");
+        if out.iter().any(|(seen, _, _)| *seen == key) {
+            bail!("{option}: `{k}` is given twice");
         }
-        seen.push(key.clone());
         let vals: Vec<f64> = v
             .split(',')
             .map(|x| {
                 x.trim()
                     .parse::<f64>()
-                    .with_context(|| format!("--gains {k}: `{x}` is not a number"))
+                    .with_context(|| format!("{option} {k}: `{x}` is not a number"))
             })
             .collect::<Result<_>>()?;
+        out.push((key, k.to_string(), vals));
+    }
+    Ok(out)
+}
+
+fn parse_gains<const N: usize>(text: &str, base: &mut [Vec<f64>; 3], ke: &mut f64) -> Result<()> {
+    for (key, k, vals) in name_values("--gains", text)? {
         // A value <= 0 or not finite gets the gain's own error (which names its index).
         for x in vals.iter().filter(|x| x.is_finite() && **x > 0.0) {
             crate::ranges::within(&format!("--gains {k} ="), *x, crate::ranges::GAIN)?;
@@ -89,24 +97,7 @@ fn parse_spong<const N: usize>(
         ),
         None => ([vec![50.0; N], vec![5.0; N], vec![]], f64::INFINITY),
     };
-    let mut seen: Vec<String> = Vec::new();
-    for item in text.split([' ', ';']).filter(|s| !s.is_empty()) {
-        let (k, v) = item
-            .split_once('=')
-            .with_context(|| format!("--spong-gains: `{item}` is not name=values"))?;
-        let key = k.to_ascii_lowercase();
-        if seen.contains(&key) {
-            bail!("--spong-gains: `{k}` is given twice");
-        }
-        seen.push(key.clone());
-        let mut vals: Vec<f64> = v
-            .split(',')
-            .map(|x| {
-                x.trim()
-                    .parse::<f64>()
-                    .with_context(|| format!("--spong-gains {k}: `{x}` is not a number"))
-            })
-            .collect::<Result<_>>()?;
+    for (key, k, mut vals) in name_values("--spong-gains", text)? {
         // Zero or not finite gets the law's own error.
         for x in vals.iter().filter(|x| x.is_finite() && **x != 0.0) {
             let what = format!("--spong-gains |{k}| =");

@@ -53,7 +53,8 @@ pub struct SpongProblem<'a, const N: usize, S: System<N>> {
     system: &'a S,
     task: Task<N>,
     level_set: LevelSet<N>,
-    /// `E_des - E(x0)` (at least a millijoule's fraction of `E_des`): scales `ke`.
+    /// `|E_des - E(x0)|`, at least a thousandth of the swing's energy `E_des - min F`:
+    /// scales `ke`.
     bring: f64,
     /// The pump's sign, per active joint.
     sign: Vector<N>,
@@ -73,10 +74,8 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
             why: "the search needs at least one start",
         })?;
         let e0 = x0.terms(system).energy;
-        let bring = (level_set.e_des - e0)
-            .abs()
-            .max(1e-3 * level_set.e_des.abs())
-            .max(1e-12);
+        let swing = crate::switch::energy_swing(system, level_set.e_des);
+        let bring = (level_set.e_des - e0).abs().max(1e-3 * swing).max(1e-12);
         Ok(Self {
             system,
             task,
