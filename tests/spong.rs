@@ -80,7 +80,11 @@ fn the_pump_sign_that_swings_an_acrobot_up() {
 /// `simulate` within the stated times and torque limits.
 #[test]
 fn plain_runs_of_the_spong_descriptions_are_caught() {
-    for (system, limit, t_catch) in [("acrobot", 20.0, 10.0), ("double-pendulum", 2.0, 3.0)] {
+    for (system, limit, t_catch) in [
+        ("acrobot", 20.0, 10.0),
+        ("double-pendulum", 2.0, 3.0),
+        ("cart-pole", 10.0, 10.0),
+    ] {
         let js = run_json(&["simulate", system, "--json", "--t-end", "30"]);
         assert_eq!(js["controller"], "spong", "{system}");
         assert_eq!(js["caught"], Value::Bool(true), "{system}");

@@ -82,7 +82,7 @@ fn plain_tune_of_the_pendubot_catches_within_10_s_under_7_n_m() {
 #[test]
 #[ignore = "about 9 minutes on 2 cores; run by hand (see the doc comment)"]
 fn plain_tune_of_the_cart_pole_catches_within_13_s_under_10_n() {
-    plain("cart-pole", "10", 13.0);
+    plain_with("cart-pole", "10", 13.0, &["--controller", "level-set"]);
 }
 
 /// About 2 minutes of search on 2 cores (a 300 s horizon from the start's run): run by hand
