@@ -84,6 +84,7 @@ fn plain_runs_of_the_spong_descriptions_are_caught() {
         ("acrobot", 20.0, 10.0),
         ("double-pendulum", 2.0, 3.0),
         ("cart-pole", 10.0, 10.0),
+        ("reaction-wheel", 0.4, 5.0),
     ] {
         let js = run_json(&["simulate", system, "--json", "--t-end", "30"]);
         assert_eq!(js["controller"], "spong", "{system}");

@@ -90,7 +90,12 @@ fn plain_tune_of_the_cart_pole_catches_within_13_s_under_10_n() {
 #[test]
 #[ignore = "a few minutes on 2 cores; run by hand (see the doc comment)"]
 fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
-    plain("reaction-wheel", "0.4", 50.0);
+    plain_with(
+        "reaction-wheel",
+        "0.4",
+        50.0,
+        &["--controller", "level-set"],
+    );
 }
 
 /// The acrobot's description chooses Spong's law, so its plain `tune` tunes that law
