@@ -100,6 +100,8 @@ fn tune_says_when_iii_cannot_have_the_margin_asked() {
     let e = run_err(&[
         "tune",
         "reaction-wheel",
+        "--controller",
+        "level-set",
         "--switch",
         "box",
         "--keep-weights",
