@@ -505,20 +505,18 @@ impl Visitor for TuneV {
         if a.json {
             let mut js = eval_json(&best, &starts);
             let m = js.as_object_mut().expect("object");
-            m.insert("system".into(), json!(name));
             m.insert("initial".into(), eval_json(&res.initial, &starts));
-            m.insert("lqr_weights".into(), json!({"q": w.q, "r": w.r}));
             m.insert("closed_loop_poles".into(), json!(poles));
-            m.insert("evaluations".into(), json!(res.evaluations));
-            m.insert("generations".into(), json!(res.generations));
-            m.insert("stop".into(), json!(format!("{:?}", res.stop)));
-            m.insert("wall_seconds".into(), json!(wall));
-            m.insert("control_snippet".into(), json!(snippet));
             m.insert("gains_arg".into(), json!(gains_arg(g)));
-            m.insert("horizon".into(), json!(horizon));
             m.insert("margin_iii".into(), json!(margin_iii));
-            m.insert("notes".into(), json!(notes));
-            m.insert("basin".into(), crate::report::json::basin_json(&st));
+            let run = SearchRun {
+                evaluations: res.evaluations,
+                generations: res.generations,
+                stop: res.stop,
+                wall,
+                horizon,
+            };
+            search_json(m, name, &st, &w, &run, &snippet, &notes);
             println!("{}", Value::Object(m.clone()));
         } else {
             let mut o = String::new();
@@ -572,6 +570,37 @@ impl Visitor for TuneV {
         }
         verdict(&best.runs, horizon)
     }
+}
+
+/// How a search ran, for its report.
+struct SearchRun {
+    evaluations: usize,
+    generations: usize,
+    stop: tune::Stop,
+    wall: f64,
+    horizon: f64,
+}
+
+/// The members both laws' `--json` objects share.
+fn search_json<const N: usize>(
+    m: &mut serde_json::Map<String, Value>,
+    name: &str,
+    st: &crate::setup::Setup<N>,
+    w: &controller::Weights,
+    run: &SearchRun,
+    snippet: &str,
+    notes: &[String],
+) {
+    m.insert("system".into(), json!(name));
+    m.insert("lqr_weights".into(), json!({"q": w.q, "r": w.r}));
+    m.insert("evaluations".into(), json!(run.evaluations));
+    m.insert("generations".into(), json!(run.generations));
+    m.insert("stop".into(), json!(format!("{:?}", run.stop)));
+    m.insert("wall_seconds".into(), json!(run.wall));
+    m.insert("control_snippet".into(), json!(snippet));
+    m.insert("horizon".into(), json!(run.horizon));
+    m.insert("notes".into(), json!(notes));
+    m.insert("basin".into(), crate::report::json::basin_json(st));
 }
 
 /// What both laws' searches start from: the starts, the horizon (with a note when it was

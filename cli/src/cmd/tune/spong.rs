@@ -2,7 +2,7 @@
 //! the same starts, horizon, LQR weights and report as the paper's law, and its own
 //! `[control]` snippet (`swing_law = "spong"`).
 
-use super::{prepare, progress, round4, verdict, Args};
+use super::{prepare, progress, round4, search_json, verdict, Args, SearchRun};
 use crate::options::ControllerArg;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
@@ -156,20 +156,18 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
     if a.json {
         let mut js = eval_json(&best, &starts);
         let m = js.as_object_mut().expect("object");
-        m.insert("system".into(), json!(name));
         m.insert("swing_law".into(), json!("spong"));
         m.insert("initial".into(), eval_json(&res.initial, &starts));
-        m.insert("lqr_weights".into(), json!({"q": w.q, "r": w.r}));
-        m.insert("evaluations".into(), json!(res.evaluations));
         m.insert("scanned".into(), json!(res.scanned));
-        m.insert("generations".into(), json!(res.generations));
-        m.insert("stop".into(), json!(format!("{:?}", res.stop)));
-        m.insert("wall_seconds".into(), json!(wall));
-        m.insert("control_snippet".into(), json!(snippet));
         m.insert("spong_gains_arg".into(), json!(gains_arg(l)));
-        m.insert("horizon".into(), json!(horizon));
-        m.insert("notes".into(), json!(notes));
-        m.insert("basin".into(), crate::report::json::basin_json(&st));
+        let run = SearchRun {
+            evaluations: res.evaluations,
+            generations: res.generations,
+            stop: res.stop,
+            wall,
+            horizon,
+        };
+        search_json(m, name, &st, &w, &run, &snippet, &notes);
         println!("{}", Value::Object(m.clone()));
     } else {
         let mut o = String::new();
