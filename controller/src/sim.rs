@@ -132,9 +132,11 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     }
 
     /// The torque `D1 q1dot` that compensates the model's active damping, when asked (the
-    /// damped law pays it itself).
+    /// damped law pays it itself, and so does Spong's while it swings).
     fn compensation(&self, x: &State<N>) -> Vector<N> {
-        let own = self.cfg.damped_law.is_some() || matches!(self.cfg.swing, SwingLaw::Spong(_));
+        // Spong's law pays its own in the swing (it linearizes the damped model).
+        let spong = matches!(self.cfg.swing, SwingLaw::Spong(_)) && self.mode == Mode::Swing;
+        let own = self.cfg.damped_law.is_some() || spong;
         match self.model.dissipation() {
             Some(m) if self.cfg.compensate_damping && !own => m.damping_q1.component_mul(&x.q1dot),
             _ => Vector::zeros(),
