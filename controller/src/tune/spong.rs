@@ -85,11 +85,6 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
         })
     }
 
-    /// The task.
-    pub fn task(&self) -> &Task<N> {
-        &self.task
-    }
-
     /// The gains at a point of the search space: `ln kp` (N), `ln kd` (N),
     /// `ln(|ke| bring)` (N), `ln sat`.
     pub fn law_of(&self, x: &[f64]) -> Spong<N> {
