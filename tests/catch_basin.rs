@@ -240,6 +240,40 @@ fn a_catch_forced_outside_its_basin_is_lost_at_once() {
 }
 
 #[test]
+fn a_caught_run_past_the_lost_angle_ends_lost() {
+    let f = fixture();
+    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
+    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
+    let est = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    // 1.2 rad from the upright at rest: 0.3 N m cannot hold it, so the pendulum falls past
+    // 1.3 rad; the basin's own bound is set out of reach, so only the angle can end the run.
+    let mut x0 = f.law.x_eq;
+    x0.q2 += 1.2;
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 10.0);
+    cfg.torque_limit = Some(LIMIT);
+    cfg.hold = 10.0;
+    cfg.record = false;
+    cfg.lost_ratio = 1e300;
+    let rule =
+        SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2).with_basin(est.basin, f64::INFINITY);
+    cfg.catch = Some(Catch {
+        law: f.law.clone(),
+        rule,
+    });
+    let free = simulate(&f.sys, &x0, &cfg, None).expect("run");
+    assert_eq!(free.end, End::Completed);
+    assert!(free.stats.max_angle_caught > 1.3);
+    cfg.lost_angle = 1.3;
+    let run = simulate(&f.sys, &x0, &cfg, None).expect("run");
+    assert_eq!(run.end, End::Lost);
+    assert!(run.stats.last.t < free.stats.last.t);
+    let off = controller::state::wrap_angle(run.stats.last.x.q2 - f.law.x_eq.q2).abs();
+    assert!(off > 1.3 && off < 1.5, "ended {off} rad from the upright");
+    cfg.lost_angle = f64::NAN;
+    assert!(simulate(&f.sys, &x0, &cfg, None).is_err());
+}
+
+#[test]
 fn a_runaway_ends_diverged() {
     let f = fixture();
     // The LQR gain with its sign flipped, no torque limit: the upright is driven away and the

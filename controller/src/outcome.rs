@@ -4,7 +4,11 @@ use crate::record::{End, Mode, Run};
 use crate::state::wrap_angle;
 use crate::switch::SwitchRule;
 use dynamics_api::System;
-use std::f64::consts::FRAC_PI_4;
+
+/// How far the passive angle may fall from the upright after the switch for the catch to count
+/// as held (rad): a catch from the edge of the window can overshoot by 0.5 rad, as the paper's
+/// LQR does on the tiptoebot.
+pub const HELD_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
 
 /// What a run's swing-up and catch came to, by the scale-free measures of a [`SwitchRule`].
 #[derive(Debug, Clone, PartialEq)]
@@ -76,7 +80,7 @@ impl Outcome {
         let t_caught = run.t_switch.filter(|&ts| {
             run.end == End::Completed
                 && t_final >= ts + hold * (1.0 - 1e-12)
-                && max_angle <= FRAC_PI_4
+                && max_angle <= HELD_ANGLE
                 && last_held
         });
         Self {

@@ -18,6 +18,7 @@ use crate::brake::Brake;
 use crate::dopri::{Dopri5, Step};
 use crate::events::{polish, scan, Active, Constants, Dense, EventFn, MAX_ACTIVE};
 use crate::levelset::{brake_jump, LevelSet};
+use crate::outcome::HELD_ANGLE;
 use crate::record::End;
 use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
 use crate::switch::SwitchRule;
@@ -357,10 +358,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             return None;
         }
         let rule = &self.cfg.catch.as_ref()?.rule;
-        let lost = match &rule.basin {
-            Some(b) => b.basin.ratio(x) > self.lost_level,
-            None => wrap_angle(x.q2 - rule.upright_q2).abs() > 0.5 * PI,
-        };
+        let off = wrap_angle(x.q2 - rule.upright_q2).abs();
+        let lost = off > self.cfg.lost_angle
+            || match &rule.basin {
+                Some(b) => b.basin.ratio(x) > self.lost_level,
+                None => off > 0.5 * PI,
+            };
         lost.then_some(End::Lost)
     }
 
@@ -560,6 +563,11 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             return false;
         }
         self.next_rollout = t + r.period;
+        if wrap_angle(y.q2 - c.rule.upright_q2).abs() > HELD_ANGLE {
+            // The rollout would start where a held catch may not be; the slot is spent as if
+            // it had been run, so the switch times do not depend on this shortcut.
+            return false;
+        }
         self.run.rollouts += 1;
         let level = c.rule.basin.as_ref().map_or(1.0, |b| b.level);
         let mut cfg = Config::new(self.cfg.swing, r.horizon);
@@ -571,6 +579,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         cfg.hold = r.horizon;
         cfg.record = false;
         cfg.lost_ratio = self.cfg.lost_ratio * r.gate;
+        cfg.lost_angle = HELD_ANGLE;
         cfg.dissipation = self.cfg.dissipation;
         cfg.compensate_damping = self.cfg.compensate_damping;
         cfg.damped_law = self.cfg.damped_law;
@@ -580,7 +589,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             Ok(run) => {
                 run.end == End::Completed
                     && run.t_switch == Some(0.0)
-                    && run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
+                    && run.stats.max_angle_caught <= HELD_ANGLE
                     && basin.ratio(&run.stats.last.x) <= level
             }
             Err(_) => false,

@@ -441,7 +441,7 @@ pub(crate) fn run_start<const N: usize, S: System<N>>(
             let held = run.t_switch.is_some_and(|ts| {
                 run.stats.last.t >= ts + t.hold * (1.0 - 1e-12)
                     && run.caught(Some(&t.catch.rule))
-                    && run.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
+                    && run.stats.max_angle_caught <= crate::outcome::HELD_ANGLE
             });
             StartRun {
                 t_level_set: run.t_level_set,

@@ -44,6 +44,12 @@ pub struct Args {
     /// Standard deviation of the perturbations (rad, rad/s).
     #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub spread: f64,
+    /// Draw the further starts (`--starts` of them, seeded) as a Latin hypercube over these
+    /// state components instead of perturbing x0: the syntax of `sweep --over` with absolute
+    /// ends, for example `"th1=-0.1:0.1 th1_dot=-0.1:0.1"`; the other components keep x0's.
+    /// Tune over the region you will sweep.
+    #[arg(long, value_name = "AXES")]
+    pub starts_over: Option<String>,
     /// Limit on each motor torque (N m); the runs saturate at it and the LQR respects it.
     /// Default: the description's `[control] torque_limit`, else none.
     #[arg(long, allow_negative_numbers = true)]
@@ -522,10 +528,9 @@ impl Visitor for TuneV {
             let mut o = String::new();
             let _ = writeln!(
                 o,
-                "{name}: {} starts (x0 and {} perturbations of {}), torque limit {}, margin {}% ((iii): {}%), horizon {} s, hold {} s",
+                "{name}: {} starts ({}), torque limit {}, margin {}% ((iii): {}%), horizon {} s, hold {} s",
                 starts.len(),
-                a.starts,
-                a.spread,
+                starts_text(&a),
                 st.cfg.torque_limit.map_or("none".into(), |l| format!("{l} N m")),
                 100.0 * a.margin,
                 100.0 * margin_iii,
@@ -612,7 +617,7 @@ fn prepare<const N: usize, S: System<N> + Sync>(
 ) -> Result<(Vec<controller::State<N>>, f64, Vec<String>, Task<N>)> {
     controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
     let mut notes: Vec<String> = Vec::new();
-    let starts = tune::starts(&st.x0, a.starts, a.spread, a.seed);
+    let starts = start_states(s, a, &st.x0)?;
     let horizon = match a.horizon {
         Some(h) => h,
         None => {
@@ -640,6 +645,49 @@ fn prepare<const N: usize, S: System<N> + Sync>(
         damped_law: st.cfg.damped_law,
     };
     Ok((starts, horizon, notes, task))
+}
+
+/// The starts of a search: x0, then `--starts` seeded perturbations of it or, with
+/// `--starts-over`, a seeded Latin hypercube over the named state components.
+fn start_states<const N: usize, S: System<N>>(
+    s: &S,
+    a: &Args,
+    x0: &controller::State<N>,
+) -> Result<Vec<controller::State<N>>> {
+    let Some(text) = &a.starts_over else {
+        return Ok(tune::starts(x0, a.starts, a.spread, a.seed));
+    };
+    let axes = sweep::spec::parse_axes(s.info(), text, true).context("--starts-over")?;
+    let mut out = vec![*x0];
+    for vals in sweep::spec::points(
+        &axes,
+        sweep::spec::Design::LatinHypercube { n: a.starts },
+        a.seed,
+    ) {
+        let mut x = x0.to_vec();
+        for (axis, v) in axes.iter().zip(vals) {
+            match axis.target {
+                sweep::spec::Target::State(k) => x[k] = v,
+                sweep::spec::Target::Param(_) => bail!(
+                    "--starts-over: `{}` is a parameter; the starts vary the state only (sweep --over varies the plant)",
+                    axis.name
+                ),
+            }
+        }
+        let start = controller::State::<N>::from_slice(&x).context("--starts-over")?;
+        controller::conditions::validate_x0(&start)
+            .with_context(|| format!("--starts-over: the start {x:?}"))?;
+        out.push(start);
+    }
+    Ok(out)
+}
+
+/// How the starts were made, for the reports.
+fn starts_text(a: &Args) -> String {
+    match &a.starts_over {
+        Some(t) => format!("x0 and {} Latin-hypercube points over \"{t}\"", a.starts),
+        None => format!("x0 and {} perturbations of {}", a.starts, a.spread),
+    }
 }
 
 /// A progress bar of `budget` evaluations and the search's callback that moves it.
@@ -813,7 +861,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
             .map(|x| match controller::simulate(s, x, &cfg, None) {
                 Ok(r)
                     if r.caught(Some(&rule))
-                        && r.stats.max_angle_caught <= std::f64::consts::FRAC_PI_4
+                        && r.stats.max_angle_caught <= controller::outcome::HELD_ANGLE
                         && r.stats.last.t
                             >= r.t_switch.unwrap_or(f64::INFINITY) + hold * (1.0 - 1e-12) =>
                 {

@@ -161,6 +161,9 @@ pub struct Config<const N: usize> {
     /// basin) ends the run as [`crate::End::Lost`]; without a basin, a passive angle more than
     /// `pi/2` from the upright does.
     pub lost_ratio: f64,
+    /// After the switch, a passive angle farther than this from the upright (rad) ends the run
+    /// as [`crate::End::Lost`] as well; `f64::INFINITY` does not check (the default).
+    pub lost_angle: f64,
     /// Largest `|E - Edes|` (J) of the plant before the run ends as [`crate::End::Diverged`];
     /// `None` does not check ([`energy_bound`] gives the default from the system's scale).
     pub energy_bound: Option<f64>,
@@ -204,6 +207,7 @@ impl<const N: usize> Config<N> {
             record: true,
             max_samples: 2_000_000,
             lost_ratio: 2.0,
+            lost_angle: f64::INFINITY,
             energy_bound: None,
             dissipation: true,
             compensate_damping: false,
@@ -216,6 +220,13 @@ impl<const N: usize> Config<N> {
         pos("t_end", self.t_end)?;
         pos("zeno_window", self.zeno_window)?;
         pos("lost ratio", self.lost_ratio)?;
+        if self.lost_angle.is_nan() || self.lost_angle <= 0.0 {
+            return Err(Error::BadParameter {
+                name: "lost angle",
+                value: self.lost_angle,
+                why: "must be > 0 (infinity does not check)",
+            });
+        }
         if let Some(b) = self.energy_bound {
             pos("energy bound", b)?;
         }

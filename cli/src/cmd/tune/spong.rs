@@ -173,11 +173,12 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         let mut o = String::new();
         let _ = writeln!(
             o,
-            "{name}, Spong's law: {} starts (x0 and {} perturbations of {}), torque limit {}, horizon {} s, hold {} s",
+            "{name}, Spong's law: {} starts ({}), torque limit {}, horizon {} s, hold {} s",
             starts.len(),
-            a.starts,
-            a.spread,
-            st.cfg.torque_limit.map_or("none".into(), |l| format!("{l} N m")),
+            super::starts_text(&a),
+            st.cfg
+                .torque_limit
+                .map_or("none".into(), |l| format!("{l} N m")),
             horizon,
             a.hold
         );
