@@ -106,6 +106,14 @@ fn plain_tune_of_the_acrobot_tunes_spong_and_catches_within_10_s_under_20_n_m() 
     plain_spong("acrobot", "20", 10.0, &[]);
 }
 
+/// The cart-pole's description chooses Spong's law too. Its basin is wide (the hanging state
+/// lies inside the rollout's gate), which made this search take over 17 minutes before the
+/// rollouts ended at the first fall past `pi/4`; about 10 s in release now.
+#[test]
+fn plain_tune_of_the_cart_pole_tunes_spong_and_catches_within_10_s_under_10_n() {
+    plain_spong("cart-pole", "10", 10.0, &[]);
+}
+
 /// The damped double pendulum (about 2.5 minutes on 2 cores): run by hand with
 /// `cargo test --release --test tune_plain -- --ignored`.
 #[test]

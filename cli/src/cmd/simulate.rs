@@ -127,10 +127,13 @@ pub fn run(a: Args) -> Result<()> {
 }
 
 /// The gains of the project's best tiptoebot controller: what `tune tiptoebot --torque-limit 11
-/// --gains <the 0.2 rad-window set>` found under the basin switch (docs/results/catch.md).
-pub const BEST_TIPTOEBOT_GAINS: &str = "kp=40.24,17.47 kd=3.974,1.024 kc=1.688,0.1013 ke=2.2";
+/// --starts-over "th1=-0.1:0.1 th1_dot=-0.1:0.1" --starts 24 --quantile 1` found under the
+/// basin switch, from the previous best set (docs/results/catch.md): every start of the
+/// 200-start sweep around (37) caught.
+pub const BEST_TIPTOEBOT_GAINS: &str = "kp=45.85,23.32 kd=2.71,1.001 kc=1.165,0.09766 ke=2.2";
 
-/// The LQR weights `tune` chose with [`BEST_TIPTOEBOT_GAINS`] (Bryson's `Q`, `R` times 0.1).
+/// The LQR weights `tune` chose with [`BEST_TIPTOEBOT_GAINS`] (Bryson's `Q`, `R` times 0.1,
+/// the scaling a second tune over 48 starts picked).
 pub const BEST_TIPTOEBOT_LQR: ([f64; 6], [f64; 2]) =
     ([400.0, 400.0, 400.0, 3.893, 3.893, 3.893], [103.8, 103.8]);
 
