@@ -98,6 +98,15 @@ fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
     );
 }
 
+/// The tiptoebot from the paper's gains (38), which are not caught within the 300 s horizon:
+/// about 2.6 minutes of search on 2 cores in release (406 evaluations): run by hand with
+/// `cargo test --release --test tune_plain -- --ignored`.
+#[test]
+#[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
+fn plain_tune_of_the_tiptoebot_catches_within_5_s_under_11_n_m() {
+    plain("tiptoebot", "11", 5.0);
+}
+
 /// The acrobot's description chooses Spong's law, so its plain `tune` tunes that law
 /// (`controller::tune::spong`): exit 0 and a held catch from the start within 10 s under the
 /// limit, which `simulate` with the printed gains and weights reproduces.
