@@ -123,6 +123,12 @@ fn plain_tune_of_the_cart_pole_tunes_spong_and_catches_within_10_s_under_10_n() 
     plain_spong("cart-pole", "10", 10.0, &[]);
 }
 
+/// The reaction wheel's description chooses Spong's law (about 15 s in release).
+#[test]
+fn plain_tune_of_the_reaction_wheel_tunes_spong_and_catches_within_30_s_under_0_4_n_m() {
+    plain_spong("reaction-wheel", "0.4", 30.0, &[]);
+}
+
 /// The damped double pendulum (about 2.5 minutes on 2 cores): run by hand with
 /// `cargo test --release --test tune_plain -- --ignored`.
 #[test]
