@@ -77,18 +77,16 @@ fn plain_tune_of_the_pendubot_catches_within_10_s_under_7_n_m() {
     plain("pendubot", "7", 10.0);
 }
 
-/// 530 s of search on 2 cores (a 60 s horizon): run by hand with
-/// `cargo test --release --test tune_plain -- --ignored`.
+/// The paper's law on the cart-pole: the description's gains are already the best CMA-ES
+/// finds (under a second; 530 s before the rollouts ended at the first fall past `pi/4`).
 #[test]
-#[ignore = "about 9 minutes on 2 cores; run by hand (see the doc comment)"]
 fn plain_tune_of_the_cart_pole_catches_within_13_s_under_10_n() {
     plain_with("cart-pole", "10", 13.0, &["--controller", "level-set"]);
 }
 
-/// About 2 minutes of search on 2 cores (a 300 s horizon from the start's run): run by hand
-/// with `cargo test --release --test tune_plain -- --ignored`.
+/// The paper's law on the reaction wheel (about 9 s in release; 2 minutes before the
+/// rollouts ended early).
 #[test]
-#[ignore = "a few minutes on 2 cores; run by hand (see the doc comment)"]
 fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
     plain_with(
         "reaction-wheel",
@@ -99,10 +97,11 @@ fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
 }
 
 /// The tiptoebot from the paper's gains (38), which are not caught within the 300 s horizon:
-/// about 2.6 minutes of search on 2 cores in release (406 evaluations): run by hand with
+/// 139 s of search on 2 cores in release, 249 s in the test profile (6 minutes of CI time,
+/// which CI cannot spare): run by hand with
 /// `cargo test --release --test tune_plain -- --ignored`.
 #[test]
-#[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
+#[ignore = "2.3 minutes in release, 4 in the test profile; run by hand (see the doc comment)"]
 fn plain_tune_of_the_tiptoebot_catches_within_5_s_under_11_n_m() {
     plain("tiptoebot", "11", 5.0);
 }
@@ -129,19 +128,15 @@ fn plain_tune_of_the_reaction_wheel_tunes_spong_and_catches_within_30_s_under_0_
     plain_spong("reaction-wheel", "0.4", 30.0, &[]);
 }
 
-/// The damped double pendulum (about 2.5 minutes on 2 cores): run by hand with
-/// `cargo test --release --test tune_plain -- --ignored`.
+/// The damped double pendulum, Spong's law as its description chooses (about 10 s in release).
 #[test]
-#[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
 fn plain_tune_of_the_double_pendulum_catches_within_3_s_under_2_n_m() {
     plain_spong("double-pendulum", "2", 3.0, &[]);
 }
 
-/// The certified acrobot is slow ((ii) bounds `Kp`, docs/results/catch.md); about 1.5
-/// minutes of search on 2 cores: run by hand with `cargo test --release --test tune_plain
-/// -- --ignored`.
+/// The certified acrobot is slow ((ii) bounds `Kp`, docs/results/catch.md); about 10 s of
+/// search in release.
 #[test]
-#[ignore = "minutes on 2 cores; run by hand (see the doc comment)"]
 fn tune_of_the_acrobot_with_the_papers_law_catches_within_120_s_under_20_n_m() {
     plain_with("acrobot", "20", 120.0, &["--controller", "level-set"]);
 }

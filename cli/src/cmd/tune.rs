@@ -566,7 +566,12 @@ impl Visitor for TuneV {
                 } else {
                     ""
                 };
-            let _ = writeln!(o, "simulate --gains \"{}\"{law}", gains_arg(g));
+            let _ = writeln!(
+                o,
+                "simulate --gains \"{}\"{law}{}",
+                gains_arg(g),
+                simulate_tail(&w, st.cfg.torque_limit)
+            );
             let _ = write!(o, "{snippet}");
             print!("{o}");
         }
@@ -683,6 +688,22 @@ fn start_states<const N: usize, S: System<N>>(
 }
 
 /// How the starts were made, for the reports.
+/// The options after the gains in the printed `simulate` line, so that it runs the tuned
+/// controller whatever the description says: the chosen LQR weights and the torque limit.
+fn simulate_tail(w: &controller::Weights, limit: Option<f64>) -> String {
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let mut t = format!(" --lqr-q {} --lqr-r {}", list(&w.q), list(&w.r));
+    if let Some(l) = limit {
+        t += &format!(" --torque-limit {l}");
+    }
+    t
+}
+
 fn starts_text(a: &Args) -> String {
     match &a.starts_over {
         Some(t) => format!("x0 and {} Latin-hypercube points over \"{t}\"", a.starts),

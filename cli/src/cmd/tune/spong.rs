@@ -195,8 +195,9 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         let _ = writeln!(o, "LQR weights: Q = {:?}, R = {:?}", w.q, w.r);
         let _ = writeln!(
             o,
-            "simulate --controller spong --spong-gains \"{}\"",
-            gains_arg(l)
+            "simulate --controller spong --spong-gains \"{}\"{}",
+            gains_arg(l),
+            super::simulate_tail(&w, st.cfg.torque_limit)
         );
         let _ = write!(o, "{snippet}");
         print!("{o}");
