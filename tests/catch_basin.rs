@@ -213,19 +213,18 @@ fn the_rollout_check_switches_exactly_the_states_the_law_holds() {
     );
 }
 
-#[test]
-fn a_catch_forced_outside_its_basin_is_lost_at_once() {
-    let f = fixture();
+/// The passive angle 1.2 rad from the upright at rest, which 0.3 N m cannot hold, with a
+/// catch that switches at once: the start, and a run of `t_end` seconds that holds as long.
+fn forced_catch(f: &Fixture, t_end: f64) -> (State<1>, Config<1>, f64) {
     let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
     let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
     let est = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
-    // The passive angle 1.2 rad from the upright, at rest: 0.3 N m cannot hold it.
     let mut x0 = f.law.x_eq;
     x0.q2 += 1.2;
-    assert!(est.basin.ratio(&x0) > 2.0);
-    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 30.0);
+    let ratio = est.basin.ratio(&x0);
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), t_end);
     cfg.torque_limit = Some(LIMIT);
-    cfg.hold = 30.0;
+    cfg.hold = t_end;
     cfg.record = false;
     let rule =
         SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2).with_basin(est.basin, f64::INFINITY);
@@ -233,6 +232,14 @@ fn a_catch_forced_outside_its_basin_is_lost_at_once() {
         law: f.law.clone(),
         rule,
     });
+    (x0, cfg, ratio)
+}
+
+#[test]
+fn a_catch_forced_outside_its_basin_is_lost_at_once() {
+    let f = fixture();
+    let (x0, cfg, ratio) = forced_catch(&f, 30.0);
+    assert!(ratio > 2.0);
     let run = simulate(&f.sys, &x0, &cfg, None).expect("run");
     assert_eq!(run.end, End::Lost);
     assert!(run.stats.last.t < 5.0, "ended at {}", run.stats.last.t);
@@ -242,24 +249,10 @@ fn a_catch_forced_outside_its_basin_is_lost_at_once() {
 #[test]
 fn a_caught_run_past_the_lost_angle_ends_lost() {
     let f = fixture();
-    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
-    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
-    let est = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
-    // 1.2 rad from the upright at rest: 0.3 N m cannot hold it, so the pendulum falls past
-    // 1.3 rad; the basin's own bound is set out of reach, so only the angle can end the run.
-    let mut x0 = f.law.x_eq;
-    x0.q2 += 1.2;
-    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 10.0);
-    cfg.torque_limit = Some(LIMIT);
-    cfg.hold = 10.0;
-    cfg.record = false;
+    // The pendulum falls past 1.3 rad; the basin's own bound is set out of reach, so only the
+    // angle can end the run.
+    let (x0, mut cfg, _) = forced_catch(&f, 10.0);
     cfg.lost_ratio = 1e300;
-    let rule =
-        SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2).with_basin(est.basin, f64::INFINITY);
-    cfg.catch = Some(Catch {
-        law: f.law.clone(),
-        rule,
-    });
     let free = simulate(&f.sys, &x0, &cfg, None).expect("run");
     assert_eq!(free.end, End::Completed);
     assert!(free.stats.max_angle_caught > 1.3);
