@@ -59,66 +59,57 @@ fn every_runnable_shell_block_succeeds() {
             out.status,
             String::from_utf8_lossy(&out.stderr)
         );
-        // A block that tunes and then simulates passes what the tune printed, as printed.
+        // A block that tunes and then simulates passes what the tune printed.
         let joined = script.replace("\\\n", " ");
+        let simulated: Vec<Vec<String>> = joined
+            .lines()
+            .filter(|l| !l.trim_start().starts_with('#') && l.contains(" simulate "))
+            .map(|l| shlex::split(l).unwrap_or_else(|| panic!("{at}: cannot split `{l}`")))
+            .collect();
         for line in stdout.lines().filter(|l| l.starts_with("simulate --")) {
-            for opt in options(line) {
+            let printed = shlex::split(line).expect("a printed simulate line splits");
+            for opt in options(&printed[1..]) {
                 assert!(
-                    joined.contains(&opt),
-                    "{at}: the tune printed `{line}`, but the block does not pass `{opt}`"
+                    simulated
+                        .iter()
+                        .any(|words| words.windows(opt.len()).any(|w| w == opt)),
+                    "{at}: the tune printed `{line}`, but no simulate in the block passes {opt:?}"
                 );
             }
         }
     }
 }
 
-/// The options of a printed command line, each with its value as printed (`--flag value`,
-/// `--flag "a b"`, or a lone `--flag`), after the leading word.
-fn options(line: &str) -> Vec<String> {
-    let mut words = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    for c in line.chars() {
-        match c {
-            '"' => {
-                quoted = !quoted;
-                cur.push(c);
-            }
-            c if c.is_whitespace() && !quoted => {
-                if !cur.is_empty() {
-                    words.push(std::mem::take(&mut cur));
-                }
-            }
-            c => cur.push(c),
-        }
-    }
-    if !cur.is_empty() {
-        words.push(cur);
-    }
-    let mut out: Vec<String> = Vec::new();
-    for w in words.into_iter().skip(1) {
-        match out.last_mut() {
-            Some(last) if !w.starts_with("--") && !last.contains(' ') => {
-                last.push(' ');
-                last.push_str(&w);
-            }
-            _ => out.push(w),
-        }
+/// A command's options, each with its value if it has one (`["--flag", "value"]` or
+/// `["--flag"]`).
+fn options(words: &[String]) -> Vec<&[String]> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < words.len() {
+        let has_value = words.get(i + 1).is_some_and(|w| !w.starts_with("--"));
+        let n = if has_value { 2 } else { 1 };
+        out.push(&words[i..i + n]);
+        i += n;
     }
     out
 }
 
 #[test]
 fn a_printed_command_line_splits_into_its_options() {
+    let words =
+        shlex::split("--controller spong --spong-gains \"kp=1 kd=2\" --no-dissipation --lqr-r 3")
+            .expect("split");
+    let opts: Vec<Vec<&str>> = options(&words)
+        .iter()
+        .map(|o| o.iter().map(String::as_str).collect())
+        .collect();
     assert_eq!(
-        options(
-            "simulate --controller spong --spong-gains \"kp=1 kd=2\" --no-dissipation --lqr-r 3"
-        ),
+        opts,
         [
-            "--controller spong",
-            "--spong-gains \"kp=1 kd=2\"",
-            "--no-dissipation",
-            "--lqr-r 3"
+            vec!["--controller", "spong"],
+            vec!["--spong-gains", "kp=1 kd=2"],
+            vec!["--no-dissipation"],
+            vec!["--lqr-r", "3"],
         ]
     );
 }

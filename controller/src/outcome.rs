@@ -10,6 +10,19 @@ use dynamics_api::System;
 /// LQR does on the tiptoebot.
 pub const HELD_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
 
+impl<const N: usize> Run<N> {
+    /// The switch time of a held catch, as every report counts it: the run went on `hold`
+    /// seconds after the switch, ends caught with `rule` ([`Run::caught`]), and the passive
+    /// angle stayed within [`HELD_ANGLE`] of the upright throughout.
+    pub fn t_held(&self, rule: &SwitchRule<N>, hold: f64) -> Option<f64> {
+        self.t_switch.filter(|&ts| {
+            self.stats.last.t >= ts + hold * (1.0 - 1e-12)
+                && self.caught(Some(rule))
+                && self.stats.max_angle_caught <= HELD_ANGLE
+        })
+    }
+}
+
 /// What a run's swing-up and catch came to, by the scale-free measures of a [`SwitchRule`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {

@@ -135,7 +135,6 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     /// The torque `D1 q1dot` that compensates the model's active damping, when asked (the
     /// damped law pays it itself, and so does Spong's while it swings).
     fn compensation(&self, x: &State<N>) -> Vector<N> {
-        // Spong's law pays its own in the swing (it linearizes the damped model).
         let spong = matches!(self.cfg.swing, SwingLaw::Spong(_)) && self.mode == Mode::Swing;
         let own = self.cfg.damped_law.is_some() || spong;
         match self.model.dissipation() {

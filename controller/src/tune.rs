@@ -435,23 +435,14 @@ pub(crate) fn run_start<const N: usize, S: System<N>>(
     cfg.damped_law = t.damped_law;
     let e_swing = t.catch.rule.energy.map_or(1.0, |w| w.e_swing);
     match simulate(system, x0, &cfg, None) {
-        Ok(run) => {
-            // Held as every report counts it: the hold simulated, inside the rule at the end,
-            // the passive angle within pi/4 of the upright throughout.
-            let held = run.t_switch.is_some_and(|ts| {
-                run.stats.last.t >= ts + t.hold * (1.0 - 1e-12)
-                    && run.caught(Some(&t.catch.rule))
-                    && run.stats.max_angle_caught <= crate::outcome::HELD_ANGLE
-            });
-            StartRun {
-                t_level_set: run.t_level_set,
-                t_caught: run.t_switch.filter(|_| held),
-                brakings: run.stats.brakings,
-                peak_torque: run.stats.peak_torque.amax(),
-                energy_error: (run.stats.last.energy - t.e_des).abs() / e_swing,
-                error: None,
-            }
-        }
+        Ok(run) => StartRun {
+            t_level_set: run.t_level_set,
+            t_caught: run.t_held(&t.catch.rule, t.hold),
+            brakings: run.stats.brakings,
+            peak_torque: run.stats.peak_torque.amax(),
+            energy_error: (run.stats.last.energy - t.e_des).abs() / e_swing,
+            error: None,
+        },
         Err(e) => StartRun {
             t_level_set: None,
             t_caught: None,

@@ -823,16 +823,11 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         });
         let mut times: Vec<f64> = starts
             .par_iter()
-            .map(|x| match controller::simulate(s, x, &cfg, None) {
-                Ok(r)
-                    if r.caught(Some(&rule))
-                        && r.stats.max_angle_caught <= controller::outcome::HELD_ANGLE
-                        && r.stats.last.t
-                            >= r.t_switch.unwrap_or(f64::INFINITY) + hold * (1.0 - 1e-12) =>
-                {
-                    r.t_switch.unwrap_or(f64::INFINITY)
-                }
-                _ => f64::INFINITY,
+            .map(|x| {
+                controller::simulate(s, x, &cfg, None)
+                    .ok()
+                    .and_then(|r| r.t_held(&rule, hold))
+                    .unwrap_or(f64::INFINITY)
             })
             .collect();
         times.sort_by(f64::total_cmp);
