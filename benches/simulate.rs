@@ -92,6 +92,41 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
         }
         black_box(acc)
     };
+    // The same evaluations in a dependent chain: each state depends on the last result,
+    // as the stages of an integrator do (the baseline above lets calls overlap).
+    let chain = || {
+        let mut q2 = x0.q2;
+        for _ in 0..evals {
+            let t = s.terms(&x0.q1, q2, &x0.q1dot, x0.q2dot);
+            let (q1dd, q2dd) = t.accelerations(&Vector::<N>::zeros());
+            q2 += 1e-12 * (q1dd[0] + q2dd);
+        }
+        black_box(q2)
+    };
+    // Dormand-Prince alone on the bare open-loop dynamics (u = 0), as many steps of equal
+    // length as the run took (the step bound binds at a loose tolerance): the integrator's
+    // own cost with no law, events or recording.
+    let h = simulated / run.steps as f64;
+    let opts = dopri::Options {
+        rtol: 1e-2,
+        atol: 1e-2,
+        h_max: h,
+        ..dopri::Options::default()
+    };
+    let integrator = || {
+        let mut f = |_t: f64, y: &State<N>| {
+            let t = y.terms(s);
+            let (q1dd, q2dd) = t.accelerations(&Vector::<N>::zeros());
+            Ok(State::new(y.q1dot, y.q2dot, q1dd, q2dd))
+        };
+        let mut st = dopri::Dopri5::new(0.0, x0, opts, &mut f).unwrap();
+        let mut n = 0;
+        while n < run.steps {
+            black_box(st.step(f64::INFINITY, &mut f).unwrap());
+            n += 1;
+        }
+        black_box(st.evals)
+    };
     if ratios {
         let cpu = |f: &mut dyn FnMut()| {
             let t0 = cpu_time::CpuTime.start();
@@ -100,7 +135,7 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
             }
             cpu_time::CpuTime.end(t0) as f64
         };
-        let (mut rec, mut sum) = (Vec::new(), Vec::new());
+        let (mut rec, mut sum, mut dep, mut dp) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..15 {
             let a = cpu(&mut || {
                 black_box(simulate(s, black_box(&x0), &cfg, None).unwrap().steps);
@@ -111,8 +146,16 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
             let c = cpu(&mut || {
                 baseline();
             });
+            let d = cpu(&mut || {
+                chain();
+            });
+            let e = cpu(&mut || {
+                integrator();
+            });
             rec.push(a / c);
             sum.push(b / c);
+            dep.push(d / c);
+            dp.push(e / c);
         }
         let median = |v: &mut Vec<f64>| {
             v.sort_by(f64::total_cmp);
@@ -123,6 +166,7 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
             median(&mut rec),
             median(&mut sum)
         );
+        eprintln!("{name}: chained bare dynamics over the baseline: {:.2}x; Dormand-Prince alone on the bare dynamics, as many steps: {:.2}x", median(&mut dep), median(&mut dp));
     }
     let mut g = c.benchmark_group(name);
     g.sample_size(10);

@@ -5,10 +5,19 @@ use dynamics_api::{Matrix, Vector};
 use nalgebra::DMatrix;
 
 /// Solves `m x = b`; `None` when `m` is singular to working precision or the result is not
-/// finite. For `N = 2` by Cramer's rule with one division ([`solve2`]), otherwise by
+/// finite. For `N = 1` by one division (what the elimination computes, without its
+/// loops), for `N = 2` by Cramer's rule with one division ([`solve2`]), otherwise by
 /// Gaussian elimination with partial pivoting ([`solve_elimination`]).
 #[inline]
 pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> {
+    if N == 1 {
+        let a = m[(0, 0)];
+        if !(a.is_finite() && a != 0.0) {
+            return None;
+        }
+        let x = b[0] / a;
+        return x.is_finite().then(|| Vector::<N>::repeat(x));
+    }
     if N == 2 {
         let x = solve2(
             [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]],
@@ -24,6 +33,7 @@ pub fn solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Vector<N>> 
 /// it singular: its pivots are `p1 = max(|m00|, |m10|)` and `|det| / p1`, each compared with
 /// `1e-14` times the largest entry. Agrees with [`solve_elimination`] to rounding (about
 /// `1e-16` times the condition number; tested).
+#[inline]
 pub fn solve2(m: [[f64; 2]; 2], b: [f64; 2]) -> Option<[f64; 2]> {
     let [[a, c], [d, e]] = m;
     let scale = a.abs().max(c.abs()).max(d.abs()).max(e.abs());
@@ -136,6 +146,33 @@ mod tests {
 
     /// The closed form against the elimination: random 2x2 systems (relative to the
     /// condition number), the residual, and the same singular verdicts near the threshold.
+    /// `N = 1` is the elimination's own arithmetic: the same bits and the same verdicts.
+    #[test]
+    fn one_by_one_is_the_elimination_bit_for_bit() {
+        let cases = [
+            (2.5, 1.0),
+            (-3.0e-300, 7.0),
+            (1e-320, 1.0),
+            (0.0, 1.0),
+            (-0.0, 1.0),
+            (f64::NAN, 1.0),
+            (f64::INFINITY, 1.0),
+            (1.0, f64::NAN),
+            (1e-300, 1e300),
+            (0.3, -0.7),
+        ];
+        for (a, b) in cases {
+            let m = Matrix::<1>::new(a);
+            let v = Vector::<1>::new(b);
+            let (x, y) = (solve(&m, &v), solve_elimination(&m, &v));
+            assert_eq!(
+                x.map(|x| x[0].to_bits()),
+                y.map(|y| y[0].to_bits()),
+                "{a} {b}"
+            );
+        }
+    }
+
     #[test]
     fn closed_form_2x2_agrees_with_elimination() {
         let mut state = 0x2545_f491_4f6c_dd1du64;

@@ -80,7 +80,8 @@ pub struct Estimate<const N: usize> {
     pub samples: usize,
     /// Levels checked.
     pub levels: usize,
-    /// Simulations run in all.
+    /// Simulations run in all. A level's check stops at its first failing sample, and its
+    /// samples run in parallel, so this count varies from run to run; `rho` does not.
     pub simulations: usize,
     /// The horizon of each simulation (s).
     pub horizon: f64,
