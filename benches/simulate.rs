@@ -103,27 +103,30 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
         }
         black_box(q2)
     };
-    // Dormand-Prince alone on the bare open-loop dynamics (u = 0), as many steps of equal
-    // length as the run took (the step bound binds at a loose tolerance): the integrator's
-    // own cost with no law, events or recording.
-    let h = simulated / run.steps as f64;
+    // Dormand-Prince on the bare dynamics, open loop (u = 0) or under the swing law (23a),
+    // as many steps of equal length as the run took (the step bound binds at a loose
+    // tolerance): the integrator's own cost, then the law's, with no events or recording.
     let opts = dopri::Options {
         rtol: 1e-2,
         atol: 1e-2,
-        h_max: h,
+        h_max: simulated / run.steps as f64,
         ..dopri::Options::default()
     };
-    let integrator = || {
+    let ls = *cfg.swing.level_set();
+    let integrate = |with_law: bool| {
         let mut f = |_t: f64, y: &State<N>| {
             let t = y.terms(s);
-            let (q1dd, q2dd) = t.accelerations(&Vector::<N>::zeros());
+            let u = if with_law {
+                ls.law(&t, y).unwrap_or_else(Vector::<N>::zeros)
+            } else {
+                Vector::<N>::zeros()
+            };
+            let (q1dd, q2dd) = t.accelerations(&u);
             Ok(State::new(y.q1dot, y.q2dot, q1dd, q2dd))
         };
         let mut st = dopri::Dopri5::new(0.0, x0, opts, &mut f).unwrap();
-        let mut n = 0;
-        while n < run.steps {
+        for _ in 0..run.steps {
             black_box(st.step(f64::INFINITY, &mut f).unwrap());
-            n += 1;
         }
         black_box(st.evals)
     };
@@ -135,7 +138,9 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
             }
             cpu_time::CpuTime.end(t0) as f64
         };
-        let (mut rec, mut sum, mut dep, mut dp) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        // Per round, in this order: recorded, summary only, the baseline, chained,
+        // integrator, integrator + law; each over the baseline of the same round.
+        let mut ratios = vec![Vec::new(); 5];
         for _ in 0..15 {
             let a = cpu(&mut || {
                 black_box(simulate(s, black_box(&x0), &cfg, None).unwrap().steps);
@@ -143,30 +148,37 @@ fn bench_system<M: Measurement, const N: usize, S: System<N>>(
             let b = cpu(&mut || {
                 black_box(simulate(s, black_box(&x0), &quiet, None).unwrap().steps);
             });
-            let c = cpu(&mut || {
+            let base = cpu(&mut || {
                 baseline();
             });
-            let d = cpu(&mut || {
+            let c = cpu(&mut || {
                 chain();
             });
-            let e = cpu(&mut || {
-                integrator();
+            let d = cpu(&mut || {
+                integrate(false);
             });
-            rec.push(a / c);
-            sum.push(b / c);
-            dep.push(d / c);
-            dp.push(e / c);
+            let e = cpu(&mut || {
+                integrate(true);
+            });
+            for (r, t) in ratios.iter_mut().zip([a, b, c, d, e]) {
+                r.push(t / base);
+            }
         }
-        let median = |v: &mut Vec<f64>| {
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
-        };
+        let m: Vec<f64> = ratios
+            .iter_mut()
+            .map(|v| {
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            })
+            .collect();
         eprintln!(
             "{name}: overhead over the bare dynamics, median of 15 interleaved rounds (CPU time): {:.2}x recorded, {:.2}x summary only",
-            median(&mut rec),
-            median(&mut sum)
+            m[0], m[1]
         );
-        eprintln!("{name}: chained bare dynamics over the baseline: {:.2}x; Dormand-Prince alone on the bare dynamics, as many steps: {:.2}x", median(&mut dep), median(&mut dp));
+        eprintln!(
+            "{name}: over the same baseline: the evaluations chained {:.2}x, Dormand-Prince on the bare dynamics {:.2}x, and with the swing law {:.2}x",
+            m[2], m[3], m[4]
+        );
     }
     let mut g = c.benchmark_group(name);
     g.sample_size(10);
