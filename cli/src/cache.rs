@@ -1,6 +1,8 @@
 //! The basin estimates ([`controller::roa`]) cached on disk, keyed by a hash of everything
 //! that decides them: the dynamics at fixed states, the parameters, the linear law, `S`, the
-//! torque limit and the estimate's options. The directory is `$UNDERACTUATED_CACHE`, else
+//! torque limit, the estimate's options, and the build (the executable's size and modification
+//! time: a rebuilt binary estimates afresh, since the estimate depends on the simulator's
+//! code). The directory is `$UNDERACTUATED_CACHE`, else
 //! `$CARGO_TARGET_DIR/basin-cache`, else `target/basin-cache` when `./target` is a directory;
 //! otherwise nothing is cached. A cache file is read only when it is a regular file of at most
 //! 64 KiB, and written to a fresh temporary file renamed into place (never through a link).
@@ -33,6 +35,7 @@ impl Key {
 }
 
 fn dir() -> Option<PathBuf> {
+    build_id()?;
     if let Some(d) = std::env::var_os("UNDERACTUATED_CACHE") {
         return Some(PathBuf::from(d));
     }
@@ -89,7 +92,30 @@ fn key<const N: usize, S: System<N>>(
     }
     // The estimate's own version: bump when roa's checks change.
     k.bytes(b"roa-3");
+    // The build that estimates: the estimate depends on the simulator's code, which no input
+    // above captures (a basin cached by an older build once gave the rotary pendulum's Figs.
+    // 5-6 runs a switch 2.2 s later than a fresh estimate).
+    k.bytes(&build_id().unwrap_or(0).to_le_bytes());
     k.0
+}
+
+/// The running executable's size and modification time (nanoseconds), hashed; a rebuilt
+/// binary has a new one. `None` when the platform cannot tell (then nothing is cached).
+fn build_id() -> Option<u64> {
+    static ID: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    *ID.get_or_init(|| {
+        let exe = std::env::current_exe().ok()?;
+        let m = std::fs::metadata(exe).ok()?;
+        let t = m
+            .modified()
+            .ok()?
+            .duration_since(std::time::UNIX_EPOCH)
+            .ok()?;
+        let mut k = Key::new();
+        k.bytes(&m.len().to_le_bytes());
+        k.bytes(&t.as_nanos().to_le_bytes());
+        Some(k.0)
+    })
 }
 
 fn read(path: &std::path::Path) -> Option<serde_json::Value> {
