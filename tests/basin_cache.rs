@@ -2,6 +2,9 @@
 //! another build does not, and a cache file that is a link or is not a plain estimate is
 //! neither read nor written through.
 
+mod common;
+
+use common::command_json;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -15,18 +18,10 @@ fn scratch(name: &str) -> PathBuf {
 
 /// The basin of a short `simulate rotary-pendulum` with the cache in `cache`, run by `exe`.
 fn basin(exe: &Path, cache: &Path) -> Value {
-    let out = Command::new(exe)
-        .args(["simulate", "rotary-pendulum", "--t-end", "1", "--json"])
-        .env("UNDERACTUATED_CACHE", cache)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    v["basin"].clone()
+    let mut cmd = Command::new(exe);
+    cmd.args(["simulate", "rotary-pendulum", "--t-end", "1", "--json"])
+        .env("UNDERACTUATED_CACHE", cache);
+    command_json(cmd)["basin"].clone()
 }
 
 fn cache_files(dir: &Path) -> Vec<PathBuf> {

@@ -144,8 +144,6 @@ mod tests {
         .is_none());
     }
 
-    /// The closed form against the elimination: random 2x2 systems (relative to the
-    /// condition number), the residual, and the same singular verdicts near the threshold.
     /// `N = 1` is the elimination's own arithmetic: the same bits and the same verdicts.
     #[test]
     fn one_by_one_is_the_elimination_bit_for_bit() {
@@ -173,6 +171,8 @@ mod tests {
         }
     }
 
+    /// The closed form against the elimination: random 2x2 systems (relative to the
+    /// condition number), the residual, and the same singular verdicts near the threshold.
     #[test]
     fn closed_form_2x2_agrees_with_elimination() {
         let mut state = 0x2545_f491_4f6c_dd1du64;

@@ -4,14 +4,20 @@ use serde_json::Value;
 use std::process::Command;
 
 /// Runs `underactuated ARGS`, which must succeed, and parses its stdout as JSON.
+#[allow(dead_code)] // each test crate compiles this module; not all of them use it
 pub fn run_json(args: &[&str]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_underactuated"))
-        .args(args)
-        .output()
-        .unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_underactuated"));
+    cmd.args(args);
+    command_json(cmd)
+}
+
+/// Runs `cmd` (a binary, its arguments and environment as set), which must succeed, and
+/// parses its stdout as JSON.
+pub fn command_json(mut cmd: Command) -> Value {
+    let out = cmd.output().unwrap();
     assert!(
         out.status.success(),
-        "{args:?}: {}",
+        "{cmd:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).unwrap()
