@@ -31,6 +31,7 @@ pub mod levelset;
 pub mod linalg;
 pub mod lqr;
 pub mod outcome;
+pub mod realtime;
 pub mod record;
 pub mod roa;
 pub mod sim;
@@ -46,6 +47,7 @@ pub use levelset::{Gains, LevelSet};
 
 pub use basin::Basin;
 pub use outcome::Outcome;
+pub use realtime::{Command, ControlMode, Controller, Fault, FaultKind, Reading, Rig};
 pub use record::End;
 pub use sim::{
     normal_draw, simulate, simulate_plant, Catch, Config, Event, EventKind, Mode, Noise, Run,

@@ -59,6 +59,9 @@ pub enum End {
     /// The state passed the physical bounds of [`crate::Config::energy_bound`] (a runaway),
     /// and the run stopped there.
     Diverged,
+    /// The controller on a rig ([`crate::realtime::Controller`]) latched a fault and went
+    /// to its safe state, and the run stopped there.
+    Fault(crate::realtime::FaultKind),
 }
 
 impl End {
@@ -68,6 +71,16 @@ impl End {
             End::Completed => "completed",
             End::Lost => "lost",
             End::Diverged => "diverged",
+            End::Fault(k) => match k {
+                crate::realtime::FaultKind::LateSample => "fault: late-sample",
+                crate::realtime::FaultKind::TimeOrder => "fault: time-order",
+                crate::realtime::FaultKind::NonFinite => "fault: non-finite",
+                crate::realtime::FaultKind::ImpossibleJump => "fault: impossible-jump",
+                crate::realtime::FaultKind::TravelLimit => "fault: travel-limit",
+                crate::realtime::FaultKind::Lost => "fault: lost",
+                crate::realtime::FaultKind::SingularModel => "fault: singular-model",
+                crate::realtime::FaultKind::SingularLaw => "fault: singular-law",
+            },
         }
     }
 }

@@ -19,28 +19,18 @@ use crate::dopri::{Dopri5, Step};
 use crate::events::{polish, scan, Active, Constants, Dense, EventFn, MAX_ACTIVE};
 use crate::levelset::{brake_jump, LevelSet};
 use crate::outcome::HELD_ANGLE;
+use crate::realtime::{Command, ControlMode, Controller, FaultKind, Law, Model, Reading};
 use crate::record::End;
 use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
-use crate::switch::SwitchRule;
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
 use std::cell::Cell;
 use std::collections::VecDeque;
 use std::f64::consts::PI;
 
-/// Work cap of one rollout check (integrator steps).
-const ROLLOUT_MAX_STEPS: usize = 200_000;
-
 pub use crate::record::{Event, EventKind, Mode, Run, Sample, Stats, Summary};
 
 pub use config::{energy_bound, normal_draw, uniform_draw, Catch, Config, Noise, SwingLaw};
-
-fn saturate<const N: usize>(u: Vector<N>, limit: Option<f64>) -> Vector<N> {
-    match limit {
-        Some(l) => u.map(|v| v.clamp(-l, l)),
-        None => u,
-    }
-}
 
 /// What the right-hand side computed at the last state it saw: the model's terms, the
 /// plant's energy and its rate, and the inputs.
@@ -60,7 +50,14 @@ struct Sim<'a, const N: usize, S: System<N>> {
     cfg: &'a Config<N>,
     consts: Constants<N>,
     mode: Mode,
+    /// Sampled-data control: the controller object, the plant its plant.
+    ctl: Option<Controller<'a, N, S>>,
+    /// Commands waiting out the rig's computation delay.
+    queue: VecDeque<Command<N>>,
+    /// The motor command held since the last sample, and the torque the motor applied at
+    /// that sample (its first-order lag starts from there).
     held: Option<Vector<N>>,
+    lag_from: Option<(f64, Vector<N>)>,
     pending_brake: Option<f64>,
     /// End of the current engagement's dwell (`Config::brake_dwell`), while it lasts.
     release_after: Option<f64>,
@@ -81,7 +78,27 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         self.cfg.swing.level_set()
     }
 
-    /// Motor torque and brake torque at `x` in the current mode (held input if sampled).
+    fn law(&self) -> Law<'_, N, S> {
+        Law {
+            cfg: self.cfg,
+            model: self.model,
+        }
+    }
+
+    /// The motor torque the plant receives at `t` from the held command `u`: `u` itself, or
+    /// through the rig's first-order motor lag from the torque applied at the last sample.
+    fn applied(&self, t: f64, u: Vector<N>) -> Vector<N> {
+        match (self.cfg.rig.map(|r| r.motor_lag), self.lag_from) {
+            (Some(tm), Some((t0, u0))) if tm > 0.0 => {
+                let w = (-(t - t0) / tm).exp();
+                u + (u0 - u) * w
+            }
+            _ => u,
+        }
+    }
+
+    /// Motor torque and brake torque at `x` in the current mode: the held command under
+    /// sampled-data control, else the law afresh.
     fn inputs(
         &self,
         t: f64,
@@ -90,41 +107,19 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     ) -> Result<(Vector<N>, Vector<N>), Error> {
         match (self.mode, self.held) {
             (Mode::Braking, _) => Ok((Vector::zeros(), self.cfg.brake.torque(terms, x))),
-            (_, Some(u)) => Ok((u, Vector::zeros())),
+            (_, Some(u)) => Ok((self.applied(t, u), Vector::zeros())),
             _ => Ok((self.fresh_input(t, terms, x)?, Vector::zeros())),
         }
     }
 
-    /// The controller's input in the current mode, computed afresh (for the hold).
+    /// The law's input in the current mode at `x` (continuous-time control).
     fn fresh_input(&self, t: f64, terms: &Terms<N>, x: &State<N>) -> Result<Vector<N>, Error> {
-        match self.mode {
-            Mode::Braking => Ok(Vector::zeros()),
-            Mode::Swing => {
-                let view = self.swing_view(terms, x);
-                let (law_terms, pi) = match &view {
-                    Some((v, pi)) => (v, *pi),
-                    None => (terms, Vector::zeros()),
-                };
-                let u = self
-                    .cfg
-                    .swing
-                    .input(law_terms, x)
-                    .ok_or_else(|| Error::SingularLaw {
-                        t,
-                        state: x.to_string(),
-                    })?;
-                Ok(saturate(u + pi, self.cfg.torque_limit))
-            }
-            Mode::Caught => {
-                let law = &self
-                    .cfg
-                    .catch
-                    .as_ref()
-                    .expect("caught implies a catch law")
-                    .law;
-                Ok(saturate(law.input(x), self.cfg.torque_limit))
-            }
-        }
+        self.law()
+            .input(self.mode, terms, x)
+            .ok_or_else(|| Error::SingularLaw {
+                t,
+                state: x.to_string(),
+            })
     }
 
     /// The plant's damping and friction, when it has some and they are on.
@@ -132,44 +127,18 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         self.plant.dissipation().filter(|_| self.cfg.dissipation)
     }
 
-    /// The torque `D1 q1dot` that compensates the model's active damping, when asked (the
-    /// damped law pays it itself, and so does Spong's while it swings).
+    /// The damping compensation the motor adds under continuous-time control (a sampled
+    /// controller's command has it already).
     fn compensation(&self, x: &State<N>) -> Vector<N> {
-        let spong = matches!(self.cfg.swing, SwingLaw::Spong(_)) && self.mode == Mode::Swing;
-        let own = self.cfg.damped_law.is_some() || spong;
-        match self.model.dissipation() {
-            Some(m) if self.cfg.compensate_damping && !own => m.damping_q1.component_mul(&x.q1dot),
-            _ => Vector::zeros(),
+        if self.ctl.is_some() {
+            Vector::zeros()
+        } else {
+            self.law().compensation(self.mode, x)
         }
     }
 
-    /// The swing law's view of the model's terms and the torque `pi` the motor adds to its
-    /// output, under [`Config::damped_law`] and a model with dissipation; `None` otherwise
-    /// (the paper's law on the terms themselves). Spong's law linearizes the model as it
-    /// is: with its damping and friction (while the plant's are on), its drift is the damped
-    /// model's `A_d`, so its active accelerations are the ones it asks for.
-    fn swing_view(&self, terms: &Terms<N>, x: &State<N>) -> Option<(Terms<N>, Vector<N>)> {
-        let d = self.model.dissipation()?;
-        if let SwingLaw::Spong(_) = self.cfg.swing {
-            if !self.cfg.dissipation {
-                return None;
-            }
-            let (a_d, _) = d.accelerations(terms, &x.q1dot, x.q2dot, &Vector::zeros());
-            let mut damped = *terms;
-            damped.a = a_d;
-            return Some((damped, Vector::zeros()));
-        }
-        let law = self.cfg.damped_law?;
-        Some(law.view(terms, x, &d))
-    }
-
-    /// `Vdot` of (24) for the input `u` (motor plus brake) on the swing law's view: the
-    /// paper's on the model's terms, or its damped form ([`crate::damped`]).
     fn law_vdot(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
-        match self.swing_view(terms, x) {
-            Some((view, pi)) => self.ls().vdot(&view, x, &(u - pi)),
-            None => self.ls().vdot(terms, x, u),
-        }
+        self.law().vdot(terms, x, u)
     }
 
     /// The model's terms and the plant's energy at `x` (`None` if either is not finite).
@@ -342,7 +311,15 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     /// True when the catch's rule may switch while the brake is engaged (the basin rule
     /// switches from any mode; the box rules from the swing only, as the paper's).
     fn switches_from_braking(&self) -> bool {
-        self.cfg.catch.as_ref().is_some_and(|c| c.rule.is_basin())
+        self.law().switches_from_braking()
+    }
+
+    /// A caught run is lost beyond `e' S e > lost_level rho` (the controller's, when it is
+    /// an object).
+    fn lost_level(&self) -> f64 {
+        self.ctl
+            .as_ref()
+            .map_or(self.lost_level, |c| c.lost_level())
     }
 
     /// How the run must end at `(x, energy)` after an accepted step, if it must.
@@ -360,19 +337,14 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         let off = wrap_angle(x.q2 - rule.upright_q2).abs();
         let lost = off > self.cfg.lost_angle
             || match &rule.basin {
-                Some(b) => b.basin.ratio(x) > self.lost_level,
+                Some(b) => b.basin.ratio(x) > self.lost_level(),
                 None => off > 0.5 * PI,
             };
         lost.then_some(End::Lost)
     }
 
-    /// Braking condition as a function `>= 0` in `Z1` (with `|q1dot| > mu` for a real brake).
     fn brake_value(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
-        let vd = self.law_vdot(terms, x, u);
-        match self.cfg.brake {
-            Brake::Ideal => vd,
-            b => vd.min(x.q1dot.norm() - b.mu()),
-        }
+        self.law().brake_value(terms, x, u)
     }
 
     /// True while a non-ideal brake may release (its dwell, if any, is over).
@@ -545,6 +517,10 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     /// level without leaving `lost_ratio gate rho` or letting the passive angle fall more than
     /// `pi/4` from the upright ([`crate::switch::Rollout`]).
     fn rollout_holds(&mut self, t: f64, x: &State<N>) -> bool {
+        if self.ctl.is_some() {
+            // The sampled controller checks at its samples, in `update`.
+            return false;
+        }
         let may_switch = self.mode == Mode::Swing
             || (self.mode == Mode::Braking && self.switches_from_braking());
         if !may_switch || t < self.next_rollout {
@@ -556,35 +532,20 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         let Some((basin, r)) = c.rule.rollout() else {
             return false;
         };
-        let y = self.measure(x);
-        let ratio = basin.ratio(&y);
+        let ratio = basin.ratio(x);
         if ratio.is_nan() || ratio > r.gate {
             return false;
         }
         self.next_rollout = t + r.period;
-        if wrap_angle(y.q2 - c.rule.upright_q2).abs() > HELD_ANGLE {
+        if wrap_angle(x.q2 - c.rule.upright_q2).abs() > HELD_ANGLE {
             // The rollout would start where a held catch may not be; the slot is spent as if
             // it had been run, so the switch times do not depend on this shortcut.
             return false;
         }
         self.run.rollouts += 1;
         let level = c.rule.basin.as_ref().map_or(1.0, |b| b.level);
-        let mut cfg = Config::new(self.cfg.swing, r.horizon);
-        cfg.catch = Some(Catch {
-            law: c.law.clone(),
-            rule: SwitchRule::basin(&c.rule, basin.clone(), f64::INFINITY),
-        });
-        cfg.torque_limit = self.cfg.torque_limit;
-        cfg.hold = r.horizon;
-        cfg.record = false;
-        cfg.lost_ratio = self.cfg.lost_ratio * r.gate;
-        cfg.lost_angle = HELD_ANGLE;
-        cfg.dissipation = self.cfg.dissipation;
-        cfg.compensate_damping = self.cfg.compensate_damping;
-        cfg.damped_law = self.cfg.damped_law;
-        cfg.solver = self.cfg.solver;
-        cfg.solver.max_steps = cfg.solver.max_steps.min(ROLLOUT_MAX_STEPS);
-        let held = match simulate(self.model, &y, &cfg, None) {
+        let cfg = self.cfg.for_rollout(&c.rule, basin, r);
+        let held = match simulate(self.model, x, &cfg, None) {
             Ok(run) => {
                 run.end == End::Completed
                     && run.t_switch == Some(0.0)
@@ -654,18 +615,116 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         Ok(x)
     }
 
-    /// The state the controller sees at the current sample instant.
-    fn measure(&self, x: &State<N>) -> State<N> {
-        match &self.cfg.noise {
+    /// What the rig's sensors read of the plant at the current sample instant: the state
+    /// with the measurement noise added, or through the rig's encoders (each angle
+    /// quantized to its counts, with white noise in counts) and no velocities when they are
+    /// estimated.
+    fn read(&self, x: &State<N>) -> Reading<N> {
+        let y = match &self.cfg.noise {
             Some(n) => x.add_scaled(1.0, &n.at(self.instant)),
             None => *x,
-        }
+        };
+        let Some(rig) = self.cfg.rig else {
+            return Reading::exact(&y);
+        };
+        let seed = self.cfg.noise.map_or(0, |n| n.seed);
+        let read = |q: f64, j: usize| {
+            let step = rig.quantum(j);
+            let unit = if step > 0.0 { step } else { 2.0 * PI / 2048.0 };
+            let noisy = if rig.noise > 0.0 {
+                q + rig.noise * unit * normal_draw(seed ^ 0x7269_6700, self.instant, j as u64)
+            } else {
+                q
+            };
+            if step > 0.0 {
+                (noisy / step).round() * step
+            } else {
+                noisy
+            }
+        };
+        let q1 = Vector::<N>::from_fn(|j, _| read(y.q1[j], j));
+        let q2 = read(y.q2, N);
+        let qdot = match rig.velocity {
+            crate::realtime::Velocity::Exact => Some((y.q1dot, y.q2dot)),
+            crate::realtime::Velocity::Difference { .. } => None,
+        };
+        Reading { q1, q2, qdot }
     }
 
-    /// The controller's decisions at a sample instant (sampled-data) or at `t = 0`.
+    /// A sample instant: the sensors read the plant, the controller updates, and the plant
+    /// takes its command (after the rig's delay); returns the state after any jump.
+    fn sample(&mut self, t: f64, x: State<N>) -> Result<State<N>, Error> {
+        let reading = self.read(&x);
+        let Some(ctl) = self.ctl.as_mut() else {
+            return Ok(x);
+        };
+        let cmd = ctl.update(t, &reading);
+        if let Some(f) = ctl.fault().copied() {
+            if self.cfg.rig.is_none() {
+                // Today's sampled controller: the model's failures are the run's errors.
+                let state = cmd.estimate.to_string();
+                return Err(match f.kind {
+                    FaultKind::SingularLaw => Error::SingularLaw { t, state },
+                    _ => Error::SingularDynamics { t, state },
+                });
+            }
+            self.run.end = End::Fault(f.kind);
+            self.held = Some(Vector::zeros());
+            return Ok(x);
+        }
+        let delay = self.cfg.rig.map_or(0, |r| r.delay) as usize;
+        let cmd = if delay == 0 {
+            cmd
+        } else {
+            self.queue.push_back(cmd);
+            if self.queue.len() > delay {
+                match self.queue.pop_front() {
+                    Some(c) => c,
+                    None => cmd,
+                }
+            } else {
+                Command {
+                    u: Vector::zeros(),
+                    brake: false,
+                    impulse: false,
+                    mode: ControlMode::Swing,
+                    ..cmd
+                }
+            }
+        };
+        self.take(t, x, &cmd)
+    }
+
+    /// The plant takes a command at `t`: the brake asked for (at once, or after the brake's
+    /// delay), released, the switch, then the motor command held until the next sample.
+    fn take(&mut self, t: f64, x: State<N>, cmd: &Command<N>) -> Result<State<N>, Error> {
+        let mut x = x;
+        if cmd.impulse && self.mode == Mode::Swing {
+            if self.cfg.brake_delay > 0.0 {
+                self.pending_brake.get_or_insert(t + self.cfg.brake_delay);
+            } else {
+                x = self.brake_now(t, x)?;
+            }
+        }
+        if self.mode == Mode::Braking && !cmd.brake && cmd.mode != ControlMode::Caught {
+            self.mode = Mode::Swing;
+            self.log(t, EventKind::BrakeRelease, x, x)?;
+        }
+        if cmd.mode == ControlMode::Caught && self.mode != Mode::Caught {
+            self.switch_now(t, x)?;
+        }
+        let now = self.held.map(|u| self.applied(t, u));
+        self.lag_from = now.map(|u| (t, u)).or(Some((t, Vector::zeros())));
+        self.held = Some(cmd.u);
+        Ok(x)
+    }
+
+    /// The controller's decisions at `t = 0` under continuous-time control (events cannot
+    /// fire at the start, so a start already inside a braking or switching set is decided
+    /// here).
     fn decide(&mut self, t: f64, x: State<N>) -> Result<State<N>, Error> {
         let mut fired = Active::default();
-        let y = self.measure(&x);
+        let y = x;
         let terms = y.terms(self.model);
         if !terms.is_finite() {
             return Err(Error::SingularDynamics {
@@ -691,33 +750,12 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                     }
                 }
             }
-            Mode::Braking => {
-                if self.may_release(t) && self.cfg.brake.mu() - y.q1dot.norm() >= 0.0 {
-                    fired.push(EventFn::Release);
-                }
-                if self.switches_from_braking() {
-                    let c = self.cfg.catch.as_ref().expect("a basin rule has a catch");
-                    if c.rule.holds(terms.energy, self.ls().v(&terms, &y), &y) {
-                        fired.push(EventFn::Switch);
-                    }
-                }
-            }
-            Mode::Caught => {}
+            Mode::Braking | Mode::Caught => {}
         }
         if fired.as_slice().is_empty() {
             return Ok(x);
         }
         self.apply(t, x, fired.as_slice(), Some(&y))
-    }
-
-    fn hold_input(&mut self, t: f64, x: &State<N>) -> Result<(), Error> {
-        if self.cfg.rate.is_some() {
-            self.held = None;
-            let y = self.measure(x);
-            let terms = y.terms(self.model);
-            self.held = Some(self.fresh_input(t, &terms, &y)?);
-        }
-        Ok(())
     }
 }
 
@@ -768,7 +806,13 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
             rule: cfg.catch.as_ref().map(|c| c.rule.clone()),
         },
         mode: Mode::Swing,
+        ctl: match cfg.rate {
+            Some(_) => Some(Controller::new(Model::Borrowed(model), cfg, cfg.rig)?),
+            None => None,
+        },
+        queue: VecDeque::with_capacity(cfg.rig.map_or(0, |r| r.delay as usize) + 1),
         held: None,
+        lag_from: None,
         pending_brake: None,
         release_after: None,
         next_rollout: 0.0,
@@ -796,13 +840,19 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     }
     let mut t = 0.0;
     let mut x = *x0;
-    sim.hold_input(t, &x)?;
     sim.push_fresh(t, &x)?;
-    x = sim.decide(t, x)?;
-    if sim.rollout_holds(t, &x) {
-        sim.switch_now(t, x)?;
+    if sim.ctl.is_some() {
+        let first = sim.read(&x);
+        if let Some(c) = sim.ctl.as_mut() {
+            c.reset(t, &first);
+        }
+        x = sim.sample(t, x)?;
+    } else {
+        x = sim.decide(t, x)?;
+        if sim.rollout_holds(t, &x) {
+            sim.switch_now(t, x)?;
+        }
     }
-    sim.hold_input(t, &x)?;
     let period = cfg.rate.map(|r| 1.0 / r);
     let mut k_sample: u64 = 0;
     let mut t_end = cfg.t_end;
@@ -811,6 +861,9 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     }
     let simultaneous = |t: f64| 1e-12 * t.abs().max(1.0);
     let mut steps_used = 0usize;
+    if sim.run.end != End::Completed {
+        t_end = t;
+    }
     while t < t_end {
         if sim.last_pt != Some((t, x)) {
             sim.push_fresh(t, &x)?;
@@ -928,14 +981,16 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
                 jumped = true;
             }
             if period.is_some_and(|p| t >= (k_sample + 1) as f64 * p) && t < t_end {
-                // Sample instant: decide, then hold the new input.
+                // Sample instant: the controller's update, its command held from here.
                 k_sample += 1;
                 sim.instant = k_sample;
-                x = sim.decide(t, x)?;
+                x = sim.sample(t, x)?;
                 if let Some(ts) = sim.run.t_switch {
                     t_end = t_end.min(ts + cfg.hold);
                 }
-                sim.hold_input(t, &x)?;
+                if sim.run.end != End::Completed {
+                    t_end = t;
+                }
                 break;
             }
             if jumped || t >= t_end {

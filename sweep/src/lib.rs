@@ -167,6 +167,7 @@ pub fn run_one<const N: usize, S: System<N>>(plan: &Plan<N>, model: &S, i: usize
             let kind = match sum.end {
                 controller::End::Lost => "lost",
                 controller::End::Diverged => "diverged",
+                e @ controller::End::Fault(_) => e.name(),
                 controller::End::Completed if sum.caught => "caught",
                 controller::End::Completed => "not-caught",
             };

@@ -135,8 +135,13 @@ pub struct Config<const N: usize> {
     pub torque_limit: Option<f64>,
     /// Controller rate in Hz (zero-order hold); `None` for continuous-time control.
     pub rate: Option<f64>,
-    /// Measurement noise (needs `rate`).
+    /// Measurement noise on the whole state (needs `rate`; with a rig whose velocities are
+    /// estimated, on the angles only).
     pub noise: Option<Noise<N>>,
+    /// The rig between the plant and the controller: encoders, velocity estimate, delay,
+    /// motor lag, travel limits and faults ([`crate::realtime::Rig`]); needs `rate` equal to
+    /// its rate. `None` reads the exact (or noisy) state.
+    pub rig: Option<crate::realtime::Rig>,
     /// End time.
     pub t_end: f64,
     /// Time to keep simulating after the switch (the run ends at `min(t_end, t_switch + hold)`).
@@ -197,6 +202,7 @@ impl<const N: usize> Config<N> {
             torque_limit: None,
             rate: None,
             noise: None,
+            rig: None,
             t_end,
             hold: 5.0,
             level: 0.05,
@@ -270,6 +276,15 @@ impl<const N: usize> Config<N> {
                     name: "noise standard deviation",
                     value: n.std.max_abs(),
                     why: "measurement noise needs sampled-data control (a controller rate)",
+                });
+            }
+        }
+        if let Some(r) = &self.rig {
+            if self.rate != Some(r.rate) {
+                return Err(Error::BadParameter {
+                    name: "controller rate",
+                    value: self.rate.unwrap_or(f64::NAN),
+                    why: "a rig needs the run's rate equal to its own",
                 });
             }
         }
