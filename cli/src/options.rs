@@ -123,6 +123,11 @@ pub struct SimArgs {
     /// Controller rate (Hz) with zero-order hold; default continuous-time.
     #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
+    /// A rig between the plant and the controller, e.g. "rate=1000 encoder=2048 delay=1":
+    /// the controller reads quantized angles and estimates the velocities, starts from rest,
+    /// keeps travel limits and faults (keys in docs/guide/rig.md); sets the rate.
+    #[arg(long)]
+    pub rig: Option<String>,
     /// Turn off the plant's damping and friction (the description's `[dissipation]` or the
     /// URDF's `<dynamics>`): run the conservative model.
     #[arg(long)]
@@ -193,6 +198,7 @@ impl SimArgs {
             kdelta: None,
             spong_gains: None,
             rate: None,
+            rig: None,
             no_dissipation: false,
             compensate_damping: false,
             damped_law: None,

@@ -288,6 +288,17 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
     crate::ranges::within("--brake-dwell", a.brake_dwell, crate::ranges::BRAKE_DELAY)?;
     cfg.brake_dwell = a.brake_dwell;
     cfg.rate = a.rate;
+    if let Some(text) = &a.rig {
+        let rig = controller::Rig::parse(text, N)?;
+        if let Some(r) = a.rate.filter(|r| *r != rig.rate) {
+            bail!(
+                "--rate {r} and --rig rate={}: give the rate once, in --rig",
+                rig.rate
+            );
+        }
+        cfg.rate = Some(rig.rate);
+        cfg.rig = Some(rig);
+    }
     cfg.dissipation = !a.no_dissipation;
     cfg.compensate_damping = a.compensate_damping;
     if let Some(speed) = a.damped_law {

@@ -175,6 +175,8 @@ pub struct Run<const N: usize> {
     pub stats: Stats<N>,
     /// How the run ended.
     pub end: End,
+    /// The fault the rig's controller latched, when the run ended on one.
+    pub fault: Option<crate::realtime::Fault>,
 }
 
 /// Numbers that summarize a run.
@@ -192,6 +194,8 @@ pub struct Summary {
     pub caught: bool,
     /// How the run ended.
     pub end: End,
+    /// The fault the rig's controller latched, if the run ended on one.
+    pub fault: Option<crate::realtime::Fault>,
     /// Peak `|u_i|` of the motor per active joint.
     pub peak_torque: Vec<f64>,
     /// Peak `|brake torque_i|` per active joint.
@@ -247,6 +251,7 @@ impl<const N: usize> Run<N> {
                 max_angle_caught: 0.0,
             },
             end: End::Completed,
+            fault: None,
         }
     }
 
@@ -269,6 +274,7 @@ impl<const N: usize> Run<N> {
             t_switch: self.t_switch,
             caught: self.caught(rule),
             end: self.end,
+            fault: self.fault,
             peak_torque: st.peak_torque.iter().copied().collect(),
             peak_brake_torque: st.peak_brake_torque.iter().copied().collect(),
             t_final: st.last.t,

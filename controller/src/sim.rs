@@ -646,7 +646,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         let q2 = read(y.q2, N);
         let qdot = match rig.velocity {
             crate::realtime::Velocity::Exact => Some((y.q1dot, y.q2dot)),
-            crate::realtime::Velocity::Difference { .. } => None,
+            _ => None,
         };
         Reading { q1, q2, qdot }
     }
@@ -669,6 +669,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
                 });
             }
             self.run.end = End::Fault(f.kind);
+            self.run.fault = Some(f);
             self.held = Some(Vector::zeros());
             return Ok(x);
         }

@@ -80,6 +80,9 @@ pub struct Args {
     /// The basin switch without its rollout check (as `simulate --no-rollout`).
     #[arg(long)]
     pub no_rollout: bool,
+    /// The runs on a rig (as `simulate --rig`).
+    #[arg(long)]
+    pub rig: Option<String>,
     /// The runs use the swing law on the model's damping (as `simulate --damped-law`).
     #[arg(long, allow_negative_numbers = true, value_name = "SPEED")]
     pub damped_law: Option<f64>,
@@ -192,6 +195,7 @@ impl Args {
             kdelta: None,
             spong_gains: self.spong_gains.clone(),
             rate: None,
+            rig: self.rig.clone(),
             no_dissipation: self.no_dissipation,
             compensate_damping: false,
             damped_law: self.damped_law,

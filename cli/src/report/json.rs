@@ -47,6 +47,7 @@ pub fn summary_json<const N: usize, S: System<N>>(
         "lqr_weights": st.weights.as_ref().map(|w| json!({"q": w.q, "r": w.r})),
         "basin": basin_json(st),
         "end": sum.end.name(),
+        "fault": sum.fault.map(|f| f.to_string()),
         "switch_rule": {
             "kind": if st.rule.is_basin() { "basin" } else if st.rule.v_max.is_some() { "paper" } else { "box" },
             "angle_tol": if st.rule.angle_tol.is_finite() { json!(st.rule.angle_tol) } else { Value::Null },

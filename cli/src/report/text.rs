@@ -81,6 +81,9 @@ pub fn summary_text<const N: usize, S: System<N>>(
             sum.t_final
         );
     }
+    if let Some(f) = &sum.fault {
+        let _ = writeln!(o, "  the controller's fault: {f}");
+    }
     let _ = writeln!(
         o,
         "  caught and held {} s (passive angle within pi/4 throughout): {}",

@@ -1,6 +1,7 @@
 //! The velocity estimate from encoder angles: a filtered difference of successive readings
-//! ([`super::rig::Velocity::Difference`]), the passive angle's difference wrapped so that
-//! the simulator's reset (20) or a rig's full turn reads as the small motion it is.
+//! ([`super::rig::Velocity::Difference`]), or an observer on the controller's model
+//! ([`super::rig::Velocity::Observer`]); the passive angle's difference wrapped so that the
+//! simulator's reset (20) or a rig's full turn reads as the small motion it is.
 
 use super::rig::Velocity;
 use crate::state::{wrap_angle, State};
@@ -14,6 +15,12 @@ pub struct Estimator<const N: usize> {
     last: Option<(f64, Vector<N>, f64)>,
     v1: Vector<N>,
     v2: f64,
+    /// The observer's angles (the difference uses the readings themselves).
+    p1: Vector<N>,
+    p2: f64,
+    /// The model's accelerations over the coming period, under the torque that acts in it.
+    a1: Vector<N>,
+    a2: f64,
 }
 
 impl<const N: usize> Estimator<N> {
@@ -24,6 +31,22 @@ impl<const N: usize> Estimator<N> {
             last: None,
             v1: Vector::zeros(),
             v2: 0.0,
+            p1: Vector::zeros(),
+            p2: 0.0,
+            a1: Vector::zeros(),
+            a2: 0.0,
+        }
+    }
+
+    /// The model's accelerations over the period that starts now (the observer's
+    /// prediction; ignored by the other estimators).
+    pub fn predict(&mut self, a1: Vector<N>, a2: f64) {
+        if a1.iter().all(|v| v.is_finite()) && a2.is_finite() {
+            self.a1 = a1;
+            self.a2 = a2;
+        } else {
+            self.a1 = Vector::zeros();
+            self.a2 = 0.0;
         }
     }
 
@@ -32,6 +55,8 @@ impl<const N: usize> Estimator<N> {
         self.last = None;
         self.v1 = Vector::zeros();
         self.v2 = 0.0;
+        self.a1 = Vector::zeros();
+        self.a2 = 0.0;
     }
 
     /// The raw (unfiltered) velocities the reading `(q1, q2)` at `t` implies, without taking
@@ -60,6 +85,31 @@ impl<const N: usize> Estimator<N> {
                 let (v1, v2) = qdot.unwrap_or((Vector::zeros(), 0.0));
                 self.v1 = v1;
                 self.v2 = v2;
+            }
+            Velocity::Observer { bandwidth } => {
+                match self.last.filter(|l| t > l.0) {
+                    Some((t0, _, _)) => {
+                        let dt = t - t0;
+                        let (alpha, beta) = observer_gains(bandwidth, dt);
+                        let h = 0.5 * dt * dt;
+                        let m1 = self.p1 + self.v1 * dt + self.a1 * h;
+                        let m2 = self.p2 + self.v2 * dt + self.a2 * h;
+                        let r1 = q1 - m1;
+                        let r2 = wrap_angle(q2 - m2);
+                        self.v1 += self.a1 * dt + r1 * (beta / dt);
+                        self.v2 += self.a2 * dt + r2 * (beta / dt);
+                        self.p1 = m1 + r1 * alpha;
+                        // On the reading's branch of the passive angle.
+                        self.p2 = q2 + wrap_angle(m2 + alpha * r2 - q2);
+                    }
+                    None if self.last.is_none() => {
+                        self.p1 = *q1;
+                        self.p2 = q2;
+                    }
+                    None => {}
+                }
+                self.last = Some((t, *q1, q2));
+                return State::new(self.p1, self.p2, self.v1, self.v2);
             }
             Velocity::Difference { cutoff } => {
                 if let Some((t0, _, _)) = self.last.filter(|l| t > l.0) {
@@ -90,8 +140,16 @@ impl<const N: usize> Estimator<N> {
                 let a = (-2.0 * PI * cutoff * dt).exp();
                 (1.0 - a) * quantum / dt
             }
+            Velocity::Observer { bandwidth } => observer_gains(bandwidth, dt).1 * quantum / dt,
         }
     }
+}
+
+/// The gains `(alpha, beta)` of the observer's correction for a double pole of its error
+/// dynamics at `exp(-2 pi bandwidth dt)`: `z^2 - (2 - alpha - beta) z + 1 - alpha`.
+pub fn observer_gains(bandwidth: f64, dt: f64) -> (f64, f64) {
+    let p = (-2.0 * PI * bandwidth * dt).exp();
+    (1.0 - p * p, (1.0 - p) * (1.0 - p))
 }
 
 #[cfg(test)]
@@ -108,6 +166,30 @@ mod tests {
         }
         assert!((x.q1dot[0] - 0.3).abs() < 1e-9, "{}", x.q1dot[0]);
         assert!((x.q2dot - 2.0).abs() < 1e-9, "{}", x.q2dot);
+    }
+
+    #[test]
+    fn the_observer_follows_a_parabola_with_its_acceleration_and_quantized_angles() {
+        let mut e = Estimator::<1>::new(Velocity::Observer { bandwidth: 10.0 });
+        let q = 2.0 * PI / 2048.0;
+        let quant = |v: f64| (v / q).round() * q;
+        let mut worst: f64 = 0.0;
+        for k in 0..3000 {
+            let t = k as f64 * 1e-3;
+            let x = e.update(
+                t,
+                &Vector::from_element(quant(0.5 * t * t)),
+                quant(-1.0),
+                None,
+            );
+            e.predict(Vector::from_element(1.0), 0.0);
+            if k > 500 {
+                worst = worst.max((x.q1dot[0] - t).abs());
+            }
+            assert_eq!(x.q2dot.abs() < 1e-12, true);
+        }
+        // One count over the bandwidth's time scale, at most.
+        assert!(worst < q * 2.0 * PI * 10.0, "{worst}");
     }
 
     #[test]

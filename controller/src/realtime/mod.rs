@@ -49,6 +49,10 @@ use dynamics_api::{System, Terms, Vector};
 use std::f64::consts::PI;
 use std::fmt;
 
+/// The passive joint's amplitude about hanging (rad) below which the excitation drives it
+/// open loop at its own frequency.
+pub const EXCITE_AMPLITUDE: f64 = 0.05;
+
 /// Work cap of one rollout check (integrator steps).
 const ROLLOUT_MAX_STEPS: usize = 200_000;
 
@@ -214,6 +218,8 @@ pub struct Command<const N: usize> {
 /// hanging, and the pump's size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Excitation {
+    /// The passive angle at hanging.
+    hang: f64,
     /// Passive small-oscillation frequency at hanging (rad/s).
     omega: f64,
     /// The pump's acceleration (joint unit per s^2).
@@ -277,6 +283,10 @@ pub struct Controller<'m, const N: usize, S> {
     fault: Option<Fault>,
     t_switch: Option<f64>,
     rollouts: usize,
+    /// The last `delay + 1` motor commands, newest at `sent % len` (the torque acting in the
+    /// coming period is the one computed `delay` samples ago).
+    sent_u: [Vector<N>; rig::MAX_DELAY as usize + 1],
+    sent: usize,
 }
 
 impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
@@ -329,6 +339,8 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             fault: None,
             t_switch: None,
             rollouts: 0,
+            sent_u: [Vector::zeros(); rig::MAX_DELAY as usize + 1],
+            sent: 0,
         })
     }
 
@@ -365,6 +377,8 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         self.fault = None;
         self.t_switch = None;
         self.rollouts = 0;
+        self.sent_u = [Vector::zeros(); rig::MAX_DELAY as usize + 1];
+        self.sent = 0;
         if first.q2.is_finite() && first.q1.iter().all(|v| v.is_finite()) {
             self.est.update(t0, &first.q1, first.q2, first.qdot);
         }
@@ -571,7 +585,7 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             }
         }
         let u = match (self.mode, self.exciting) {
-            (Mode::Swing, Some(_)) => self.excite_input(&terms, &y),
+            (Mode::Swing, Some(_)) => self.excite_input(t, &terms, &y),
             (mode, _) => match self.law().input(mode, &terms, &y) {
                 Some(u) => u + self.law().compensation(mode, &y),
                 None => return self.latch(fault(FaultKind::SingularLaw, None, 0.0, 0.0), y),
@@ -582,6 +596,7 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         } else {
             self.within_travel(&terms, &y, u)
         };
+        self.predict(&terms, &y, u);
         Command {
             u,
             brake: self.mode == Mode::Braking,
@@ -592,6 +607,35 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             cost_ratio,
             estimate: y,
         }
+    }
+
+    /// Hands the estimator the model's accelerations over the coming period: under the
+    /// motor command that acts in it (the one sent `delay` samples ago) and the brake.
+    fn predict(&mut self, terms: &Terms<N>, y: &State<N>, u: Vector<N>) {
+        let delay = self.rig.map_or(0, |r| r.delay as usize);
+        let len = delay + 1;
+        self.sent += 1;
+        self.sent_u[self.sent % len] = u;
+        let acting = if self.sent > delay {
+            self.sent_u[(self.sent - delay) % len]
+        } else {
+            Vector::zeros()
+        };
+        let (acting, brake) = match self.mode {
+            Mode::Braking => (Vector::zeros(), self.cfg.brake.torque(terms, y)),
+            _ => (acting, Vector::zeros()),
+        };
+        let w = acting + brake;
+        let d = self
+            .model
+            .get()
+            .dissipation()
+            .filter(|_| self.cfg.dissipation);
+        let (a1, a2) = match d {
+            Some(d) => d.accelerations(terms, &y.q1dot, y.q2dot, &w),
+            None => terms.accelerations(&w),
+        };
+        self.est.predict(a1, a2);
     }
 
     fn switch_now(&mut self, t: f64) {
@@ -634,18 +678,23 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
     }
 
     /// The excitation's torque: the active joints' acceleration held to a critically damped
-    /// return to the upright's `q1` plus a pump `-a sgn(M12_j) tanh(q2dot / eps)` that does
-    /// positive work on the passive joint (`-M12' q1dd q2dot > 0`), `+a` at rest (the kick).
-    fn excite_input(&self, terms: &Terms<N>, y: &State<N>) -> Vector<N> {
-        let Some(ex) = self.excitation else {
+    /// return to the upright's `q1` plus a pump `-a sgn(M12_j) s` that does positive work on
+    /// the passive joint (`-M12' q1dd q2dot > 0`). While the passive joint's amplitude about
+    /// hanging is below [`EXCITE_AMPLITUDE`] (motion an encoder barely sees), `s` is an
+    /// open-loop `sin(omega (t - t_start))` at its own frequency, whose resonant response is
+    /// in phase with the pump; above it, `s = tanh(q2dot / eps)`, which pumps whatever the
+    /// frequency is.
+    fn excite_input(&self, t: f64, terms: &Terms<N>, y: &State<N>) -> Vector<N> {
+        let (Some(ex), Some(e)) = (self.excitation, self.exciting) else {
             return Vector::zeros();
         };
         let w = ex.omega;
-        let eps = 0.01 * w.max(1e-3);
-        let s = if y.q2dot.abs() < 1e-3 * eps {
-            1.0
+        let off = wrap_angle(y.q2 - ex.hang);
+        let amplitude = (off * off + (y.q2dot / w).powi(2)).sqrt();
+        let s = if amplitude < EXCITE_AMPLITUDE {
+            (w * (t - e.t_start)).sin()
         } else {
-            (y.q2dot / eps).tanh()
+            (y.q2dot / (0.1 * w * EXCITE_AMPLITUDE)).tanh()
         };
         let up = self.law().ls().q1_up;
         let mut want = Vector::<N>::zeros();
@@ -796,7 +845,8 @@ impl<const N: usize> Config<N> {
 /// upright's `q1`, the passive angle half a turn from the upright), with the active joints
 /// held, from the potential's curvature and `M22`; a pump of `0.1 omega^2` (joint units, so
 /// that the active joints move about 0.1 rad); rest below `2 resolution` (at least
-/// `1e-6`) and `0.5` rad/s^2; hand-over at 2% below `V(rest)`, after 30 s at most.
+/// `1e-6`) and `0.5` rad/s^2; hand-over at 10% below `V(rest)` (a swing the estimate cannot
+/// fake: the active joints' own kinetic energy lowers `V` by less), after 30 s at most.
 fn design_excitation<const N: usize, S: System<N>>(
     model: &S,
     cfg: &Config<N>,
@@ -820,11 +870,12 @@ fn design_excitation<const N: usize, S: System<N>>(
         2.0 * PI
     };
     Excitation {
+        hang,
         omega,
         accel: 0.1 * omega * omega,
         v_tol: (2.0 * resolution).max(1e-6),
         a_tol: 0.5,
-        margin: 0.02,
+        margin: 0.1,
         max_time: 30.0,
     }
 }

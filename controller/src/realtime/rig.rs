@@ -29,10 +29,23 @@ pub enum Velocity {
         /// Cut-off frequency (Hz).
         cutoff: f64,
     },
+    /// An observer on the controller's model: each period it predicts the angles and
+    /// velocities from the model's accelerations under the torque that acts (the delayed
+    /// command, the brake), then corrects both by the reading's residual `r`
+    /// (`q += alpha r`, `qdot += beta r / T`, a double pole of the error at
+    /// `exp(-2 pi bandwidth T)`). With the model right the estimate has no lag; the
+    /// bandwidth sets how fast a model error or a disturbance is corrected.
+    Observer {
+        /// Bandwidth of the correction (Hz).
+        bandwidth: f64,
+    },
 }
 
 /// The default cut-off of the filtered difference (Hz).
 pub const DEFAULT_CUTOFF: f64 = 50.0;
+
+/// The default bandwidth of the observer (Hz).
+pub const DEFAULT_BANDWIDTH: f64 = 20.0;
 
 /// A rig: sampling, sensors and actuators, and the limits the controller enforces.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -202,15 +215,24 @@ impl Rig {
                         "diff" | "difference" => Velocity::Difference {
                             cutoff: match self.velocity {
                                 Velocity::Difference { cutoff } => cutoff,
-                                Velocity::Exact => DEFAULT_CUTOFF,
+                                _ => DEFAULT_CUTOFF,
                             },
                         },
-                        _ => return Err(err(format!("`{value}` is not a velocity estimator (exact, diff)"))),
+                        "observer" => Velocity::Observer {
+                            bandwidth: match self.velocity {
+                                Velocity::Observer { bandwidth } => bandwidth,
+                                _ => DEFAULT_BANDWIDTH,
+                            },
+                        },
+                        _ => return Err(err(format!("`{value}` is not a velocity estimator (exact, diff, observer)"))),
                     }
                 }
                 "cutoff" => {
-                    let c = num(value, 0.01, 1e5, "the filter's cut-off in Hz")?;
-                    self.velocity = Velocity::Difference { cutoff: c };
+                    let c = num(value, 0.01, 1e5, "the estimator's cut-off or bandwidth in Hz")?;
+                    self.velocity = match self.velocity {
+                        Velocity::Difference { .. } => Velocity::Difference { cutoff: c },
+                        _ => Velocity::Observer { bandwidth: c },
+                    };
                 }
                 "noise" => self.noise = num(value, 0.0, 1e3, "the angle noise in counts")?,
                 "motor_lag" => self.motor_lag = num(value, 0.0, 10.0, "the motor's time constant in s")?,
@@ -244,8 +266,8 @@ impl Rig {
         if seen.contains(&"encoder") && !seen.contains(&"velocity") && !seen.contains(&"cutoff") {
             // Encoders read angles only: the velocities are estimated unless asked otherwise.
             if self.velocity == Velocity::Exact {
-                self.velocity = Velocity::Difference {
-                    cutoff: DEFAULT_CUTOFF,
+                self.velocity = Velocity::Observer {
+                    bandwidth: DEFAULT_BANDWIDTH,
                 };
             }
         }
