@@ -73,6 +73,10 @@ pub struct SimArgs {
     /// Initial state q1.., q2, q1dot.., q2dot (comma-separated); default: the paper's.
     #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
     pub x0: Option<Vec<f64>>,
+    /// Start exactly hanging at rest: the passive angle half a turn from the upright, the
+    /// active joints at the upright's, every velocity zero (instead of --x0).
+    #[arg(long, conflicts_with = "x0")]
+    pub from_rest: bool,
     /// The upright equilibrium to catch, q1.., q2 (comma-separated); default: the
     /// description's `[control] upright`.
     #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
@@ -184,6 +188,7 @@ impl SimArgs {
         Self {
             system: "tiptoebot".into(),
             x0: None,
+            from_rest: false,
             upright: None,
             energy_target: None,
             gains: None,

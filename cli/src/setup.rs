@@ -229,6 +229,11 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         Gains::<N>::new(&g[0], &g[1], &g[2], ke).with_context(|| format!("gains for {name}"))?;
     let ls = LevelSet::new(gains, e_des)?.about(up_q1);
     let x0 = match (&a.x0, d.and_then(|d| d.initial_state)) {
+        _ if a.from_rest => {
+            let mut x = hanging_start(up_q1, up_q2);
+            x.q2 -= 0.1;
+            x
+        }
         (Some(v), _) => State::from_slice(v).with_context(|| {
             format!(
                 "--x0 for {name}: expected {} values (q1.., q2, q1dot.., q2dot), got {}",

@@ -627,7 +627,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         let Some(rig) = self.cfg.rig else {
             return Reading::exact(&y);
         };
-        let seed = self.cfg.noise.map_or(0, |n| n.seed);
+        let seed = rig.seed ^ self.cfg.noise.map_or(0, |n| n.seed);
         let read = |q: f64, j: usize| {
             let step = rig.quantum(j);
             let unit = if step > 0.0 { step } else { 2.0 * PI / 2048.0 };

@@ -181,6 +181,7 @@ impl Args {
         SimArgs {
             system: self.system.clone(),
             x0: self.x0.clone(),
+            from_rest: false,
             upright: self.upright.clone(),
             energy_target: self.energy_target,
             gains: self.gains.clone(),

@@ -53,6 +53,10 @@ use std::fmt;
 /// open loop at its own frequency.
 pub const EXCITE_AMPLITUDE: f64 = 0.05;
 
+/// The excitation's pump, as the active joints' amplitude it asks for (rad, or m): an
+/// acceleration of `EXCITE_ARM omega^2`.
+pub const EXCITE_ARM: f64 = 0.5;
+
 /// Work cap of one rollout check (integrator steps).
 const ROLLOUT_MAX_STEPS: usize = 200_000;
 
@@ -222,8 +226,8 @@ struct Excitation {
     hang: f64,
     /// Passive small-oscillation frequency at hanging (rad/s).
     omega: f64,
-    /// The pump's acceleration (joint unit per s^2).
-    accel: f64,
+    /// The pump's acceleration per active joint (joint unit per s^2).
+    accel: [f64; rig::MAX_JOINTS],
     /// Velocities at most this are "at rest" (rad/s).
     v_tol: f64,
     /// Accelerations under the law at most this are "an equilibrium" (rad/s^2).
@@ -652,7 +656,7 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             return;
         };
         match self.exciting {
-            Some(e) if v <= (1.0 - ex.margin) * e.v_start || t - e.t_start > ex.max_time => {
+            Some(e) if self.excited(y, v, e) || t - e.t_start > ex.max_time => {
                 self.exciting = None;
                 self.excite_spent = t - e.t_start > ex.max_time;
             }
@@ -677,12 +681,28 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         }
     }
 
+    /// True when the excitation has done its work: for the paper's law, `V` is
+    /// `(1 - margin) V(rest)` or less (the law cannot bring it back to the resting
+    /// equilibrium); for the laws without braking (Spong's, Fantoni-Lozano's), whose pumps act
+    /// on any motion they see, the passive joint swings twice [`EXCITE_AMPLITUDE`] about
+    /// hanging.
+    fn excited(&self, y: &State<N>, v: f64, e: Exciting) -> bool {
+        let Some(ex) = self.excitation else {
+            return true;
+        };
+        if self.cfg.swing.brakes() {
+            return v <= (1.0 - ex.margin) * e.v_start;
+        }
+        let off = wrap_angle(y.q2 - ex.hang);
+        (off * off + (y.q2dot / ex.omega).powi(2)).sqrt() >= 2.0 * EXCITE_AMPLITUDE
+    }
+
     /// The excitation's torque: the active joints' acceleration held to a critically damped
     /// return to the upright's `q1` plus a pump `-a sgn(M12_j) s` that does positive work on
     /// the passive joint (`-M12' q1dd q2dot > 0`). While the passive joint's amplitude about
     /// hanging is below [`EXCITE_AMPLITUDE`] (motion an encoder barely sees), `s` is an
-    /// open-loop `sin(omega (t - t_start))` at its own frequency, whose resonant response is
-    /// in phase with the pump; above it, `s = tanh(q2dot / eps)`, which pumps whatever the
+    /// open-loop `cos(omega (t - t_start))` at its own frequency (a kick first), whose
+    /// resonant response is in phase with the pump; above it, `s = tanh(q2dot / eps)`, which pumps whatever the
     /// frequency is.
     fn excite_input(&self, t: f64, terms: &Terms<N>, y: &State<N>) -> Vector<N> {
         let (Some(ex), Some(e)) = (self.excitation, self.exciting) else {
@@ -692,7 +712,7 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         let off = wrap_angle(y.q2 - ex.hang);
         let amplitude = (off * off + (y.q2dot / w).powi(2)).sqrt();
         let s = if amplitude < EXCITE_AMPLITUDE {
-            (w * (t - e.t_start)).sin()
+            (w * (t - e.t_start)).cos()
         } else {
             (y.q2dot / (0.1 * w * EXCITE_AMPLITUDE)).tanh()
         };
@@ -700,7 +720,7 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         let mut want = Vector::<N>::zeros();
         for j in 0..N {
             let sign = if terms.m12[j] < 0.0 { -1.0 } else { 1.0 };
-            want[j] = -w * w * (y.q1[j] - up[j]) - 2.0 * w * y.q1dot[j] - ex.accel * sign * s;
+            want[j] = -w * w * (y.q1[j] - up[j]) - 2.0 * w * y.q1dot[j] - ex.accel[j] * sign * s;
         }
         let u = crate::linalg::solve(&terms.b, &(want - terms.a)).unwrap_or_else(Vector::zeros);
         saturate(u, self.cfg.torque_limit)
@@ -843,8 +863,7 @@ impl<const N: usize> Config<N> {
 
 /// The excitation of `cfg` on `model`: the passive joint's frequency at hanging (the
 /// upright's `q1`, the passive angle half a turn from the upright), with the active joints
-/// held, from the potential's curvature and `M22`; a pump of `0.1 omega^2` (joint units, so
-/// that the active joints move about 0.1 rad); rest below `2 resolution` (at least
+/// held, from the potential's curvature and `M22`; a pump of [`EXCITE_ARM`] `omega^2`; rest below `2 resolution` (at least
 /// `1e-6`) and `0.5` rad/s^2; hand-over at 10% below `V(rest)` (a swing the estimate cannot
 /// fake: the active joints' own kinetic energy lowers `V` by less), after 30 s at most.
 fn design_excitation<const N: usize, S: System<N>>(
@@ -862,17 +881,36 @@ fn design_excitation<const N: usize, S: System<N>>(
     let h = 1e-4;
     let f = |q2: f64| model.potential(&ls.q1_up, q2);
     let curvature = (f(hang + h) - 2.0 * f(hang) + f(hang - h)) / (h * h);
-    let m22 = model.terms(&ls.q1_up, hang, &Vector::zeros(), 0.0).m22;
-    let omega = (curvature / m22).abs().sqrt();
+    let at_hang = model.terms(&ls.q1_up, hang, &Vector::zeros(), 0.0);
+    let omega = (curvature / at_hang.m22).abs().sqrt();
     let omega = if omega.is_finite() && omega > 1e-3 {
         omega
     } else {
         2.0 * PI
     };
+    // The force each joint's pump puts on the passive joint, `|M12_j| a_j`, is at least half
+    // the gravity torque `M22 omega^2 A` at the open-loop amplitude `A`, spread over the
+    // joints that couple (so a light reaction wheel spins fast), and the joint's amplitude
+    // at least `EXCITE_ARM`.
+    let coupled = (0..N)
+        .filter(|&j| at_hang.m12[j].abs() > 1e-9)
+        .count()
+        .max(1) as f64;
+    let mut accel = [0.0; rig::MAX_JOINTS];
+    for (j, a) in accel.iter_mut().enumerate().take(N) {
+        let m12 = at_hang.m12[j].abs();
+        if m12 > 1e-9 {
+            let want = 0.5 * at_hang.m22 * omega * omega * EXCITE_AMPLITUDE / (m12 * coupled);
+            *a = want.clamp(
+                EXCITE_ARM * omega * omega,
+                100.0 * EXCITE_ARM * omega * omega,
+            );
+        }
+    }
     Excitation {
         hang,
         omega,
-        accel: 0.1 * omega * omega,
+        accel,
         v_tol: (2.0 * resolution).max(1e-6),
         a_tol: 0.5,
         margin: 0.1,
@@ -881,8 +919,9 @@ fn design_excitation<const N: usize, S: System<N>>(
 }
 
 /// The largest speed a reading may imply: that of the run's energy bound spent as kinetic
-/// energy on the lightest direction of the mass matrix at hanging, ten times over (so that
-/// only a reading no torque could cause trips it); unbounded without an energy bound.
+/// energy on the lightest direction of the mass matrix at hanging (the bound is 100 times the
+/// swing's energy, so this is ten times the swing's speeds: only a reading no torque could
+/// cause trips it); unbounded without an energy bound.
 fn largest_speed<const N: usize, S: System<N>>(model: &S, cfg: &Config<N>) -> f64 {
     let Some(bound) = cfg.energy_bound else {
         return f64::INFINITY;
@@ -892,7 +931,7 @@ fn largest_speed<const N: usize, S: System<N>>(model: &S, cfg: &Config<N>) -> f6
     let m = dynamics_api::Matrix::<N>::from_fn(|i, j| t.m11[(i, j)]);
     let lam = crate::linalg::sym_min_eigenvalue(&m).min(t.m22).max(1e-12);
     let e = bound + (t.energy - ls.e_des).abs();
-    let v = 10.0 * (2.0 * e / lam).sqrt();
+    let v = (2.0 * e / lam).sqrt();
     if v.is_finite() {
         v
     } else {

@@ -75,6 +75,8 @@ pub struct Rig {
     pub rollout: bool,
     /// A sample later than `late` periods after the previous one is a fault.
     pub late: f64,
+    /// Seed of the angle noise's draws (a run is a pure function of it).
+    pub seed: u64,
 }
 
 impl Default for Rig {
@@ -91,6 +93,7 @@ impl Default for Rig {
             excite: true,
             rollout: false,
             late: 1.5,
+            seed: 0,
         }
     }
 }
@@ -155,7 +158,7 @@ impl Rig {
                 why,
             };
             let Some((key, value)) = item.split_once('=') else {
-                return Err(err("not key=value (keys: rate, encoder, delay, velocity, cutoff, noise, motor_lag, travel, excite, rollout, late)".into()));
+                return Err(err("not key=value (keys: rate, encoder, delay, velocity, cutoff, noise, motor_lag, travel, excite, rollout, late, seed)".into()));
             };
             if seen.contains(&key) {
                 return Err(err(format!("`{key}` is given twice")));
@@ -166,7 +169,10 @@ impl Rig {
                     .trim()
                     .parse()
                     .map_err(|_| err(format!("`{v}` is not a number ({what})")))?;
-                if !(x.is_finite() && x >= lo && x <= hi) {
+                if !x.is_finite() {
+                    return Err(err(format!("`{v}` is not a finite number ({what})")));
+                }
+                if !(x >= lo && x <= hi) {
                     return Err(err(format!(
                         "{x} is out of range: {what} must be in [{lo}, {hi}]"
                     )));
@@ -238,6 +244,11 @@ impl Rig {
                 "motor_lag" => self.motor_lag = num(value, 0.0, 10.0, "the motor's time constant in s")?,
                 "late" => self.late = num(value, 1.0, 1e3, "periods before a sample is late")?,
                 "excite" => self.excite = flag(value)?,
+                "seed" => {
+                    self.seed = value
+                        .parse()
+                        .map_err(|_| err(format!("`{value}` is not a seed (a whole number)")))?
+                }
                 "rollout" => self.rollout = flag(value)?,
                 "travel" => {
                     let vals = list(value);
@@ -260,7 +271,7 @@ impl Rig {
                         self.travel[j] = (lo, hi);
                     }
                 }
-                _ => return Err(err(format!("unknown key `{key}` (keys: rate, encoder, delay, velocity, cutoff, noise, motor_lag, travel, excite, rollout, late)"))),
+                _ => return Err(err(format!("unknown key `{key}` (keys: rate, encoder, delay, velocity, cutoff, noise, motor_lag, travel, excite, rollout, late, seed)"))),
             }
         }
         if seen.contains(&"encoder") && !seen.contains(&"velocity") && !seen.contains(&"cutoff") {
