@@ -186,7 +186,7 @@ mod tests {
             if k > 500 {
                 worst = worst.max((x.q1dot[0] - t).abs());
             }
-            assert_eq!(x.q2dot.abs() < 1e-12, true);
+            assert!(x.q2dot.abs() < 1e-12);
         }
         // One count over the bandwidth's time scale, at most.
         assert!(worst < q * 2.0 * PI * 10.0, "{worst}");
