@@ -1,0 +1,141 @@
+//! The real-time controller of every linked system on a 2048-count, 1 kHz rig: `update`
+//! allocates nothing over 100,000 samples (a counting global allocator), and visits more
+//! than one mode; and the command line's `--rig` from exactly hanging at rest.
+
+mod common;
+#[path = "../benches/rig_loop.rs"]
+mod rig_loop;
+
+use dynamics_api::{System, Visitor};
+use std::alloc::{GlobalAlloc, Layout, System as Heap};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    /// Allocations made by this thread (the other tests run on other threads).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { Heap.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { Heap.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { Heap.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+struct NoAlloc;
+
+impl Visitor for NoAlloc {
+    type Output = Option<(usize, [usize; 5])>;
+    fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(
+        self,
+        s: &S,
+    ) -> Self::Output {
+        let cfg = rig_loop::config(s)?;
+        let mut during = 0;
+        let modes = rig_loop::run(s, &cfg, 100_000, |t, c, r| {
+            let before = allocations();
+            let cmd = c.update(t, r);
+            during += allocations() - before;
+            cmd
+        });
+        Some((during, modes))
+    }
+}
+
+#[test]
+fn update_allocates_nothing_for_any_system() {
+    let mut checked = 0;
+    for name in systems::REGISTRY.names {
+        let Some(sys) = (systems::REGISTRY.get)(name) else {
+            continue;
+        };
+        let Some((allocations, modes)) = sys.visit(NoAlloc) else {
+            continue;
+        };
+        assert_eq!(
+            allocations, 0,
+            "{name}: {allocations} allocations in 100,000 updates"
+        );
+        let seen = modes.iter().filter(|&&m| m > 0).count();
+        assert!(seen >= 2, "{name}: modes {modes:?}");
+        checked += 1;
+    }
+    assert!(checked >= 7, "only {checked} systems checked");
+}
+
+fn from_rest(system: &str, rig: &str, out: Option<&str>) -> serde_json::Value {
+    let mut args = vec![
+        "simulate",
+        system,
+        "--from-rest",
+        "--rig",
+        rig,
+        "--t-end",
+        "20",
+        "--json",
+    ];
+    if let Some(o) = out {
+        args.extend_from_slice(&["--out", o]);
+    }
+    common::run_json(&args)
+}
+
+const RIG: &str = "rate=1000 encoder=2048 delay=1 rollout=on";
+
+#[test]
+fn from_exactly_hanging_at_rest_on_a_2048_count_rig_each_is_caught() {
+    for (system, within) in [
+        ("rotary-pendulum", 10.0),
+        ("pendubot", 15.0),
+        ("acrobot", 15.0),
+        ("cart-pole", 15.0),
+        ("reaction-wheel", 15.0),
+    ] {
+        let j = from_rest(system, RIG, None);
+        let t = j["t_caught"].as_f64();
+        assert!(
+            t.is_some_and(|t| t <= within),
+            "{system}: caught at {t:?}, not within {within} s ({})",
+            j["end"]
+        );
+        assert_eq!(j["end"], "completed", "{system}");
+    }
+}
+
+#[test]
+fn from_rest_the_rotary_arm_keeps_a_two_radian_travel_limit() {
+    let dir = std::env::temp_dir().join(format!("ua-rig-travel-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let rig = format!("{RIG} travel=-2:2");
+    let j = from_rest("rotary-pendulum", &rig, dir.to_str());
+    assert_eq!(j["end"], "completed", "{j}");
+    assert!(j["t_caught"].as_f64().is_some(), "{j}");
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let peak = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap().abs())
+        .fold(0.0, f64::max);
+    assert!(peak < 2.0, "the arm reached {peak} rad");
+    let _ = std::fs::remove_dir_all(&dir);
+}
