@@ -34,7 +34,7 @@ pub const DAMPED_SPEED: (f64, f64) = (1e-9, 1e6);
 pub const BRAKE_TIME: (f64, f64) = (1e-9, 1e3);
 /// Runs of one sweep (starts times laws): `runs.csv` stays under its 1 GiB read limit and the
 /// starts' table in memory under about 100 MB per axis.
-pub const MAX_RUNS: usize = 2_000_000;
+pub const MAX_RUNS: usize = sweep::MAX_RUNS;
 /// Worker threads of `sweep` and `tune`.
 pub const MAX_THREADS: usize = 1024;
 /// Rows per appended chunk of `sweep`.

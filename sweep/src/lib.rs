@@ -59,6 +59,15 @@ pub enum Error {
     Files(String),
 }
 
+/// Runs of one sweep (starts times laws), the cap of the command line and of a `sweep.json`
+/// read by merge: `runs.csv` stays under its 1 GiB read limit and the starts' table in memory
+/// under about 100 MB per axis.
+pub const MAX_RUNS: usize = 2_000_000;
+
+/// The names a sweep gives its laws (the `law` column of `runs.csv`); a row naming another is
+/// refused, and only these names go into figure file names.
+pub const LAW_NAMES: &[&str] = &["level-set", "fantoni-lozano", "spong"];
+
 /// Everything the runs share.
 #[derive(Debug, Clone)]
 pub struct Plan<const N: usize> {
@@ -232,7 +241,7 @@ pub struct RunOptions<'a> {
     pub progress: &'a (dyn Fn(usize, usize) + Sync),
 }
 
-/// Parses `K/N`.
+/// Parses `K/N` (N at most [`MAX_RUNS`]).
 pub fn parse_shard(text: &str) -> Result<(usize, usize), Error> {
     let bad = || Error::Spec(format!("--shard: `{text}` is not K/N with 0 <= K < N"));
     let (k, n) = text.split_once('/').ok_or_else(bad)?;
@@ -240,7 +249,7 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize), Error> {
         k.trim().parse().map_err(|_| bad())?,
         n.trim().parse().map_err(|_| bad())?,
     );
-    if n == 0 || k >= n {
+    if n == 0 || k >= n || n > MAX_RUNS {
         return Err(bad());
     }
     Ok((k, n))
@@ -263,6 +272,18 @@ pub fn run<const N: usize, S: System<N> + Sync>(
         return Err(Error::Files(format!(
             "{}: its rows are not the first runs of this sweep and shard",
             dir.display()
+        )));
+    }
+    let nl = plan.laws.len().max(1);
+    if let Some((i, l)) = done
+        .iter()
+        .zip(files.done_laws())
+        .find(|(i, l)| plan.laws.get(*i % nl).map(|x| &x.0) != Some(*l))
+    {
+        return Err(Error::Files(format!(
+            "{}: row {i} names the law `{l}`, not this sweep's `{}` (the file was edited; run that sweep again)",
+            dir.join("runs.csv").display(),
+            plan.laws.get(i % nl).map_or("?", |x| x.0.as_str())
         )));
     }
     let pool = rayon::ThreadPoolBuilder::new()

@@ -43,7 +43,7 @@ pub fn laws(t: &Table) -> Vec<String> {
 }
 
 /// Heat maps of a full grid over exactly two axes `(name, points)`, one per law; empty
-/// otherwise. Rows are in index order: start-major, the second axis fastest, then the law.
+/// otherwise (also when the points do not multiply to the rows, without overflow). Rows are in index order: start-major, the second axis fastest, then the law.
 pub fn heat_maps(t: &Table, axes: &[(String, usize)]) -> Vec<HeatMap> {
     let [(xn, nx), (yn, ny)] = axes else {
         return vec![];
@@ -52,7 +52,10 @@ pub fn heat_maps(t: &Table, axes: &[(String, usize)]) -> Vec<HeatMap> {
     let (Some(cx), Some(cy), Some(co)) = (t.col(xn), t.col(yn), t.col("outcome")) else {
         return vec![];
     };
-    if t.rows.len() != nx * ny * laws.len() {
+    // Checked: the sizes come from a file (`sweep.json`), and a product that wraps would
+    // index past the rows.
+    let cells = nx.checked_mul(*ny).and_then(|c| c.checked_mul(laws.len()));
+    if *nx == 0 || *ny == 0 || cells != Some(t.rows.len()) {
         return vec![];
     }
     let ts = t.numbers("t_switch");

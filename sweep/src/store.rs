@@ -49,23 +49,28 @@ pub fn read_json(path: &Path) -> Result<Value, Error> {
     serde_json::from_str(&text).map_err(|e| Error::Files(format!("{}: {e}", path.display())))
 }
 
-/// Cuts `path` to its first `keep` bytes (a torn tail after a kill).
-fn cut(path: &Path, keep: usize) -> Result<(), Error> {
-    let f = safe_io::open_rw(path)?;
-    f.set_len(keep as u64).map_err(io(path))
-}
-
-/// The complete lines of a file; a torn last line (no newline, after a kill) is cut off the
-/// file itself.
-fn complete_lines(path: &Path) -> Result<Vec<String>, Error> {
+/// The complete lines of a file (a torn last line without its newline, after a kill, is left
+/// out) and whether there was such a torn line. The file itself is never changed: merge reads
+/// its inputs only, and resume writes a new file renamed into place.
+fn complete_lines(path: &Path) -> Result<(Vec<String>, bool), Error> {
     let Some(text) = read_text(path, MAX_RUNS_BYTES)? else {
-        return Ok(vec![]);
+        return Ok((vec![], false));
     };
     let keep = text.rfind('\n').map_or(0, |i| i + 1);
-    if keep < text.len() {
-        cut(path, keep)?;
+    Ok((
+        text[..keep].lines().map(str::to_string).collect(),
+        keep < text.len(),
+    ))
+}
+
+/// Lines joined, each with its newline.
+fn joined(lines: &[String]) -> String {
+    let mut t = String::with_capacity(lines.iter().map(|l| l.len() + 1).sum());
+    for l in lines {
+        t.push_str(l);
+        t.push('\n');
     }
-    Ok(text[..keep].lines().map(str::to_string).collect())
+    t
 }
 
 fn index_of(line: &str) -> Option<usize> {
@@ -90,10 +95,10 @@ fn sums_line<'a>(rows: impl ExactSizeIterator<Item = &'a str>) -> String {
 /// list must be there and match, row by row; rows after the last listed chunk are a torn
 /// chunk (a kill between the two appends) and are left out. Returns the number of rows
 /// verified; an error names the first row that does not match.
-fn verify(runs: &Path, rows: &[String], sums: &Path) -> Result<usize, Error> {
+fn verify(runs: &Path, rows: &[String], sums: &Path) -> Result<(usize, Vec<String>), Error> {
     let Some(text) = read_text(sums, MAX_RUNS_BYTES)? else {
         if rows.is_empty() {
-            return Ok(0);
+            return Ok((0, vec![]));
         }
         return Err(Error::Files(format!(
             "{}: missing, so the {} rows of {} cannot be verified (start the sweep again in a new --out)",
@@ -104,7 +109,8 @@ fn verify(runs: &Path, rows: &[String], sums: &Path) -> Result<usize, Error> {
     };
     // A torn last line of the sums is a torn chunk.
     let keep = text.rfind('\n').map_or(0, |i| i + 1);
-    let mut at = 0;
+    let mut at: usize = 0;
+    let mut lines = Vec::new();
     for (ln, line) in text[..keep].lines().enumerate() {
         let bad = || {
             Error::Files(format!(
@@ -121,7 +127,7 @@ fn verify(runs: &Path, rows: &[String], sums: &Path) -> Result<usize, Error> {
         if crcs.len() != n {
             return Err(bad());
         }
-        if at + n > rows.len() {
+        if at.saturating_add(n) > rows.len() {
             return Err(Error::Files(format!(
                 "{}: has {} rows, but {} lists a chunk up to row {} (rows were removed)",
                 runs.display(),
@@ -143,8 +149,9 @@ fn verify(runs: &Path, rows: &[String], sums: &Path) -> Result<usize, Error> {
             }
         }
         at += n;
+        lines.push(line.to_string());
     }
-    Ok(at)
+    Ok((at, lines))
 }
 
 /// An open sweep directory.
@@ -154,15 +161,17 @@ pub struct Files {
     timing: File,
     runs_path: PathBuf,
     done: Vec<usize>,
-}
-
-/// The byte length of the first `n` lines of `lines` (each with its newline).
-fn len_of(lines: &[String], n: usize) -> usize {
-    lines[..n].iter().map(|l| l.len() + 1).sum()
+    done_laws: Vec<String>,
 }
 
 impl Files {
     /// Opens `dir` for a new sweep (which must not have rows yet) or to resume one.
+    ///
+    /// Neither way changes a file in place: a new sweep writes `runs.csv`, `runs.sums` and
+    /// `timing.csv` fresh (a leftover `runs.sums` or `timing.csv` is replaced, never appended
+    /// to), and resume writes the verified part of each into a new file renamed over the old
+    /// one before appending, so a hard-linked snapshot of the folder (`cp -al`) stays as it
+    /// was.
     pub fn open(dir: &Path, manifest: &Value, header: &str, resume: bool) -> Result<Self, Error> {
         safe_io::ensure_dir(dir)?;
         let mpath = dir.join("sweep.json");
@@ -170,6 +179,8 @@ impl Files {
         let spath = dir.join("runs.sums");
         let tpath = dir.join("timing.csv");
         let mut done = Vec::new();
+        let mut done_laws = Vec::new();
+        let (runs_text, sums_text, timing_text);
         if resume {
             let old = read_json(&mpath)?;
             if &old != manifest {
@@ -178,7 +189,7 @@ impl Files {
                     dir.display()
                 )));
             }
-            let lines = complete_lines(&runs_path)?;
+            let (lines, _) = complete_lines(&runs_path)?;
             if lines.first().map(String::as_str) != Some(header) && !lines.is_empty() {
                 return Err(Error::Files(format!(
                     "{}: the header is not this sweep's",
@@ -186,49 +197,54 @@ impl Files {
                 )));
             }
             let body = lines.get(1..).unwrap_or(&[]);
-            let good = verify(&runs_path, body, &spath)?;
-            if good < body.len() {
-                // The torn last chunk: rows written but not yet summed.
-                cut(&runs_path, len_of(&lines, good + 1))?;
-            }
-            if let Some(text) = read_text(&spath, MAX_RUNS_BYTES)? {
-                let keep = text.rfind('\n').map_or(0, |i| i + 1);
-                if keep < text.len() {
-                    cut(&spath, keep)?;
-                }
-            }
+            // Rows after the last summed chunk are a torn chunk, left out.
+            let (good, sums) = verify(&runs_path, body, &spath)?;
             for l in &body[..good] {
-                done.push(index_of(l).ok_or_else(|| {
-                    Error::Files(format!("{}: bad row `{l}`", runs_path.display()))
-                })?);
+                let bad = || Error::Files(format!("{}: bad row `{l}`", runs_path.display()));
+                done.push(index_of(l).ok_or_else(bad)?);
+                done_laws.push(l.split(',').nth(1).ok_or_else(bad)?.to_string());
             }
-            let timing = complete_lines(&tpath)?;
-            if timing.len() > good + 1 {
-                cut(&tpath, len_of(&timing, good + 1))?;
+            let (timing, _) = complete_lines(&tpath)?;
+            let t_keep = timing.len().min(good + 1);
+            runs_text = format!("{header}\n{}", joined(&body[..good]));
+            sums_text = joined(&sums);
+            timing_text = if timing.is_empty() {
+                "index,wall_s\n".to_string()
+            } else {
+                joined(&timing[..t_keep])
+            };
+        } else {
+            if runs_path.exists() {
+                return Err(Error::Files(format!(
+                    "{} exists: pass --resume to continue that sweep, or choose another --out",
+                    runs_path.display()
+                )));
             }
-        } else if runs_path.exists() {
-            return Err(Error::Files(format!(
-                "{} exists: pass --resume to continue that sweep, or choose another --out",
-                runs_path.display()
-            )));
+            runs_text = format!("{header}\n");
+            sums_text = String::new();
+            timing_text = "index,wall_s\n".to_string();
         }
         safe_io::write(&mpath, format!("{manifest:#}\n").as_bytes())?;
-        let mut runs = safe_io::open_append(&runs_path)?;
+        safe_io::write(&runs_path, runs_text.as_bytes())?;
+        safe_io::write(&spath, sums_text.as_bytes())?;
+        safe_io::write(&tpath, timing_text.as_bytes())?;
+        let runs = safe_io::open_append(&runs_path)?;
         let sums = safe_io::open_append(&spath)?;
-        let mut timing = safe_io::open_append(&tpath)?;
-        if runs.metadata().map_err(io(&runs_path))?.len() == 0 {
-            writeln!(runs, "{header}").map_err(io(&runs_path))?;
-        }
-        if timing.metadata().map_err(io(&tpath))?.len() == 0 {
-            writeln!(timing, "index,wall_s").map_err(io(&tpath))?;
-        }
+        let timing = safe_io::open_append(&tpath)?;
         Ok(Self {
             runs,
             sums,
             timing,
             runs_path,
             done,
+            done_laws,
         })
+    }
+
+    /// The law names of the rows already in `runs.csv`, in order (checked by [`crate::run`]
+    /// against the plan's).
+    pub fn done_laws(&self) -> &[String] {
+        &self.done_laws
     }
 
     /// The indices already in `runs.csv`, in order.
@@ -401,6 +417,74 @@ fn resolved(p: &Path) -> Result<PathBuf, Error> {
     }
 }
 
+/// The shard `(k, n)` and the run count of a `sweep.json`, checked against the command line's
+/// caps before they size any work: `n` in `1..=MAX_RUNS`, `k < n`, `runs <= MAX_RUNS`, and the
+/// grid's axes (when listed) of at least one point each, their product at most `MAX_RUNS`.
+fn manifest_numbers(path: &Path, m: &Value) -> Result<(usize, usize, usize), Error> {
+    let bad = |what: String| Error::Files(format!("{}: {what}", path.display()));
+    let cap = crate::MAX_RUNS as u64;
+    let shard = m["shard"].as_array();
+    let (k, n) = match shard.map(Vec::as_slice) {
+        Some([k, n]) => (k.as_u64(), n.as_u64()),
+        _ => (None, None),
+    };
+    let (Some(k), Some(n)) = (k, n) else {
+        return Err(bad(format!(
+            "\"shard\" is {}, not [K, N] with whole numbers",
+            m["shard"]
+        )));
+    };
+    if n == 0 || n > cap || k >= n {
+        return Err(bad(format!(
+            "\"shard\" [{k}, {n}]: needs 0 <= K < N <= {cap}"
+        )));
+    }
+    let total = m["runs"]
+        .as_u64()
+        .filter(|&r| r <= cap)
+        .ok_or_else(|| bad(format!("\"runs\" is {}, not a whole number up to {cap}", m["runs"])))?;
+    if let Some(axes) = m.get("axes") {
+        let grid = m["design"] == "grid";
+        let list = axes
+            .as_array()
+            .ok_or_else(|| bad("\"axes\" is not a list".into()))?;
+        let mut product: u64 = 1;
+        for a in list {
+            let p = a.get(1).and_then(Value::as_u64);
+            let name_ok = a.get(0).is_some_and(Value::is_string);
+            let Some(p) = p.filter(|_| name_ok) else {
+                return Err(bad(format!("axis {a} is not [name, points]")));
+            };
+            if grid {
+                product = product
+                    .checked_mul(p)
+                    .filter(|&x| (1..=cap).contains(&x))
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "the grid's axes have points {a} making a product outside 1..={cap}"
+                        ))
+                    })?;
+            }
+        }
+    }
+    Ok((k as usize, n as usize, total as usize))
+}
+
+/// Refuses a row whose `law` (second field) is not one of [`crate::LAW_NAMES`]: it names
+/// figure files.
+fn check_law(path: &Path, line: usize, row: &str) -> Result<(), Error> {
+    let law = row.split(',').nth(1).unwrap_or("");
+    if crate::LAW_NAMES.contains(&law) {
+        return Ok(());
+    }
+    Err(Error::Files(format!(
+        "{}:{line}: the law `{}` is not one of {} (the file was edited)",
+        path.display(),
+        law.escape_debug(),
+        crate::LAW_NAMES.join(", ")
+    )))
+}
+
 /// Rows per checksum line of a merged `runs.sums`.
 const MERGED_CHUNK: usize = 256;
 
@@ -429,11 +513,7 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
     for d in shards {
         let mp = d.join("sweep.json");
         let m = read_json(&mp)?;
-        let shard = m["shard"].as_array().cloned().unwrap_or_default();
-        let (k, n) = (
-            shard.first().and_then(Value::as_u64).unwrap_or(0) as usize,
-            shard.get(1).and_then(Value::as_u64).unwrap_or(1) as usize,
-        );
+        let (k, n, total) = manifest_numbers(&mp, &m)?;
         let mut common = m.clone();
         common["shard"] = json!([0, 1]);
         match &base {
@@ -457,27 +537,74 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
             )));
         }
         seen.push(k);
-        let total = m["runs"].as_u64().unwrap_or(0) as usize;
-        let expect = (0..total).filter(|i| i % n == k).count();
+        // The runs i < total with i mod n = k: k, k + n, ...
+        let expect = if k < total { (total - k - 1) / n + 1 } else { 0 };
         let rp = d.join("runs.csv");
-        let lines = complete_lines(&rp)?;
+        let (lines, torn) = complete_lines(&rp)?;
         let Some((h, body)) = lines.split_first() else {
             return Err(Error::Files(format!("{}: no runs.csv", d.display())));
         };
         header = h.clone();
-        let good = verify(&rp, body, &d.join("runs.sums"))?;
-        if body.len() != expect || good != expect {
-            return Err(Error::Files(format!(
-                "{}: shard {k}/{n} has {} of its {expect} runs (finish it with --resume)",
-                d.display(),
-                good
+        let unfinished = |what: String| {
+            Error::Files(format!(
+                "{}: shard {k}/{n} {what} (finish it with `sweep --resume`)",
+                d.display()
+            ))
+        };
+        if torn {
+            return Err(unfinished(format!(
+                "ends in a torn row (no final newline) after {} complete rows of its {expect} runs",
+                body.len()
             )));
         }
-        for l in body {
-            rows.push((index_of(l).unwrap_or(usize::MAX), l.clone()));
+        let (good, _) = verify(&rp, body, &d.join("runs.sums"))?;
+        if good < body.len() {
+            return Err(unfinished(format!(
+                "has {} rows not covered by runs.sums (a torn chunk), {good} verified of its {expect} runs",
+                body.len() - good
+            )));
         }
-        for l in complete_lines(&d.join("timing.csv"))?.iter().skip(1) {
-            timing.push((index_of(l).unwrap_or(usize::MAX), l.clone()));
+        if body.len() > expect {
+            return Err(Error::Files(format!(
+                "{}: shard {k}/{n} has {} rows, more than its {expect} runs",
+                rp.display(),
+                body.len()
+            )));
+        }
+        if body.len() < expect {
+            return Err(unfinished(format!(
+                "has {} of its {expect} runs",
+                body.len()
+            )));
+        }
+        for (j, l) in body.iter().enumerate() {
+            let want = k + j * n;
+            let i = index_of(l);
+            if i != Some(want) {
+                return Err(Error::Files(format!(
+                    "{}:{}: row index {}, where shard {k}/{n} has run {want} (rows of another shard, or edited)",
+                    rp.display(),
+                    j + 2,
+                    i.map_or_else(|| "?".to_string(), |i| i.to_string())
+                )));
+            }
+            check_law(&rp, j + 2, l)?;
+            rows.push((want, l.clone()));
+        }
+        let tp = d.join("timing.csv");
+        let (tl, _) = complete_lines(&tp)?;
+        let mut last = None;
+        for (j, l) in tl.iter().enumerate().skip(1) {
+            let i = index_of(l).filter(|&i| i < total && i % n == k && last.is_none_or(|p| i > p));
+            let Some(i) = i else {
+                return Err(Error::Files(format!(
+                    "{}:{}: `{l}` is not a later run of shard {k}/{n} (rows of another shard, or edited)",
+                    tp.display(),
+                    j + 1
+                )));
+            };
+            last = Some(i);
+            timing.push((i, l.clone()));
         }
     }
     if seen.len() != n_shards {

@@ -3,7 +3,7 @@
 //! axis, and the fraction of runs caught by time t per law (Remark 6).
 
 use crate::report::plot::{self, Line, Panel, COLORS};
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Result};
 use plotters::prelude::*;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -158,7 +158,17 @@ pub fn write_figures(dir: &Path) -> Result<()> {
     let grid = m["design"] == "grid";
     if grid {
         for hm in maps::heat_maps(&t, &axes) {
-            let stem = format!("roa_{}", hm.law);
+            // A law name from the file names a figure only when it is one a sweep writes:
+            // `runs.csv` is input, and `../x` would name a file outside the folder.
+            let Some(law) = sweep::LAW_NAMES.iter().find(|l| **l == hm.law) else {
+                bail!(
+                    "{}: the law `{}` is not one of {}; no figure is named after it",
+                    dir.join("runs.csv").display(),
+                    hm.law.escape_debug(),
+                    sweep::LAW_NAMES.join(", ")
+                );
+            };
+            let stem = format!("roa_{law}");
             let size = (760, 560);
             let png = dir.join(format!("{stem}.png"));
             safe_io::write_via_path(&png, |tmp| {
