@@ -1,11 +1,15 @@
 //! The basin estimates ([`controller::roa`]) cached on disk, keyed by a hash of everything
 //! that decides them: the dynamics at fixed states, the parameters, the linear law, `S`, the
-//! torque limit, the estimate's options, and the build (the executable's size and modification
-//! time: a rebuilt binary estimates afresh, since the estimate depends on the simulator's
-//! code). The directory is `$UNDERACTUATED_CACHE`, else
-//! `$CARGO_TARGET_DIR/basin-cache`, else `target/basin-cache` when `./target` is a directory;
-//! otherwise nothing is cached. A cache file is read only when it is a regular file of at most
-//! 64 KiB, and written to a fresh temporary file renamed into place (never through a link).
+//! torque limit, the estimate's options, and the build (a hash of the running executable's
+//! contents: a rebuilt binary estimates afresh, since the estimate depends on the simulator's
+//! code, and two builds that happen to share a size and a modification time still differ).
+//! The directory is `$UNDERACTUATED_CACHE`, else `$CARGO_TARGET_DIR/basin-cache`, else
+//! `target/basin-cache` when `./target` is a directory; otherwise nothing is cached. A cache
+//! folder that is a symbolic link (or not a folder) is neither read nor written. A cache file
+//! is read only when it is a regular file of at most 64 KiB whose numbers are ones the
+//! estimate can produce for this problem ([`controller::roa::range`]: `rho` within its 16
+//! decades below the angle cap, the horizon the estimate's own, the counts within their
+//! caps); it is written to a fresh temporary file renamed into place (never through a link).
 
 use anyhow::Result;
 use controller::roa::{self, Estimate, Options};
@@ -13,7 +17,7 @@ use controller::{Basin, LevelSet, LinearLaw};
 use dynamics_api::{System, Vector};
 use nalgebra::DMatrix;
 use serde_json::json;
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::PathBuf;
 
 /// 64-bit FNV-1a over the bits of the numbers (a cache key, not a security boundary).
@@ -36,16 +40,23 @@ impl Key {
 
 fn dir() -> Option<PathBuf> {
     build_id()?;
-    if let Some(d) = std::env::var_os("UNDERACTUATED_CACHE") {
-        return Some(PathBuf::from(d));
+    let d = if let Some(d) = std::env::var_os("UNDERACTUATED_CACHE") {
+        PathBuf::from(d)
+    } else if let Some(d) = std::env::var_os("CARGO_TARGET_DIR") {
+        PathBuf::from(d).join("basin-cache")
+    } else {
+        let t = PathBuf::from("target");
+        if !std::fs::symlink_metadata(&t).is_ok_and(|m| m.is_dir()) {
+            return None;
+        }
+        t.join("basin-cache")
+    };
+    // Never read through a linked cache folder (a link's own metadata is not a folder's).
+    match std::fs::symlink_metadata(&d) {
+        Ok(m) if !m.is_dir() => None,
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => None,
+        _ => Some(d),
     }
-    if let Some(d) = std::env::var_os("CARGO_TARGET_DIR") {
-        return Some(PathBuf::from(d).join("basin-cache"));
-    }
-    let t = PathBuf::from("target");
-    std::fs::symlink_metadata(&t)
-        .is_ok_and(|m| m.is_dir())
-        .then(|| t.join("basin-cache"))
 }
 
 fn key<const N: usize, S: System<N>>(
@@ -99,21 +110,39 @@ fn key<const N: usize, S: System<N>>(
     k.0
 }
 
-/// The running executable's size and modification time (nanoseconds), hashed; a rebuilt
-/// binary has a new one. `None` when the platform cannot tell (then nothing is cached).
+/// A hash of the running executable's contents (64-bit FNV-1a over its 8-byte words, then its
+/// length); a rebuilt binary has a new one. `None` when it cannot be read (then nothing is
+/// cached). Computed once per process, only when a basin is looked up (about 0.1 s for a
+/// 100 MB binary).
 fn build_id() -> Option<u64> {
     static ID: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
     *ID.get_or_init(|| {
         let exe = std::env::current_exe().ok()?;
-        let m = std::fs::metadata(exe).ok()?;
-        let t = m
-            .modified()
-            .ok()?
-            .duration_since(std::time::UNIX_EPOCH)
-            .ok()?;
-        let mut k = Key::new();
-        k.bytes(&m.len().to_le_bytes());
-        k.bytes(&t.as_nanos().to_le_bytes());
+        let mut f = std::fs::File::open(exe).ok()?;
+        if !f.metadata().ok()?.is_file() {
+            return None;
+        }
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut len: u64 = 0;
+        let mut buf = vec![0u8; 1 << 20];
+        let mut tail = Vec::with_capacity(8);
+        loop {
+            let n = f.read(&mut buf).ok()?;
+            if n == 0 {
+                break;
+            }
+            len += n as u64;
+            tail.extend_from_slice(&buf[..n]);
+            let whole = tail.len() / 8 * 8;
+            for w in tail[..whole].chunks_exact(8) {
+                h ^= u64::from_le_bytes(w.try_into().expect("8 bytes"));
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+            tail.drain(..whole);
+        }
+        let mut k = Key(h);
+        k.bytes(&tail);
+        k.bytes(&len.to_le_bytes());
         Some(k.0)
     })
 }
@@ -132,19 +161,60 @@ fn read(path: &std::path::Path) -> Option<serde_json::Value> {
     serde_json::from_str(&text).ok()
 }
 
-fn write(dir: &std::path::Path, name: &str, v: &serde_json::Value) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    if !std::fs::symlink_metadata(dir)?.is_dir() {
-        return Err(std::io::Error::other("cache directory is not a directory"));
+fn write(dir: &std::path::Path, name: &str, v: &serde_json::Value) -> Result<()> {
+    // A link at the name is removed (the link, never its target) and the estimate written in
+    // its place; a linked folder or a non-file at the name is refused by `safe_io`.
+    let path = dir.join(name);
+    if std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_symlink()) {
+        std::fs::remove_file(&path)?;
     }
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let mut f = std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&tmp)?;
-    f.write_all(v.to_string().as_bytes())?;
-    f.sync_all()?;
-    std::fs::rename(&tmp, dir.join(name))
+    safe_io::write(&path, v.to_string().as_bytes())?;
+    Ok(())
+}
+
+/// The cached estimate `v` when its numbers are ones [`roa::estimate`] can produce for this
+/// problem (`range`), else `None` (estimated afresh).
+fn validated<const N: usize>(
+    v: &serde_json::Value,
+    range: &roa::Range,
+    law: &LinearLaw<N>,
+    cost: &DMatrix<f64>,
+) -> Option<Estimate<N>> {
+    let num = |f: &str| {
+        v.get(f)
+            .and_then(|x| x.as_f64())
+            .filter(|x| x.is_finite() && *x >= 0.0)
+    };
+    let count = |f: &str, cap: usize| {
+        v.get(f)
+            .and_then(|x| x.as_u64())
+            .filter(|&x| x <= cap as u64)
+            .map(|x| x as usize)
+    };
+    let (lo, hi) = range.rho;
+    let rho = num("rho").filter(|r| *r > 0.0 && *r >= lo * (1.0 - 1e-9) && *r <= hi)?;
+    let rho_decrease = num("rho_decrease").filter(|r| *r <= rho)?;
+    // The horizon is the estimate's own, to the last digits JSON keeps.
+    let horizon = num("horizon").filter(|h| (h - range.horizon).abs() <= 1e-12 * range.horizon)?;
+    let samples = count("samples", range.samples).filter(|&s| s == range.samples)?;
+    let levels = count("levels", range.levels).filter(|&l| l >= 1)?;
+    let simulations = count("simulations", range.samples.saturating_mul(range.levels))?;
+    let seconds = num("seconds")?;
+    let limited_by = match v.get("limited_by").and_then(|x| x.as_str())? {
+        "simulation" => "simulation",
+        "angle" => "angle",
+        _ => return None,
+    };
+    Some(Estimate {
+        basin: Basin::new(law.x_eq, cost, rho).ok()?,
+        rho_decrease,
+        samples,
+        levels,
+        simulations,
+        horizon,
+        seconds,
+        limited_by,
+    })
 }
 
 /// The basin of `law` (cost matrix `cost`) under `limit`: from the cache when it holds this
@@ -161,34 +231,9 @@ pub fn basin<const N: usize, S: System<N> + Sync>(
     let name = format!("basin-{k:016x}.json");
     let dir = dir();
     if let Some(v) = dir.as_ref().and_then(|d| read(&d.join(&name))) {
-        let num = |f: &str| v.get(f).and_then(|x| x.as_f64());
-        let rho = num("rho").filter(|r| r.is_finite() && *r > 0.0);
-        if let (Some(rho), Some(samples), Some(levels), Some(sims), Some(h), Some(secs)) = (
-            rho,
-            num("samples"),
-            num("levels"),
-            num("simulations"),
-            num("horizon"),
-            num("seconds"),
-        ) {
-            let limited_by = match v.get("limited_by").and_then(|x| x.as_str()) {
-                Some("simulation") => "simulation",
-                _ => "angle",
-            };
-            let rho_decrease = num("rho_decrease").filter(|r| r.is_finite() && *r >= 0.0);
-            return Ok((
-                Estimate {
-                    basin: Basin::new(law.x_eq, cost, rho)?,
-                    rho_decrease: rho_decrease.unwrap_or(0.0),
-                    samples: samples as usize,
-                    levels: levels as usize,
-                    simulations: sims as usize,
-                    horizon: h,
-                    seconds: secs,
-                    limited_by,
-                },
-                true,
-            ));
+        let range = roa::range(s, law, cost, opts)?;
+        if let Some(est) = validated(&v, &range, law, cost) {
+            return Ok((est, true));
         }
     }
     let est = roa::estimate(s, ls, law, cost, limit, opts)?;

@@ -128,6 +128,57 @@ fn erf(x: f64) -> f64 {
     y.copysign(x)
 }
 
+/// The horizon of the estimate's simulations: the given one, else three time constants of
+/// the slowest closed-loop mode to a cost 20 times smaller, within [1, 30] s.
+fn horizon_of(opts: &Options, sigma: f64) -> f64 {
+    opts.horizon
+        .unwrap_or_else(|| (3.0 * 20f64.ln() / (2.0 * sigma)).clamp(1.0, 30.0))
+}
+
+/// The angle cap of `rho`: the level whose ellipsoid reaches a quarter turn of the passive
+/// angle.
+fn rho_angle_of<const N: usize>(unit: &Basin<N>) -> f64 {
+    (std::f64::consts::FRAC_PI_2 / unit.half_widths()[N]).powi(2)
+}
+
+/// What [`estimate`] can produce for one problem, found without simulating: a stored
+/// estimate (the command line's cache) outside it was not made by `estimate` and is not used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Range {
+    /// The horizon every simulation of the estimate has (s), exactly.
+    pub horizon: f64,
+    /// The least and largest `rho`: 16 decades below the angle cap, and the cap.
+    pub rho: (f64, f64),
+    /// The samples (boundary plus interior).
+    pub samples: usize,
+    /// The most levels tried: the cap, 16 decades and the bisections, for `rho` and again
+    /// for `rho_decrease`.
+    pub levels: usize,
+}
+
+/// The [`Range`] of [`estimate`] for these arguments.
+pub fn range<const N: usize, S: System<N>>(
+    system: &S,
+    law: &LinearLaw<N>,
+    s: &DMatrix<f64>,
+    opts: &Options,
+) -> Result<Range, Error> {
+    let unit = Basin::new(law.x_eq, s, 1.0)?;
+    let (a, b) = crate::switch::linear_model(system, &law.x_eq, &law.u_eq);
+    let sigma = (a - b * &law.k)
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| -c.re)
+        .fold(f64::INFINITY, f64::min);
+    let hi = rho_angle_of(&unit);
+    Ok(Range {
+        horizon: horizon_of(opts, sigma),
+        rho: (hi * 1e-16, hi),
+        samples: opts.boundary + opts.interior,
+        levels: 2 * (1 + 16 + opts.bisections),
+    })
+}
+
 /// The largest level `rho` of the cost-to-go `S` of `law` that passes the checks of the
 /// module documentation, with `torque_limit` on every motor torque. `ls` only fills the
 /// simulator's configuration (the runs start caught).
@@ -174,12 +225,9 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
             .map(|c| -c.re)
             .fold(f64::INFINITY, f64::min)
     };
-    let horizon = opts
-        .horizon
-        .unwrap_or_else(|| (3.0 * 20f64.ln() / (2.0 * sigma)).clamp(1.0, 30.0));
+    let horizon = horizon_of(opts, sigma);
     crate::positive("basin horizon", horizon)?;
-    let widths = unit.half_widths();
-    let rho_angle = (std::f64::consts::FRAC_PI_2 / widths[N]).powi(2);
+    let rho_angle = rho_angle_of(&unit);
 
     let mut cfg = Config::new(SwingLaw::LevelSet(*ls), horizon);
     cfg.torque_limit = torque_limit;
