@@ -19,7 +19,8 @@ pub fn markdown(cmd: &Command) -> String {
         out += &format!("{about}\n\n");
     }
     out += &format!(
-        "Without a command, `{name}` runs the main job (see [Control and tuning](../guide/control-and-tuning.md#the-main-job)). \
+        "Without a command, `{name}` runs the main job (see [Control and tuning](../guide/control-and-tuning.md#the-main-job)); \
+         `{name} --update-assets` runs it and also rewrites `assets/tiptoebot-best.gif`, the README's picture. \
          Every command prints its options with `--help`. Where a value must lie, and the work caps: \
          [Bounds of the command line](bounds.md).\n\n"
     );

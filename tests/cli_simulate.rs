@@ -151,7 +151,7 @@ fn cli_bad_input_is_a_clear_error() {
 #[test]
 fn cli_default_run_writes_the_tiptoebot_figures() {
     let dir = std::env::temp_dir().join(format!("underactuated-cli-{}", std::process::id()));
-    // A workspace root as far as the main job can tell, so that it writes the README's GIF.
+    // A workspace root as far as the main job can tell (it could write the README's GIF).
     std::fs::create_dir_all(dir.join("assets")).unwrap();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     std::fs::copy(
@@ -229,12 +229,17 @@ fn cli_default_run_writes_the_tiptoebot_figures() {
         table.contains("2471.06 s") && table.contains(&format!("{t:.2} s")),
         "{table}"
     );
+    // A plain main job never writes the tracked `assets/` (issue 31, item 7: it copied its GIF
+    // there); `--update-assets` does.
+    assert!(
+        !dir.join("assets/tiptoebot-best.gif").exists(),
+        "a plain main job wrote assets/tiptoebot-best.gif"
+    );
     // The README's picture is what the main job draws now.
-    let gif = std::fs::read(dir.join("assets/tiptoebot-best.gif"))
-        .expect("assets/tiptoebot-best.gif written");
+    let gif = std::fs::read(b.join("tiptoebot-best.gif")).unwrap();
     assert!(
         gif == std::fs::read(root.join("assets/tiptoebot-best.gif")).unwrap_or_default(),
-        "assets/tiptoebot-best.gif is stale: run `cargo run --release` at the workspace's root and commit it"
+        "assets/tiptoebot-best.gif is stale: run `cargo run --release -- --update-assets` at the workspace's root and commit it"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -267,4 +272,66 @@ fn cli_upright_and_energy_target_options() {
     with.extend(["--energy-target", "0.11"]);
     let c: Value = serde_json::from_str(&run_ok(&with)).unwrap();
     assert_ne!(a["t_level_set"], c["t_level_set"]);
+}
+
+/// Issue 31, item 11: a run that is not caught exited 0 and said nothing of why. From an
+/// equilibrium at rest it says so and what to do; `--require-catch` exits non-zero.
+#[test]
+fn a_run_not_caught_says_why_and_require_catch_fails() {
+    // The rotary pendulum hanging at rest (its upright is theta = pi/2), 0.5 s: not caught.
+    let hanging = format!("0,{},0,0", std::f64::consts::FRAC_PI_2 - std::f64::consts::PI);
+    let args = ["simulate", "rotary-pendulum", "--x0", &hanging, "--t-end", "0.5"];
+    let out = bin().args(args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not caught") && err.contains("at rest at an equilibrium") && err.contains("--x0"),
+        "{err}"
+    );
+    let mut strict = args.to_vec();
+    strict.push("--require-catch");
+    let e = run_err(&strict);
+    assert!(e.contains("not caught") && e.contains("--require-catch"), "{e}");
+    // Off the equilibrium, the reason is the horizon.
+    let e = run_err(&["simulate", "rotary-pendulum", "--t-end", "0.5", "--require-catch"]);
+    assert!(e.contains("no catch held within the 0.5 s"), "{e}");
+    // A caught run passes.
+    run_ok(&["simulate", "rotary-pendulum", "--t-end", "60", "--require-catch"]);
+}
+
+/// Issue 31, item 15: `--gains` with Spong's law (the acrobot description's) was ignored.
+#[test]
+fn gains_with_spongs_law_are_an_error() {
+    let e = run_err(&["simulate", "acrobot", "--gains", "kp=0.02", "--t-end", "1"]);
+    assert!(e.contains("--gains") && e.contains("--controller level-set"), "{e}");
+    let e = run_err(&[
+        "simulate", "acrobot", "--controller", "spong", "--gains", "kp=0.02", "--t-end", "1",
+    ]);
+    assert!(e.contains("--spong-gains"), "{e}");
+}
+
+/// Issue 31, item 9: `--spong-gains "sat=NaN"` said "sat: one value".
+#[test]
+fn a_nan_pump_bound_gets_the_laws_own_error() {
+    let e = run_err(&["simulate", "acrobot", "--spong-gains", "sat=NaN", "--t-end", "1"]);
+    assert!(!e.contains("one value") && e.contains("pump limit"), "{e}");
+}
+
+/// Issue 31, item 9: a closed stdout (`underactuated systems | head -c 1`) panicked with exit
+/// 101; the program ends quietly.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_program_quietly() {
+    use std::process::Stdio;
+    let mut child = bin()
+        .arg("systems")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_ne!(out.status.code(), Some(101), "{err}");
 }

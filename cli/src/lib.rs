@@ -23,10 +23,14 @@ mod setup;
 
 /// The command line's definitions (for the reference in docs/reference/cli.md).
 #[derive(Parser)]
-#[command(name = "underactuated", version, about)]
+#[command(name = "underactuated", version, about, args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// With the main job (no command): also rewrite `assets/tiptoebot-best.gif`, the README's
+    /// picture, from the GIF it draws in `out/tiptoebot-best/` (at the workspace's root only).
+    #[arg(long)]
+    update_assets: bool,
 }
 
 #[derive(Subcommand)]
@@ -71,6 +75,15 @@ fn registry() -> &'static Registry {
 
 /// Runs the command line over `systems` and exits non-zero with the error's chain on failure.
 pub fn main(systems: &'static Registry) {
+    // A closed stdout (`underactuated systems | head -c 1`) ends the program quietly, as it
+    // does other tools, rather than a panic in `println!` with exit 101 (issue 31, item 9):
+    // Rust ignores SIGPIPE, so the default action is restored.
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any thread is spawned; SIG_DFL is a valid
+    // handler for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let _ = SYSTEMS.set(systems);
     let cli = Cli::parse();
     let result = match cli.command {
@@ -85,7 +98,7 @@ pub fn main(systems: &'static Registry) {
         Some(Command::Merge(args)) => cmd::merge::run(args),
         Some(Command::Tune(args)) => cmd::tune::run(args),
         Some(Command::PlotTradeoff(args)) => cmd::plot_tradeoff::run(args),
-        None => cmd::simulate::default_run(),
+        None => cmd::simulate::default_run(cli.update_assets),
     };
     if let Err(e) = result {
         eprintln!("{e:#}");

@@ -116,7 +116,8 @@ fn parse_spong<const N: usize>(
             "kp" => out[0] = vals,
             "kd" => out[1] = vals,
             "ke" => out[2] = vals,
-            "sat" if vals.iter().all(|v| *v == vals[0]) => sat = vals[0],
+            // Bitwise, so that NaN reaches the law's own error rather than "one value".
+            "sat" if vals.iter().all(|v| v.to_bits() == vals[0].to_bits()) => sat = vals[0],
             "sat" => bail!("--spong-gains sat: one value (the pump's bound for every joint)"),
             other => bail!("--spong-gains: unknown gain `{other}` (use kp, kd, ke, sat)"),
         }
@@ -210,6 +211,13 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         _ => ControllerArg::LevelSet,
     });
     let spong = law == ControllerArg::Spong;
+    // Issue 31, item 15: `--gains` with Spong's law was silently ignored.
+    if spong && a.gains.is_some() {
+        bail!(
+            "--gains sets the paper's law's gains, which {name} runs under Spong's law ({}) does not use: give Spong's with --spong-gains, or pass --controller level-set to run the paper's law",
+            if a.controller.is_some() { "--controller spong" } else { "its description's `swing_law`" }
+        );
+    }
     match &a.gains {
         Some(t) => parse_gains::<N>(t, &mut g, &mut ke)?,
         // Spong's law does not use them: V is then reported with unit gains.

@@ -144,6 +144,56 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
         ));
     }
 
+    // 1b. Not the stable (hanging) equilibrium: there F has a minimum (its Hessian is
+    // positive semidefinite and not zero), and there is nothing to swing up to.
+    let hess_at = |model: &Model, v: &[f64]| {
+        let flat: Vec<Id> = hess.iter().flatten().copied().collect();
+        let h = DMatrix::from_row_slice(n, n, &model.graph.eval_many(&flat, v));
+        let h = (&h + h.transpose()) * 0.5;
+        h.symmetric_eigenvalues()
+    };
+    let unstable = |eig: &nalgebra::DVector<f64>| {
+        let scale = eig.amax();
+        eig.iter().all(|e| e.is_finite()) && eig.iter().any(|e| *e < -TOL * scale)
+    };
+    let eig = hess_at(model, &v);
+    let scale = eig.amax();
+    if scale.is_finite() && scale > 0.0 && eig.iter().all(|e| *e >= -TOL * scale) {
+        // Where the upright is: the passive coordinate (or every coordinate) half a turn on,
+        // to the nearest equilibrium that is not a minimum of F.
+        let pi = std::f64::consts::PI;
+        let mut starts = Vec::new();
+        for d in [pi, -pi] {
+            let mut q = c.upright.clone();
+            q[n - 1] += d;
+            starts.push(q);
+            starts.push(c.upright.iter().map(|x| x + d).collect::<Vec<_>>());
+        }
+        let found = starts.iter().find_map(|q0| {
+            let q = nearest_equilibrium(model, &grad, &hess, q0, g_scale)?;
+            let mut w = model.default_values();
+            model.set_state(&mut w, &q, &vec![0.0; n]);
+            unstable(&hess_at(model, &w)).then_some(q)
+        });
+        let hint = match found {
+            Some(q) => format!(
+                "the upright is the unstable equilibrium the controller swings up to; this model has one at `upright = [{}]` ({}): put that in [control], or measure the angles from where the README's example does",
+                q.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", "),
+                at(&q)
+            ),
+            None => "the upright is the unstable equilibrium the controller swings up to (the passive link above its pivot), where F is largest along the passive coordinate: give that in [control]".to_string(),
+        };
+        return Err(located(
+            c.spans.upright,
+            format!(
+                "the upright ({}) is the stable (hanging) equilibrium: F has a minimum there (the eigenvalues of its Hessian, {}, are none negative), so there is nothing to swing up to",
+                at(&c.upright),
+                eig.iter().map(|e| format!("{e:.3e}")).collect::<Vec<_>>().join(", ")
+            ),
+            &hint,
+        ));
+    }
+
     // 2. Controllable.
     let m = model.eval_m(&v);
     let h = DMatrix::from_row_slice(

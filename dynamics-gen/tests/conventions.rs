@@ -82,9 +82,8 @@ fn the_consistent_template_passes() {
 fn an_upright_that_is_not_an_equilibrium_is_rejected() {
     let text = consistent().replace("1.5707963267948966]", "1.2]");
     rejected(&text, "[0.0, 1.2]", "is not an equilibrium");
-    // The hanging equilibrium is an equilibrium, and controllable: accepted.
-    let text = consistent().replace("1.5707963267948966]", "-1.5707963267948966]");
-    load("my-robot.toml", &text).unwrap_or_else(|e| panic!("{e}"));
+    // The hanging equilibrium is an equilibrium, but refused as the upright (issue 31, item
+    // 10; see the test below).
 }
 
 #[test]
@@ -139,4 +138,43 @@ fn control_keys_are_checked() {
     assert_eq!(c.lqr_r, Some(vec![0.5]));
     assert_eq!(c.torque_limit, Some(20.0));
     assert_eq!(c.gains.map(|g| g.3), Some(3.0));
+}
+
+/// Issue 31, item 10: the hanging pose given as the upright built, then `simulate` stopped
+/// with an unlocated "invalid E_swing"; it is a located error on `upright` that says where the
+/// upright is.
+#[test]
+fn the_hanging_pose_as_the_upright_is_rejected_with_where_the_upright_is() {
+    let text = consistent().replace(
+        "upright = [0.0, 1.5707963267948966]",
+        "upright = [0.0, -1.5707963267948966]",
+    );
+    rejected(
+        &text,
+        "[0.0, -1.5707963267948966]",
+        "is the stable (hanging) equilibrium",
+    );
+    let e = load("my-robot.toml", &text).unwrap_err().to_string();
+    assert!(e.contains("upright = [0.0, 1.5707963267948966]"), "{e}");
+}
+
+/// Issue 31, item 9: description gains of 1e300 or 1e-320 (which `--gains` refuses) were taken.
+#[test]
+fn description_gains_outside_the_command_lines_range_are_rejected() {
+    let base = consistent();
+    for (gains, at, key) in [
+        ("kp = [1e300]\nkd = [1.0]\nkc = [1.0]\nke = 1.0\n", "[1e300]", "`kp`"),
+        ("kp = [1.0]\nkd = [1.0]\nkc = [1.0]\nke = 1e-320\n", "1e-320", "`ke`"),
+        ("spong = { kp = [1.0], kd = [1e300], ke = [-1.0] }\n", "[1e300]", "`kd`"),
+        ("spong = { kp = [1.0], kd = [1.0], ke = [-1e-320] }\n", "[-1e-320]", "`ke`"),
+        ("spong = { kp = [1.0], kd = [1.0], ke = [-1.0], sat = 1e300 }\n", "1e300", "`sat`"),
+    ] {
+        let text = format!("{base}{gains}");
+        let e = load("my-robot.toml", &text).expect_err(gains);
+        assert_eq!(e.kind, ErrorKind::InvalidValue, "{e}");
+        assert_eq!((e.line, e.column), line_col(&text, at), "{e}");
+        assert!(e.to_string().contains(key) && e.to_string().contains("outside"), "{e}");
+    }
+    let ok = format!("{base}kp = [1e9]\nkd = [1e-9]\nkc = [1.0]\nke = 1.0\n");
+    load("my-robot.toml", &ok).unwrap_or_else(|e| panic!("{e}"));
 }

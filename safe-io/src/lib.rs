@@ -58,6 +58,9 @@ fn kind(m: &Metadata) -> &'static str {
     if t.is_dir() {
         return "a folder";
     }
+    if t.is_file() {
+        return "a regular file";
+    }
     if t.is_symlink() {
         return "a symbolic link";
     }

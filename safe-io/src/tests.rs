@@ -114,3 +114,14 @@ fn write_via_path_renames_what_the_renderer_wrote() {
     symlink(&p, &q).unwrap();
     assert!(write_via_path(&q, |t| fs::write(t, b"x")).is_err());
 }
+
+/// Issue 31, item 9: a regular file given as a folder was called "not a regular file, not a
+/// folder".
+#[test]
+fn ensure_dir_of_a_regular_file_says_it_is_a_regular_file() {
+    let d = tmp();
+    let f = d.path().join("file");
+    std::fs::write(&f, "x").unwrap();
+    let e = ensure_dir(&f).unwrap_err().to_string();
+    assert!(e.ends_with("is a regular file, not a folder"), "{e}");
+}

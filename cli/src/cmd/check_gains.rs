@@ -45,7 +45,13 @@ impl Visitor for CheckV {
         s: &S,
     ) -> Result<()> {
         let grid = grid_points::<N>(self.1)?;
-        let st = setup(s, &self.0)?;
+        // Theorem 2 is the paper's law's: `--gains` checks them under it, also for a system
+        // whose description runs Spong's law (which `--gains` does not set).
+        let mut a = self.0;
+        if a.gains.is_some() && a.controller.is_none() {
+            a.controller = Some(crate::options::ControllerArg::LevelSet);
+        }
+        let st = setup(s, &a)?;
         conditions::validate_x0(&st.x0).context("--x0 for check-gains")?;
         let (traj, failure) = match run_with_progress(s, &st, "trajectory") {
             Ok(run) => {
@@ -64,7 +70,7 @@ impl Visitor for CheckV {
             .unwrap_or_else(|| {
                 controller::certify::bound_condition_i(s, &lip, &st.ls.gains, 0.0, 8, 400_000)
             });
-        if self.0.json {
+        if a.json {
             println!("{}", report_json(s, &st, &rep, &cert, failure.as_ref()));
             return Ok(());
         }

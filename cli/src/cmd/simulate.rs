@@ -20,6 +20,52 @@ pub struct Args {
     /// Write an animated GIF of the mechanism (the first 10 s, real time) to this file.
     #[arg(long)]
     pub gif: Option<PathBuf>,
+    /// Exit non-zero (after writing every output) when the run is not caught and held.
+    #[arg(long)]
+    pub require_catch: bool,
+}
+
+/// Whether `x` is at rest at an equilibrium (the generalized gravity torques vanish there,
+/// against their size a quarter turn of the passive angle away).
+fn rest_equilibrium<const N: usize, S: System<N>>(
+    s: &S,
+    x: &controller::State<N>,
+) -> bool {
+    if x.q1dot.amax() != 0.0 || x.q2dot != 0.0 {
+        return false;
+    }
+    let torque = |q2: f64| {
+        let t = s.terms(&x.q1, q2, &dynamics_api::Vector::zeros(), 0.0);
+        t.h1.amax().max(t.h2.abs())
+    };
+    let here = torque(x.q2);
+    let scale = (1..4)
+        .map(|k| torque(x.q2 + k as f64 * std::f64::consts::FRAC_PI_2))
+        .fold(0.0f64, f64::max);
+    here.is_finite() && here <= (1e-9 * scale).max(1e-12)
+}
+
+/// Why a run was not caught, and what to try (issue 31, item 11).
+fn not_caught_note<const N: usize, S: System<N>>(
+    s: &S,
+    st: &crate::setup::Setup<N>,
+    sum: &controller::Summary,
+) -> String {
+    let name = s.info().name;
+    let how = match sum.end {
+        controller::End::Lost => "the catch was lost (the state left the LQR's reach)".to_string(),
+        controller::End::Diverged => "the run diverged".to_string(),
+        controller::End::Completed => format!("no catch held within the {} s of the run", sum.t_final),
+    };
+    if rest_equilibrium(s, &st.x0) && (st.x0.to_vec() != st.upright.to_vec()) {
+        return format!(
+            "{name}: not caught: the run starts at rest at an equilibrium that is not the upright (x0 = {:?}), where the swing-up law may never move it; start it off the equilibrium with --x0 (a passive angle a few hundredths of a radian away, or a small velocity) ({how})",
+            st.x0.to_vec()
+        );
+    }
+    format!(
+        "{name}: not caught: {how}; try a longer --t-end, other gains (`underactuated tune {name}`), or a larger --torque-limit"
+    )
 }
 
 /// Points per axis of the Theorem 2 grid in the HTML report: 41 as `check-gains` for up to
@@ -113,6 +159,13 @@ impl Visitor for SimulateV {
                 println!("wrote {} ({frames} frames)", path.display());
             }
         }
+        if !sum.caught && job == Job::Command {
+            let note = not_caught_note(s, &st, &sum);
+            if args.require_catch {
+                anyhow::bail!("{note} (--require-catch)");
+            }
+            eprintln!("{note}");
+        }
         Ok(Row {
             summary: js,
             theorem: theorem.map(|r| [r.i.pointwise_holds(), r.ii.holds(), r.iii_holds()]),
@@ -137,7 +190,8 @@ pub const BEST_TIPTOEBOT_GAINS: &str = "kp=45.85,23.32 kd=2.71,1.001 kc=1.165,0.
 pub const BEST_TIPTOEBOT_LQR: ([f64; 6], [f64; 2]) =
     ([400.0, 400.0, 400.0, 3.893, 3.893, 3.893], [103.8, 103.8]);
 
-/// Where the main job copies the best run's GIF: the README's picture.
+/// Where `underactuated --update-assets` writes the best run's GIF: the README's picture. A
+/// plain main job never writes it (it is a tracked file).
 pub const BEST_TIPTOEBOT_GIF: &str = "assets/tiptoebot-best.gif";
 
 /// The project's best tiptoebot controller, as the main job runs it: [`BEST_TIPTOEBOT_GAINS`]
@@ -160,13 +214,14 @@ pub fn best_tiptoebot() -> SimArgs {
 /// The main job: the tiptoebot of Sect. 5 with the paper's gains (summary and Theorem 2
 /// report printed; CSV files, figures and `report.html` in `out/tiptoebot/`), then the
 /// project's best controller for it ([`best_tiptoebot`], the same files in
-/// `out/tiptoebot-best/` plus its GIF, copied to [`BEST_TIPTOEBOT_GIF`] when run from the
-/// workspace's root), then the two side by side.
-pub fn default_run() -> Result<()> {
+/// `out/tiptoebot-best/` plus its GIF), then the two side by side. With `update_assets`, the
+/// GIF is also written to [`BEST_TIPTOEBOT_GIF`] (from the workspace's root only).
+pub fn default_run(update_assets: bool) -> Result<()> {
     let paper = Args {
         sim: SimArgs::tiptoebot(),
         html: None,
         gif: None,
+        require_catch: false,
     };
     let paper = super::built("tiptoebot")?.visit(SimulateV(paper, Job::Main { verbose: true }))?;
     let sim = best_tiptoebot();
@@ -175,30 +230,39 @@ pub fn default_run() -> Result<()> {
         sim,
         html: None,
         gif: gif.clone(),
+        require_catch: false,
     };
     let best = super::built("tiptoebot")?.visit(SimulateV(best, Job::Main { verbose: false }))?;
-    if let Some(gif) = &gif {
-        copy_to_assets(gif)?;
+    if update_assets {
+        if let Some(gif) = &gif {
+            update_asset(gif, Path::new(BEST_TIPTOEBOT_GIF))?;
+            println!("wrote {BEST_TIPTOEBOT_GIF}");
+        }
     }
     print!("{}", side_by_side(&paper, &best));
     Ok(())
 }
 
-/// Copies the best run's GIF to [`BEST_TIPTOEBOT_GIF`] when the current directory is the
-/// workspace's root (it has `assets/DejaVuSans.ttf`); never through a symbolic link.
-fn copy_to_assets(gif: &Path) -> Result<()> {
-    let target = Path::new(BEST_TIPTOEBOT_GIF);
-    let root = Path::new("assets/DejaVuSans.ttf");
+/// Largest GIF copied into `assets/` (bytes).
+const MAX_ASSET_BYTES: u64 = 64 << 20;
+
+/// Writes the GIF `gif` to `target` (an asset) through `safe_io`: a new file renamed into
+/// place, so a hard link there is replaced rather than written through, and a link, FIFO or
+/// device there is refused at once. Only from the workspace's root (`target`'s folder holds
+/// `DejaVuSans.ttf`, and is not a link).
+fn update_asset(gif: &Path, target: &Path) -> Result<()> {
+    let dir = target.parent().unwrap_or(Path::new("."));
+    let font = dir.join("DejaVuSans.ttf");
     let is_link = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_symlink());
-    if !root.is_file() || is_link(Path::new("assets")) {
-        return Ok(());
+    if !font.is_file() || is_link(dir) {
+        anyhow::bail!(
+            "--update-assets: {} is not the workspace's assets folder (no {}, or a link); run from the workspace's root",
+            dir.display(),
+            font.display()
+        );
     }
-    if is_link(target) {
-        anyhow::bail!("{BEST_TIPTOEBOT_GIF} is a symbolic link: not written; remove it");
-    }
-    std::fs::copy(gif, target)
-        .with_context(|| format!("cannot copy {} to {BEST_TIPTOEBOT_GIF}", gif.display()))?;
-    println!("wrote {BEST_TIPTOEBOT_GIF}");
+    let bytes = safe_io::read(gif, MAX_ASSET_BYTES)?;
+    safe_io::write(target, &bytes).with_context(|| format!("--update-assets: {}", target.display()))?;
     Ok(())
 }
 
@@ -266,4 +330,53 @@ fn side_by_side(paper: &Row, best: &Row) -> String {
     }
     out += "  (out/tiptoebot/ and out/tiptoebot-best/: CSV, figures, report.html)\n";
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::update_asset;
+    use std::path::{Path, PathBuf};
+
+    fn root(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("asset-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(d.join("assets")).unwrap();
+        std::fs::write(d.join("assets/DejaVuSans.ttf"), "font").unwrap();
+        std::fs::write(d.join("new.gif"), "GIF89a new").unwrap();
+        d
+    }
+
+    /// Issue 31, item 7: the GIF was copied with `std::fs::copy`, writing through a hard link
+    /// (and hanging on a FIFO); it is written to a new file renamed into place.
+    #[test]
+    fn the_asset_replaces_a_hard_link_and_refuses_a_fifo() {
+        let d = root("links");
+        let target = d.join("assets/tiptoebot-best.gif");
+        let snapshot = d.join("snapshot.gif");
+        std::fs::write(&snapshot, "GIF89a old").unwrap();
+        std::fs::hard_link(&snapshot, &target).unwrap();
+        update_asset(&d.join("new.gif"), &target).unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "GIF89a new");
+        assert_eq!(std::fs::read_to_string(&snapshot).unwrap(), "GIF89a old");
+        #[cfg(unix)]
+        {
+            std::fs::remove_file(&target).unwrap();
+            let c = std::ffi::CString::new(target.to_str().unwrap()).unwrap();
+            assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+            let e = format!("{:#}", update_asset(&d.join("new.gif"), &target).unwrap_err());
+            assert!(e.contains("FIFO"), "{e}");
+        }
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn the_asset_is_written_from_the_workspace_root_only() {
+        let d = root("root");
+        std::fs::remove_file(d.join("assets/DejaVuSans.ttf")).unwrap();
+        let target = d.join("assets/tiptoebot-best.gif");
+        let e = format!("{:#}", update_asset(&d.join("new.gif"), &target).unwrap_err());
+        assert!(e.contains("run from the workspace's root"), "{e}");
+        assert!(!Path::new(&target).exists());
+        let _ = std::fs::remove_dir_all(d);
+    }
 }

@@ -1,6 +1,6 @@
 //! Figures of a run, as PNG and SVG, in the layout of the paper's Figs. 2, 3 and 6.
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, Context, Result};
 use controller::{Mode, Run};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -92,7 +92,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     if x1 <= x0 {
         x1 = x0 + 1.0;
     }
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e:?}", p.title);
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e}", p.title);
     let mut b = ChartBuilder::on(area);
     b.caption(&p.title, ("sans-serif", 18))
         .margin(8)
@@ -181,16 +181,16 @@ fn draw_grid<DB: DrawingBackend>(
     cols: usize,
     panels: &[Panel],
 ) -> Result<()> {
-    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
     let root = root
         .titled(title, ("sans-serif", 22))
-        .map_err(|e| anyhow!("{e:?}"))?;
+        .map_err(|e| anyhow!("{e}"))?;
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     for (a, p) in areas.iter().zip(panels) {
         draw_panel(a, p)?;
     }
-    root.present().map_err(|e| anyhow!("{e:?}"))?;
+    root.present().map_err(|e| anyhow!("{e}"))?;
     Ok(())
 }
 
@@ -201,6 +201,7 @@ pub fn figure(dir: &Path, stem: &str, title: &str, cols: usize, panels: &[Panel]
     let size = (520 * cols as u32, 40 + 330 * rows);
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
+    // The file is named in the error (a full disk is otherwise a bare backend error).
     safe_io::write_via_path(&png, |tmp| {
         draw_grid(
             BitMapBackend::new(tmp, size).into_drawing_area(),
@@ -208,7 +209,8 @@ pub fn figure(dir: &Path, stem: &str, title: &str, cols: usize, panels: &[Panel]
             cols,
             panels,
         )
-    })??;
+    })?
+    .with_context(|| format!("{}: cannot write the figure", png.display()))?;
     safe_io::write_via_path(&svg, |tmp| {
         draw_grid(
             SVGBackend::new(tmp, size).into_drawing_area(),
@@ -216,7 +218,8 @@ pub fn figure(dir: &Path, stem: &str, title: &str, cols: usize, panels: &[Panel]
             cols,
             panels,
         )
-    })??;
+    })?
+    .with_context(|| format!("{}: cannot write the figure", svg.display()))?;
     Ok(())
 }
 

@@ -3,7 +3,7 @@
 //! axis, and the fraction of runs caught by time t per law (Remark 6).
 
 use crate::report::plot::{self, Line, Panel, COLORS};
-use anyhow::{anyhow, bail, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -43,7 +43,7 @@ fn draw_map<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e:?}");
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     area.fill(&WHITE).map_err(e)?;
     let (plot_area, legend) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 170);
     let half = |v: &[f64]| {
@@ -173,11 +173,13 @@ pub fn write_figures(dir: &Path) -> Result<()> {
             let png = dir.join(format!("{stem}.png"));
             safe_io::write_via_path(&png, |tmp| {
                 draw_map(BitMapBackend::new(tmp, size).into_drawing_area(), &hm)
-            })??;
+            })?
+            .with_context(|| format!("{}: cannot write the figure", png.display()))?;
             let svg = dir.join(format!("{stem}.svg"));
             safe_io::write_via_path(&svg, |tmp| {
                 draw_map(SVGBackend::new(tmp, size).into_drawing_area(), &hm)
-            })??;
+            })?
+            .with_context(|| format!("{}: cannot write the figure", svg.display()))?;
         }
     }
     if grid && axes.len() == 1 {

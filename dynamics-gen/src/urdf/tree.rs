@@ -665,6 +665,20 @@ impl Tree {
                     "give the axis as a nonzero vector, as in <axis xyz=\"0 0 1\"/>",
                 ));
             }
+            // Issue 31, item 9: a negative or non-finite damping or friction was written into
+            // descriptions that then failed far from the URDF.
+            if let Some(d) = &j.dynamics {
+                for (what, v) in [("damping", d.damping), ("friction", d.friction)] {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(UrdfError::new(
+                            ErrorKind::InvalidValue,
+                            at(span),
+                            format!("joint `{}` has <dynamics {what}=\"{v}\">: must be finite and >= 0", j.name),
+                            "a joint's damping and friction dissipate energy: give a value >= 0, or leave the attribute out (0)",
+                        ));
+                    }
+                }
+            }
             let axis_unit = if kind == JointKind::Fixed {
                 Vector3::x()
             } else {

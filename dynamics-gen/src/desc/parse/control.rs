@@ -199,6 +199,7 @@ impl Cx<'_> {
             let v = self.require(v, at, key, "[control]")?;
             let v = self.numbers(&v, key, n, "one gain per active coordinate")?;
             self.all_positive(&v, key, "Theorem 2 needs positive definite gain matrices")?;
+            self.in_gain_range(&v, key)?;
             Ok(v)
         };
         let ke = self.finite(&self.require(ke, at, "ke", "[control]")?)?;
@@ -210,6 +211,13 @@ impl Cx<'_> {
                 "Theorem 2 needs ke > 0",
             ));
         }
+        self.in_gain_range(
+            &Spanned {
+                value: vec![ke.value],
+                span: ke.span,
+            },
+            "ke",
+        )?;
         Ok(Some(ControlGains {
             kp: vector(kp, "kp")?,
             kd: vector(kd, "kd")?,
@@ -263,7 +271,33 @@ impl Cx<'_> {
                 Some(v)
             }
         };
+        for (v, key) in [(&kp, "kp"), (&kd, "kd"), (&ke, "ke")] {
+            self.in_gain_range(v, key)?;
+        }
+        if let Some(v) = &sat {
+            self.in_gain_range(
+                &Spanned {
+                    value: vec![v.value],
+                    span: v.span,
+                },
+                "sat",
+            )?;
+        }
         Ok(SpongDesc { kp, kd, ke, sat })
+    }
+
+    /// Every entry's size within [`crate::desc::GAIN_RANGE`] (issue 31, item 9).
+    fn in_gain_range(&self, v: &Spanned<Vec<f64>>, key: &str) -> Result<()> {
+        let (lo, hi) = crate::desc::GAIN_RANGE;
+        if let Some(x) = v.value.iter().find(|x| !(lo..=hi).contains(&x.abs())) {
+            return Err(self.err(
+                ErrorKind::InvalidValue,
+                v.span,
+                format!("`{key}` has the entry {x:e}, whose size is outside [{lo:e}, {hi:e}]"),
+                "the command line's range for gains: a larger or smaller gain is refused there too",
+            ));
+        }
+        Ok(())
     }
 
     fn all_positive(&self, v: &Spanned<Vec<f64>>, key: &str, hint: &str) -> Result<()> {
