@@ -21,6 +21,8 @@ pub fn markdown(cmd: &Command) -> String {
     out += &format!(
         "Without a command, `{name}` runs the main job (see [Control and tuning](../guide/control-and-tuning.md#the-main-job)); \
          `{name} --update-assets` runs it and also rewrites `assets/tiptoebot-best.gif`, the README's picture. \
+         The docs write `{name} ...`: put it on the PATH once with `cargo install --path .` at the workspace's root, \
+         or write `cargo run --release -- ...` in its place. \
          Every command prints its options with `--help`. Where a value must lie, and the work caps: \
          [Bounds of the command line](bounds.md).\n\n"
     );

@@ -88,6 +88,11 @@ fn other_options_out_of_range_fail_up_front() {
         &["simulate", "rotary-pendulum", "--max-steps", "0"],
         &["--max-steps 0", "out of range"],
     );
+    // Issue 31, item 8: 100,000 basin samples were accepted (minutes of estimate).
+    fails_with(
+        &["simulate", "rotary-pendulum", "--basin-samples", "100000"],
+        &["--basin-samples 100000", "out of range", "[1, 10000]"],
+    );
 }
 
 #[test]

@@ -35,6 +35,11 @@ pub const BRAKE_TIME: (f64, f64) = (1e-9, 1e3);
 /// Runs of one sweep (starts times laws): `runs.csv` stays under its 1 GiB read limit and the
 /// starts' table in memory under about 100 MB per axis.
 pub const MAX_RUNS: usize = sweep::MAX_RUNS;
+/// `--basin-samples`: the basin estimate's boundary samples (plus half as many inside), each
+/// simulated at every level tried (up to 54), so its cost grows linearly with them: the
+/// default 512 takes about 0.8 s for the rotary pendulum, the cap about 15 s (issue 31,
+/// item 8: 100,000 was accepted).
+pub const BASIN_SAMPLES: (usize, usize) = (1, 10_000);
 /// Worker threads of `sweep` and `tune`.
 pub const MAX_THREADS: usize = 1024;
 /// Rows per appended chunk of `sweep`.
@@ -63,7 +68,7 @@ pub fn check(a: &SimArgs) -> Result<()> {
         within("--t-end", t, T_END)?;
     }
     within("--hold", a.hold, HOLD)?;
-    count("--basin-samples", a.basin_samples, (1, 100_000))?;
+    count("--basin-samples", a.basin_samples, BASIN_SAMPLES)?;
     if let Some(l) = a.torque_limit {
         within("--torque-limit", l, TORQUE)?;
     }
@@ -143,4 +148,13 @@ pub fn out_file(option: &str, path: &Path) -> Result<()> {
             .with_context(|| format!("{option} {}: cannot create its folder", path.display()))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// A description holds no gain `--gains` refuses: the two ranges are one.
+    #[test]
+    fn the_description_and_command_line_gain_ranges_agree() {
+        assert_eq!(super::GAIN, dynamics_gen::desc::GAIN_RANGE);
+    }
 }

@@ -116,7 +116,7 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
                         (gi.abs() / g_scale * 2.0).max(rel_tol)
                     )
                 } else {
-                    "the difference is large: an angle is probably measured from another origin than the upright assumes (see the README's Conventions), else paste the equilibrium".to_string()
+                    "the difference is large: an angle is probably measured from another origin than the upright assumes (docs/guide/conventions.md), else paste the equilibrium".to_string()
                 };
                 (
                     format!(
@@ -129,7 +129,7 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
             }
             None => (
                 String::new(),
-                "no equilibrium is near it; the upright is where gravity exerts no torque on any coordinate: check where each angle is measured from (see the README's Conventions)".to_string(),
+                "no equilibrium is near it; the upright is where gravity exerts no torque on any coordinate: check where each angle is measured from (docs/guide/conventions.md)".to_string(),
             ),
         };
         return Err(located(
@@ -177,7 +177,7 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
         });
         let hint = match found {
             Some(q) => format!(
-                "the upright is the unstable equilibrium the controller swings up to; this model has one at `upright = [{}]` ({}): put that in [control], or measure the angles from where the README's example does",
+                "the upright is the unstable equilibrium the controller swings up to; this model has one at `upright = [{}]` ({}): put that in [control], or measure the angles as docs/guide/conventions.md says",
                 q.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", "),
                 at(&q)
             ),
@@ -243,7 +243,7 @@ pub fn check(model: &mut Model) -> Result<(), DescError> {
                 at(&c.upright),
                 sv.iter().map(|s| format!("{s:.2e}")).collect::<Vec<_>>().join(", ")
             ),
-            "the torque must reach the passive coordinate at the upright (M12 != 0 or coupling through gravity); an angle measured from another origin in M than in F does this (see the README's Conventions)",
+            "the torque must reach the passive coordinate at the upright (M12 != 0 or coupling through gravity); an angle measured from another origin in M than in F does this (docs/guide/conventions.md), as does a passive coordinate that no torque reaches: check that `passive` and `active` are not swapped",
         ));
     }
 

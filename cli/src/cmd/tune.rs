@@ -23,7 +23,8 @@ use starts::{simulate_tail, start_states, starts_text};
 /// Arguments of `tune`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct Args {
-    /// System name (see `underactuated systems`).
+    /// System name (see `underactuated systems`), or a description file (`.toml`, `[urdf]`
+    /// ones too), run through the interpreted symbolic model with no build.
     pub system: String,
     /// Initial state q1.., q2, q1dot.., q2dot (comma-separated); default: the paper's.
     #[arg(long, allow_hyphen_values = true, value_delimiter = ',')]
