@@ -69,7 +69,10 @@ fn the_same_build_reads_it_another_build_does_not() {
     }
     let m0 = std::fs::metadata(&builds[0]).unwrap();
     let m1 = std::fs::metadata(&builds[1]).unwrap();
-    assert_eq!((m0.len(), m0.modified().unwrap()), (m1.len(), m1.modified().unwrap()));
+    assert_eq!(
+        (m0.len(), m0.modified().unwrap()),
+        (m1.len(), m1.modified().unwrap())
+    );
     let other = basin(&builds[0], &cache);
     assert_eq!(other["cached"], Value::Bool(false));
     assert_eq!(other["rho"], first["rho"]);
@@ -97,7 +100,10 @@ fn a_cached_estimate_the_estimate_cannot_produce_is_not_read() {
         ("rho", serde_json::json!(1e300)),
         ("rho", serde_json::json!(1e-300)),
         ("rho", serde_json::json!(-1.0)),
-        ("horizon", serde_json::json!(v["horizon"].as_f64().unwrap() * 2.0)),
+        (
+            "horizon",
+            serde_json::json!(v["horizon"].as_f64().unwrap() * 2.0),
+        ),
         ("horizon", serde_json::json!(1e300)),
         ("rho_decrease", serde_json::json!(1e300)),
         ("samples", serde_json::json!(1u64 << 60)),

@@ -279,33 +279,74 @@ fn cli_upright_and_energy_target_options() {
 #[test]
 fn a_run_not_caught_says_why_and_require_catch_fails() {
     // The rotary pendulum hanging at rest (its upright is theta = pi/2), 0.5 s: not caught.
-    let hanging = format!("0,{},0,0", std::f64::consts::FRAC_PI_2 - std::f64::consts::PI);
-    let args = ["simulate", "rotary-pendulum", "--x0", &hanging, "--t-end", "0.5"];
+    let hanging = format!(
+        "0,{},0,0",
+        std::f64::consts::FRAC_PI_2 - std::f64::consts::PI
+    );
+    let args = [
+        "simulate",
+        "rotary-pendulum",
+        "--x0",
+        &hanging,
+        "--t-end",
+        "0.5",
+    ];
     let out = bin().args(args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("not caught") && err.contains("at rest at an equilibrium") && err.contains("--x0"),
+        err.contains("not caught")
+            && err.contains("at rest at an equilibrium")
+            && err.contains("--x0"),
         "{err}"
     );
     let mut strict = args.to_vec();
     strict.push("--require-catch");
     let e = run_err(&strict);
-    assert!(e.contains("not caught") && e.contains("--require-catch"), "{e}");
+    assert!(
+        e.contains("not caught") && e.contains("--require-catch"),
+        "{e}"
+    );
     // Off the equilibrium, the reason is the horizon.
-    let e = run_err(&["simulate", "rotary-pendulum", "--t-end", "0.5", "--require-catch"]);
+    let e = run_err(&[
+        "simulate",
+        "rotary-pendulum",
+        "--t-end",
+        "0.5",
+        "--require-catch",
+    ]);
     assert!(e.contains("no catch held within the 0.5 s"), "{e}");
     // A caught run passes.
-    run_ok(&["simulate", "rotary-pendulum", "--t-end", "60", "--require-catch"]);
+    run_ok(&[
+        "simulate",
+        "rotary-pendulum",
+        "--t-end",
+        "60",
+        "--require-catch",
+    ]);
 }
 
 /// Issue 31, item 15: `--gains` with Spong's law (the acrobot description's) was ignored.
 #[test]
 fn gains_with_spongs_law_are_an_error() {
     let e = run_err(&["simulate", "acrobot", "--gains", "kp=0.02", "--t-end", "1"]);
-    assert!(e.contains("--gains") && e.contains("--controller level-set"), "{e}");
+    assert!(
+        e.contains("--gains") && e.contains("--controller level-set"),
+        "{e}"
+    );
     let e = run_err(&[
-        "simulate", "acrobot", "--controller", "spong", "--gains", "kp=0.02", "--t-end", "1",
+        "simulate",
+        "acrobot",
+        "--controller",
+        "spong",
+        "--gains",
+        "kp=0.02",
+        "--t-end",
+        "1",
     ]);
     assert!(e.contains("--spong-gains"), "{e}");
 }
@@ -313,7 +354,14 @@ fn gains_with_spongs_law_are_an_error() {
 /// Issue 31, item 9: `--spong-gains "sat=NaN"` said "sat: one value".
 #[test]
 fn a_nan_pump_bound_gets_the_laws_own_error() {
-    let e = run_err(&["simulate", "acrobot", "--spong-gains", "sat=NaN", "--t-end", "1"]);
+    let e = run_err(&[
+        "simulate",
+        "acrobot",
+        "--spong-gains",
+        "sat=NaN",
+        "--t-end",
+        "1",
+    ]);
     assert!(!e.contains("one value") && e.contains("pump limit"), "{e}");
 }
 

@@ -23,7 +23,12 @@ mod setup;
 
 /// The command line's definitions (for the reference in docs/reference/cli.md).
 #[derive(Parser)]
-#[command(name = "underactuated", version, about, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "underactuated",
+    version,
+    about,
+    args_conflicts_with_subcommands = true
+)]
 pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,

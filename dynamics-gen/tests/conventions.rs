@@ -163,17 +163,40 @@ fn the_hanging_pose_as_the_upright_is_rejected_with_where_the_upright_is() {
 fn description_gains_outside_the_command_lines_range_are_rejected() {
     let base = consistent();
     for (gains, at, key) in [
-        ("kp = [1e300]\nkd = [1.0]\nkc = [1.0]\nke = 1.0\n", "[1e300]", "`kp`"),
-        ("kp = [1.0]\nkd = [1.0]\nkc = [1.0]\nke = 1e-320\n", "1e-320", "`ke`"),
-        ("spong = { kp = [1.0], kd = [1e300], ke = [-1.0] }\n", "[1e300]", "`kd`"),
-        ("spong = { kp = [1.0], kd = [1.0], ke = [-1e-320] }\n", "[-1e-320]", "`ke`"),
-        ("spong = { kp = [1.0], kd = [1.0], ke = [-1.0], sat = 1e300 }\n", "1e300", "`sat`"),
+        (
+            "kp = [1e300]\nkd = [1.0]\nkc = [1.0]\nke = 1.0\n",
+            "[1e300]",
+            "`kp`",
+        ),
+        (
+            "kp = [1.0]\nkd = [1.0]\nkc = [1.0]\nke = 1e-320\n",
+            "1e-320",
+            "`ke`",
+        ),
+        (
+            "spong = { kp = [1.0], kd = [1e300], ke = [-1.0] }\n",
+            "[1e300]",
+            "`kd`",
+        ),
+        (
+            "spong = { kp = [1.0], kd = [1.0], ke = [-1e-320] }\n",
+            "[-1e-320]",
+            "`ke`",
+        ),
+        (
+            "spong = { kp = [1.0], kd = [1.0], ke = [-1.0], sat = 1e300 }\n",
+            "1e300",
+            "`sat`",
+        ),
     ] {
         let text = format!("{base}{gains}");
         let e = load("my-robot.toml", &text).expect_err(gains);
         assert_eq!(e.kind, ErrorKind::InvalidValue, "{e}");
         assert_eq!((e.line, e.column), line_col(&text, at), "{e}");
-        assert!(e.to_string().contains(key) && e.to_string().contains("outside"), "{e}");
+        assert!(
+            e.to_string().contains(key) && e.to_string().contains("outside"),
+            "{e}"
+        );
     }
     let ok = format!("{base}kp = [1e9]\nkd = [1e-9]\nkc = [1.0]\nke = 1.0\n");
     load("my-robot.toml", &ok).unwrap_or_else(|e| panic!("{e}"));

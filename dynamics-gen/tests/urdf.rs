@@ -554,19 +554,20 @@ fn the_urdf_file_is_an_input_of_the_generation() {
 /// or inf were imported into descriptions `eval` rejects; each is a located URDF error.
 #[test]
 fn a_negative_or_non_finite_damping_is_a_urdf_error() {
-    for (attr, bad) in [
-        ("damping", "-1"),
-        ("damping", "NaN"),
-        ("friction", "inf"),
-    ] {
+    for (attr, bad) in [("damping", "-1"), ("damping", "NaN"), ("friction", "inf")] {
         let text = fixture("acrobot-test.urdf").replace(
             "<axis xyz=\"0 1 0\"/>\n  </joint>\n</robot>",
-            &format!("<axis xyz=\"0 1 0\"/>\n    <dynamics {attr}=\"{bad}\"/>\n  </joint>\n</robot>"),
+            &format!(
+                "<axis xyz=\"0 1 0\"/>\n    <dynamics {attr}=\"{bad}\"/>\n  </joint>\n</robot>"
+            ),
         );
         assert!(text.contains("<dynamics"), "fixture changed");
         let e = Tree::parse(&text, "shoulder", &["elbow"]).unwrap_err();
         assert_eq!(e.kind, ErrorKind::InvalidValue, "{e}");
         let s = e.to_string();
-        assert!(s.contains("joint `elbow`") && s.contains("must be finite and >= 0"), "{s}");
+        assert!(
+            s.contains("joint `elbow`") && s.contains("must be finite and >= 0"),
+            "{s}"
+        );
     }
 }

@@ -439,10 +439,12 @@ fn manifest_numbers(path: &Path, m: &Value) -> Result<(usize, usize, usize), Err
             "\"shard\" [{k}, {n}]: needs 0 <= K < N <= {cap}"
         )));
     }
-    let total = m["runs"]
-        .as_u64()
-        .filter(|&r| r <= cap)
-        .ok_or_else(|| bad(format!("\"runs\" is {}, not a whole number up to {cap}", m["runs"])))?;
+    let total = m["runs"].as_u64().filter(|&r| r <= cap).ok_or_else(|| {
+        bad(format!(
+            "\"runs\" is {}, not a whole number up to {cap}",
+            m["runs"]
+        ))
+    })?;
     if let Some(axes) = m.get("axes") {
         let grid = m["design"] == "grid";
         let list = axes
@@ -538,7 +540,11 @@ pub fn merge(out: &Path, shards: &[&Path]) -> Result<(), Error> {
         }
         seen.push(k);
         // The runs i < total with i mod n = k: k, k + n, ...
-        let expect = if k < total { (total - k - 1) / n + 1 } else { 0 };
+        let expect = if k < total {
+            (total - k - 1) / n + 1
+        } else {
+            0
+        };
         let rp = d.join("runs.csv");
         let (lines, torn) = complete_lines(&rp)?;
         let Some((h, body)) = lines.split_first() else {

@@ -200,7 +200,10 @@ fn a_law_that_is_a_path_is_refused_by_merge_and_resume() {
     std::fs::write(s[0].join("runs.csv"), forged).unwrap();
     resum(&s[0]);
     let e = merge(&root.join("merged"), &s).unwrap_err();
-    assert!(e.contains("the law `../../../x/victim` is not one of"), "{e}");
+    assert!(
+        e.contains("the law `../../../x/victim` is not one of"),
+        "{e}"
+    );
     assert!(!root.join("merged").exists());
 
     let d = root.join("one");
@@ -226,7 +229,10 @@ fn merge_checks_the_numbers_of_sweep_json() {
         (json!({"runs": 9, "shard": [0, 0]}), "\"shard\" [0, 0]"),
         (json!({"runs": 9, "shard": [3, 2]}), "\"shard\" [3, 2]"),
         (json!({"runs": 9, "shard": "0/1"}), "not [K, N]"),
-        (json!({"runs": 1_000_000_000_000u64, "shard": [0, 1]}), "\"runs\""),
+        (
+            json!({"runs": 1_000_000_000_000u64, "shard": [0, 1]}),
+            "\"runs\"",
+        ),
         (json!({"runs": -1, "shard": [0, 1]}), "\"runs\""),
         (
             json!({"runs": 9, "shard": [0, 1], "design": "grid",
@@ -333,8 +339,14 @@ fn a_fresh_sweep_starts_its_files_fresh() {
         .collect();
     std::fs::remove_file(d.join("runs.csv")).unwrap();
     go(&d, (0, 1), false).unwrap();
-    assert_eq!(std::fs::read_to_string(d.join("runs.csv")).unwrap(), want[0]);
-    assert_eq!(std::fs::read_to_string(d.join("runs.sums")).unwrap(), want[1]);
+    assert_eq!(
+        std::fs::read_to_string(d.join("runs.csv")).unwrap(),
+        want[0]
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("runs.sums")).unwrap(),
+        want[1]
+    );
     let timing = std::fs::read_to_string(d.join("timing.csv")).unwrap();
     assert_eq!(timing.lines().count(), want[2].lines().count());
     assert_eq!(go(&d, (0, 1), true).unwrap(), 0);
@@ -350,7 +362,9 @@ fn heat_maps_of_axes_whose_product_wraps_are_empty() {
         header: ["index", "law", "theta", "theta_dot", "outcome", "t_switch"]
             .map(String::from)
             .to_vec(),
-        rows: vec![["0", "level-set", "0", "0", "caught", "1"].map(String::from).to_vec()],
+        rows: vec![["0", "level-set", "0", "0", "caught", "1"]
+            .map(String::from)
+            .to_vec()],
     };
     let big = 1usize << 32;
     let axes = [("theta".to_string(), big), ("theta_dot".to_string(), big)];

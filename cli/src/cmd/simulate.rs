@@ -27,10 +27,7 @@ pub struct Args {
 
 /// Whether `x` is at rest at an equilibrium (the generalized gravity torques vanish there,
 /// against their size a quarter turn of the passive angle away).
-fn rest_equilibrium<const N: usize, S: System<N>>(
-    s: &S,
-    x: &controller::State<N>,
-) -> bool {
+fn rest_equilibrium<const N: usize, S: System<N>>(s: &S, x: &controller::State<N>) -> bool {
     if x.q1dot.amax() != 0.0 || x.q2dot != 0.0 {
         return false;
     }
@@ -55,7 +52,9 @@ fn not_caught_note<const N: usize, S: System<N>>(
     let how = match sum.end {
         controller::End::Lost => "the catch was lost (the state left the LQR's reach)".to_string(),
         controller::End::Diverged => "the run diverged".to_string(),
-        controller::End::Completed => format!("no catch held within the {} s of the run", sum.t_final),
+        controller::End::Completed => {
+            format!("no catch held within the {} s of the run", sum.t_final)
+        }
     };
     if rest_equilibrium(s, &st.x0) && (st.x0.to_vec() != st.upright.to_vec()) {
         return format!(
@@ -262,7 +261,8 @@ fn update_asset(gif: &Path, target: &Path) -> Result<()> {
         );
     }
     let bytes = safe_io::read(gif, MAX_ASSET_BYTES)?;
-    safe_io::write(target, &bytes).with_context(|| format!("--update-assets: {}", target.display()))?;
+    safe_io::write(target, &bytes)
+        .with_context(|| format!("--update-assets: {}", target.display()))?;
     Ok(())
 }
 
@@ -363,7 +363,10 @@ mod tests {
             std::fs::remove_file(&target).unwrap();
             let c = std::ffi::CString::new(target.to_str().unwrap()).unwrap();
             assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
-            let e = format!("{:#}", update_asset(&d.join("new.gif"), &target).unwrap_err());
+            let e = format!(
+                "{:#}",
+                update_asset(&d.join("new.gif"), &target).unwrap_err()
+            );
             assert!(e.contains("FIFO"), "{e}");
         }
         let _ = std::fs::remove_dir_all(d);
@@ -374,7 +377,10 @@ mod tests {
         let d = root("root");
         std::fs::remove_file(d.join("assets/DejaVuSans.ttf")).unwrap();
         let target = d.join("assets/tiptoebot-best.gif");
-        let e = format!("{:#}", update_asset(&d.join("new.gif"), &target).unwrap_err());
+        let e = format!(
+            "{:#}",
+            update_asset(&d.join("new.gif"), &target).unwrap_err()
+        );
         assert!(e.contains("run from the workspace's root"), "{e}");
         assert!(!Path::new(&target).exists());
         let _ = std::fs::remove_dir_all(d);
