@@ -370,15 +370,20 @@ fn a_nan_pump_bound_gets_the_laws_own_error() {
 #[cfg(unix)]
 #[test]
 fn a_closed_stdout_ends_the_program_quietly() {
+    use std::os::fd::{FromRawFd, OwnedFd};
     use std::process::Stdio;
-    let mut child = bin()
+    // A pipe whose read end is closed before the program starts: its first write fails.
+    let mut fds = [0; 2];
+    assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+    unsafe { libc::close(fds[0]) };
+    // SAFETY: fds[1] is the open write end just made, owned by nothing else.
+    let stdout = Stdio::from(unsafe { OwnedFd::from_raw_fd(fds[1]) });
+    let out = bin()
         .arg("systems")
-        .stdout(Stdio::piped())
+        .stdout(stdout)
         .stderr(Stdio::piped())
-        .spawn()
+        .output()
         .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert_ne!(out.status.code(), Some(101), "{err}");
