@@ -3,7 +3,7 @@
 //! axis, and the fraction of runs caught by time t per law (Remark 6).
 
 use crate::report::plot::{self, Line, Panel, COLORS};
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -43,7 +43,7 @@ fn draw_map<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e:?}");
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     area.fill(&WHITE).map_err(e)?;
     let (plot_area, legend) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 170);
     let half = |v: &[f64]| {
@@ -158,16 +158,28 @@ pub fn write_figures(dir: &Path) -> Result<()> {
     let grid = m["design"] == "grid";
     if grid {
         for hm in maps::heat_maps(&t, &axes) {
-            let stem = format!("roa_{}", hm.law);
+            // A law name from the file names a figure only when it is one a sweep writes:
+            // `runs.csv` is input, and `../x` would name a file outside the folder.
+            let Some(law) = sweep::LAW_NAMES.iter().find(|l| **l == hm.law) else {
+                bail!(
+                    "{}: the law `{}` is not one of {}; no figure is named after it",
+                    dir.join("runs.csv").display(),
+                    hm.law.escape_debug(),
+                    sweep::LAW_NAMES.join(", ")
+                );
+            };
+            let stem = format!("roa_{law}");
             let size = (760, 560);
             let png = dir.join(format!("{stem}.png"));
             safe_io::write_via_path(&png, |tmp| {
                 draw_map(BitMapBackend::new(tmp, size).into_drawing_area(), &hm)
-            })??;
+            })?
+            .with_context(|| format!("{}: cannot write the figure", png.display()))?;
             let svg = dir.join(format!("{stem}.svg"));
             safe_io::write_via_path(&svg, |tmp| {
                 draw_map(SVGBackend::new(tmp, size).into_drawing_area(), &hm)
-            })??;
+            })?
+            .with_context(|| format!("{}: cannot write the figure", svg.display()))?;
         }
     }
     if grid && axes.len() == 1 {
