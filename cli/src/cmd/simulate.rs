@@ -52,13 +52,17 @@ fn not_caught_note<const N: usize, S: System<N>>(
     let how = match sum.end {
         controller::End::Lost => "the catch was lost (the state left the LQR's reach)".to_string(),
         controller::End::Diverged => "the run diverged".to_string(),
+        controller::End::Fault(_) => match &sum.fault {
+            Some(f) => format!("the controller faulted: {f}"),
+            None => "the controller faulted".to_string(),
+        },
         controller::End::Completed => {
             format!("no catch held within the {} s of the run", sum.t_final)
         }
     };
     if rest_equilibrium(s, &st.x0) && (st.x0.to_vec() != st.upright.to_vec()) {
         return format!(
-            "{name}: not caught: the run starts at rest at an equilibrium that is not the upright (x0 = {:?}), where the swing-up law may never move it; start it off the equilibrium with --x0 (a passive angle a few hundredths of a radian away, or a small velocity) ({how})",
+            "{name}: not caught: the run starts at rest at an equilibrium that is not the upright (x0 = {:?}), where the swing-up law may never move it; start it off the equilibrium with --x0 (a passive angle a few hundredths of a radian away, or a small velocity), or run it on a rig (--rig \"rate=1000 encoder=2048\"), whose controller excites it ({how})",
             st.x0.to_vec()
         );
     }
