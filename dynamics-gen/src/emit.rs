@@ -17,8 +17,10 @@ mod assemble;
 mod lanes;
 mod points;
 mod tokens;
+mod to_tape;
 
 use assemble::assemble;
+pub use to_tape::{tapes, TapeError, Tapes};
 pub use assemble::doc_text;
 use tokens::{
     field, float, grouped_product, grouped_sum, ident, labels_for, num_tokens, sanitize, signature,
@@ -553,6 +555,49 @@ pub fn emit(model: &Model) -> Emitted {
 
 /// Generates the Rust source for `model`, with `sin` and `cos` computed as `trig` says.
 pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
+    emit_inner(model, trig, true).0
+}
+
+/// A block's statements and output expressions, as emitted.
+#[derive(Clone, Default)]
+struct BlockTokens {
+    stmts: Vec<TokenStream>,
+    exprs: Vec<TokenStream>,
+}
+
+impl From<&Block> for BlockTokens {
+    fn from(b: &Block) -> Self {
+        BlockTokens {
+            stmts: b.stmts.clone(),
+            exprs: b.exprs.clone(),
+        }
+    }
+}
+
+/// The blocks of the emitted methods that a tape is lowered from ([`to_tape`]).
+#[derive(Default)]
+struct Captured {
+    terms: BlockTokens,
+    potential: BlockTokens,
+    /// `linearize`'s first block (`M`, `h`) and its second (the Jacobian, reading `qdd_i`).
+    mh: BlockTokens,
+    jac: BlockTokens,
+    dissipation: Option<BlockTokens>,
+    points: Option<BlockTokens>,
+    /// `new`: each lumped parameter's definition, then the constants `k`.
+    lumped: Vec<TokenStream>,
+    k: BlockTokens,
+    energy_target: Option<TokenStream>,
+    /// The local name of each coordinate and velocity, and of each parameter and lumped
+    /// parameter.
+    state_names: FastMap<Sym, String>,
+    n_symbols: usize,
+}
+
+/// [`emit_with`]; `code` false skips the file's assembly and formatting. Returns what the
+/// tapes are lowered from too.
+fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Captured) {
+    let mut cap = Captured::default();
     let mut em = Emitter::new(model, trig);
     let na = model.n_active();
     let n = na + 1;
@@ -691,6 +736,9 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
         let (inputs, used) = em.bind_inputs(roots);
         let labels = labels_for(name, shape, na);
         let blk = em.block(roots, &labels, &mut named, &mut taken, Scope::Method);
+        if name == "potential" {
+            cap.potential = BlockTokens::from(&blk);
+        }
         stats.functions.push(FnStats {
             name: name.into(),
             ops_before: before(&em.g, raw_roots),
@@ -769,6 +817,7 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
             x4_item = Some(item);
         }
         let blk = em.block(&roots, &labels, &mut named, &mut taken, Scope::Method);
+        cap.terms = BlockTokens::from(&blk);
         stats.functions.push(FnStats {
             name: "terms".into(),
             ops_before: before(&em.g, &raw_roots),
@@ -836,6 +885,8 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
             named.insert(id, quote!(#n));
         }
         let blk2 = em.block(&l.jac, &[], &mut named, &mut taken, Scope::Method);
+        cap.mh = BlockTokens::from(&blk1);
+        cap.jac = BlockTokens::from(&blk2);
         let raw_roots = cat(&[&raw.m_full, &raw.h1, &[raw.h2], &raw.jac]);
         stats.functions.push(FnStats {
             name: "linearize".into(),
@@ -922,6 +973,7 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
             .flat_map(|k| (0..n).map(move |i| format!("{k}_{i}")))
             .collect();
         let blk = em.block(&dissipation, &labels, &mut named, &mut taken, Scope::Method);
+        cap.dissipation = Some(BlockTokens::from(&blk));
         stats.functions.push(FnStats {
             name: "dissipation".into(),
             ops_before: before(&em.g, &cat_ids(&[&model.damping, &model.friction])),
@@ -959,8 +1011,30 @@ pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
     }
     let drawing = points::emit(&mut em, &nlit);
     methods.extend(drawing.methods.iter().cloned());
-    let code = assemble(&em, &ty, &nlit, methods, &drawing, &trait_items);
-    Emitted { code, stats }
+    cap.points = drawing.block.clone();
+    // `new`, as `assemble` writes it: the lumped definitions, then the block of `k`.
+    let mut named = FastMap::default();
+    let mut taken = FastSet::default();
+    cap.lumped = model
+        .lumped
+        .iter()
+        .map(|l| em.render(l.def, &named, Scope::Constructor).0)
+        .collect();
+    let hoisted = em.consts.clone();
+    cap.k = BlockTokens::from(&em.block(&hoisted, &[], &mut named, &mut taken, Scope::Constructor));
+    cap.energy_target = model
+        .control
+        .as_ref()
+        .and_then(|c| c.energy_target)
+        .map(|et| em.render(et, &FastMap::default(), Scope::Method).0);
+    cap.state_names = em.state_names.clone();
+    cap.n_symbols = em.g.n_symbols();
+    let code = if code {
+        assemble(&em, &ty, &nlit, methods, &drawing, &trait_items)
+    } else {
+        String::new()
+    };
+    (Emitted { code, stats }, cap)
 }
 
 fn cat_ids(parts: &[&[Id]]) -> Vec<Id> {

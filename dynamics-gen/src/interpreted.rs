@@ -1,153 +1,107 @@
-//! A description run with no generated code: the symbolic model compiled once into a tape
-//! (the DAG in topological order, each node reading earlier slots) and interpreted at every
-//! call, behind [`dynamics_api::System`]. What the command line uses for a description file
-//! given in place of a built-in system name, so that a first look needs no build.
+//! A description run with no generated code, behind [`dynamics_api::System`]: what the
+//! command line uses for a description file given in place of a built-in system name, so that
+//! a first look needs no build.
 //!
-//! Several times slower than the generated code (no common-subexpression elimination across
-//! terms beyond the DAG's sharing, no hoisting, one allocation per call); the cost is measured
-//! when the file is loaded and said by [`System::evaluation`].
+//! The model's [`Tapes`] are the generated code's own statements lowered into tapes
+//! ([`crate::emit::tapes`]), so every term equals the generated code's bit for bit. With the
+//! `jit` feature they are compiled to machine code when the file is loaded ([`crate::jit`]);
+//! without it, or when compilation fails, the tapes are interpreted, and
+//! [`System::evaluation`] says which, with the cost per evaluation measured at load.
 
-use crate::desc::Func;
-use crate::expr::{Graph, Id, Node, Sym};
+use crate::emit::{TapeError, Tapes};
+use crate::expr::Sym;
 use crate::model::Model;
+use crate::tape::Tape;
 use dynamics_api::{
     DefaultGains, Defaults, Dissipation, Drawing, Linearization, Matrix, ParamInfo, Point,
     PointInfo, PointKind, Start, System, SystemInfo, Terms, Vector, Visitor,
 };
 use nalgebra::{DMatrix, DVector};
-use std::collections::HashMap;
+use std::cell::RefCell;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Most active coordinates an interpreted system may have (each count is one more copy of
-/// the interpreter in the binary; the command line, which erases it, is compiled per count up
-/// to `dynamics_api::AnySystem::MAX_ACTIVE` anyway).
-pub const MAX_ACTIVE: usize = 3;
+/// Most active coordinates an interpreted system may have: the command line's own bound
+/// (`dynamics_api::AnySystem::MAX_ACTIVE`), each count one more copy of this thin wrapper.
+pub const MAX_ACTIVE: usize = 8;
 
-/// One instruction of a tape: the value of one node from earlier slots.
-#[derive(Debug, Clone)]
-enum Op {
-    Const(f64),
-    /// A symbol's value, by symbol index.
-    Sym(usize),
-    Add(Box<[(usize, f64)]>, f64),
-    /// Bases with integer (`Ok`) or real (`Err`) exponents.
-    Mul(Box<[(usize, Result<i32, f64>)]>),
-    Call(Func, usize),
+/// The tapes' indices in [`Compiled::code`], in the order compiled.
+#[derive(Debug, Clone, Copy)]
+enum Which {
+    Terms = 0,
+    Potential = 1,
+    Mh = 2,
+    Jac = 3,
+    Points = 4,
 }
 
-/// A compiled list of roots.
-#[derive(Debug, Clone)]
-struct Tape {
-    ops: Vec<Op>,
-    roots: Vec<usize>,
+thread_local! {
+    /// Registers and outputs of an interpreted tape, reused by every call on the thread.
+    static SCRATCH: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
-impl Tape {
-    fn new(g: &Graph, roots: &[Id]) -> Tape {
-        let order = g.topo(roots);
-        let mut slot: HashMap<Id, usize> = HashMap::with_capacity(order.len());
-        let mut ops = Vec::with_capacity(order.len());
-        for id in order {
-            let op = match g.node(id) {
-                Node::Num(n) => Op::Const(n.to_f64()),
-                Node::Pi => Op::Const(std::f64::consts::PI),
-                Node::Sym(s) => Op::Sym(s.0 as usize),
-                Node::Add(ts, c) => Op::Add(
-                    ts.iter().map(|&(t, k)| (slot[&t], k.to_f64())).collect(),
-                    c.to_f64(),
-                ),
-                Node::Mul(fs) => Op::Mul(
-                    fs.iter()
-                        .map(|&(b, e)| {
-                            let exp = match e.as_int().and_then(|n| i32::try_from(n).ok()) {
-                                Some(n) => Ok(n),
-                                None => Err(e.to_f64()),
-                            };
-                            (slot[&b], exp)
-                        })
-                        .collect(),
-                ),
-                Node::Call(f, a) => Op::Call(*f, slot[a]),
-            };
-            slot.insert(id, ops.len());
-            ops.push(op);
-        }
-        let roots = roots.iter().map(|r| slot[r]).collect();
-        Tape { ops, roots }
-    }
-
-    /// The roots' values for the symbol values `values`.
-    fn run(&self, values: &[f64]) -> Vec<f64> {
-        let mut v: Vec<f64> = Vec::with_capacity(self.ops.len());
-        for op in &self.ops {
-            let x = match op {
-                Op::Const(c) => *c,
-                Op::Sym(s) => values.get(*s).copied().unwrap_or(f64::NAN),
-                Op::Add(ts, c) => ts.iter().fold(*c, |acc, &(t, k)| acc + k * v[t]),
-                Op::Mul(fs) => fs.iter().fold(1.0, |acc, &(b, e)| {
-                    acc * match e {
-                        Ok(n) => v[b].powi(n),
-                        Err(r) => v[b].powf(r),
-                    }
-                }),
-                Op::Call(f, a) => {
-                    let x = v[*a];
-                    match f {
-                        Func::Sin => x.sin(),
-                        Func::Cos => x.cos(),
-                        Func::Tan => x.tan(),
-                        Func::Sqrt => x.sqrt(),
-                        Func::Exp => x.exp(),
-                        Func::Ln => x.ln(),
-                    }
-                }
-            };
-            v.push(x);
-        }
-        self.roots.iter().map(|&r| v[r]).collect()
-    }
+/// How the tapes run.
+#[derive(Debug)]
+enum Engine {
+    #[cfg(feature = "jit")]
+    Compiled(crate::jit::Code),
+    /// Interpreted, with the reason when compilation was tried and failed.
+    Interpreted(Option<String>),
 }
 
 /// What every parameter set of one model shares.
 #[derive(Debug)]
 struct Compiled {
-    /// Symbol slots: coordinates, velocities, the accelerations of the Jacobian.
-    q: Vec<Sym>,
-    qd: Vec<Sym>,
-    qdd: Vec<Sym>,
-    n_symbols: usize,
-    /// `m11, m12, m22, h1, h2, F, E, B, A` in the order of [`Terms`] (row-major matrices).
-    terms: Tape,
-    potential: Tape,
-    /// `M` (full, row-major) and `h`.
-    mh: Tape,
-    /// `d(M qdd + h)_i / d(q, qd)_k`, row-major `(n, 2n)`.
-    jac: Tape,
-    /// Damping then friction per coordinate, of the parameters only.
-    dissipation: Option<Tape>,
-    points: Option<Tape>,
-    /// Physical parameters and lumped definitions, to rebuild the symbol values.
-    params: Vec<Sym>,
-    lumped: Vec<(Sym, Tape)>,
+    tapes: Tapes,
+    engine: Engine,
+    /// Registers plus outputs of the largest tape, for the interpreter's scratch.
+    scratch: usize,
     control: Option<crate::model::ControlDef>,
-    energy_target: Option<Tape>,
     info: &'static SystemInfo,
     drawing: Option<&'static Drawing>,
     overridden: &'static [&'static str],
-    /// Tape operations per `terms` call, and its time measured at load.
+    /// Arithmetic operations per `terms` call, its time measured at load, and the time
+    /// taken to lower (and compile) the tapes.
     ops: usize,
     seconds: f64,
+    build_seconds: f64,
 }
 
-/// A description's model behind [`System`], interpreted (see the module docs).
+impl Compiled {
+    fn tape(&self, w: Which) -> &Tape {
+        match w {
+            Which::Terms => &self.tapes.terms,
+            Which::Potential => &self.tapes.potential,
+            Which::Mh => &self.tapes.mh,
+            Which::Jac => &self.tapes.jac,
+            Which::Points => self.tapes.points.as_ref().expect("a drawing"),
+        }
+    }
+
+    /// Runs tape `w` into `out`.
+    fn run(&self, w: Which, base: &[f64], state: &[f64], out: &mut [f64]) {
+        match &self.engine {
+            #[cfg(feature = "jit")]
+            Engine::Compiled(code) => code.call(w as usize, base, state, out),
+            Engine::Interpreted(_) => SCRATCH.with(|s| {
+                let mut s = s.borrow_mut();
+                if s.len() < self.scratch {
+                    s.resize(self.scratch, 0.0);
+                }
+                self.tape(w).run(base, state, &mut s, out);
+            }),
+        }
+    }
+}
+
+/// A description's model behind [`System`], compiled or interpreted (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Interpreted<const N: usize> {
     c: Arc<Compiled>,
     /// The physical parameters' values.
     params: Vec<f64>,
-    /// Symbol values with the parameters and lumped parameters set.
-    base: Vec<f64>,
+    /// The base frame of the tapes for these parameters.
+    base: Arc<[f64]>,
     dissipation: Option<Dissipation<N>>,
 }
 
@@ -159,70 +113,56 @@ fn leak<T>(v: Vec<T>) -> &'static [T] {
     Box::leak(v.into_boxed_slice())
 }
 
+/// Whether a model's tapes are compiled to machine code or interpreted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Compiled with the `jit` feature (the tapes interpreted where compilation fails);
+    /// interpreted without it.
+    #[default]
+    Compile,
+    /// Interpreted.
+    Interpret,
+}
+
+/// Why a model could not be made into an [`Interpreted`] system.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Error {
+    /// The model has another number of active coordinates than the type.
+    #[error("the model has {got} active coordinates, not {want}")]
+    Active {
+        /// The model's.
+        got: usize,
+        /// The type's.
+        want: usize,
+    },
+    /// The emitted statements could not be lowered (a bug of this crate).
+    #[error(transparent)]
+    Tape(#[from] TapeError),
+}
+
+/// Most state-frame values (`3 (N + 1)` for [`MAX_ACTIVE`]).
+const MAX_STATE: usize = 3 * (MAX_ACTIVE + 1);
+
 impl<const N: usize> Interpreted<N> {
-    /// Compiles `model` (which must have `N` active coordinates). Leaks the model's names
-    /// for the `'static` [`SystemInfo`]: meant for one model per process (the command line).
+    /// The system of `model` (which must have `N` active coordinates), compiled where the
+    /// `jit` feature allows. `None` for another number of coordinates; see
+    /// [`Interpreted::with_mode`] for the reasons. Leaks the model's names for the
+    /// `'static` [`SystemInfo`]: meant for one model per process (the command line).
     pub fn new(model: &Model) -> Option<Self> {
-        if model.n_active() != N {
-            return None;
+        Self::with_mode(model, Mode::default()).ok()
+    }
+
+    /// [`Interpreted::new`], compiled or interpreted as `mode` says.
+    pub fn with_mode(model: &Model, mode: Mode) -> Result<Self, Error> {
+        if model.n_active() != N || N > MAX_ACTIVE {
+            return Err(Error::Active {
+                got: model.n_active(),
+                want: N,
+            });
         }
-        let mut m = model.clone();
-        let n = N + 1;
-        let q = m.coords();
-        let qd = m.velocities();
-        let qdd: Vec<Sym> = (0..n)
-            .map(|i| m.graph.symbol(&format!("__qdd_{i}")).0)
-            .collect();
-        let g = &mut m.graph;
-        let mut jac = Vec::with_capacity(n * 2 * n);
-        for i in 0..n {
-            for &qk in &q {
-                let mut items = Vec::new();
-                for (j, &s) in qdd.iter().enumerate() {
-                    let d = g.diff(model.m[i][j], qk);
-                    let qj = g.sym(s);
-                    items.push(g.mul(d, qj));
-                }
-                items.push(g.diff(model.h[i], qk));
-                jac.push(g.sum(&items));
-            }
-            for &vk in &qd {
-                jac.push(g.diff(model.h[i], vk));
-            }
-        }
-        let na = N;
-        let mut terms: Vec<Id> = Vec::new();
-        terms.extend(
-            (0..na)
-                .flat_map(|i| (0..na).map(move |j| (i, j)))
-                .map(|(i, j)| model.m[i][j]),
-        );
-        terms.extend((0..na).map(|i| model.m[i][na]));
-        terms.push(model.m[na][na]);
-        terms.extend_from_slice(&model.h);
-        terms.push(model.f);
-        terms.push(model.e);
-        terms.extend(model.b.iter().flatten().copied());
-        terms.extend_from_slice(&model.a);
-        let mh: Vec<Id> = model.m.iter().flatten().chain(&model.h).copied().collect();
-        let g = &m.graph;
-        let points = model.drawing.as_ref().map(|d| {
-            let roots: Vec<Id> = d
-                .points
-                .iter()
-                .flat_map(|p| p.pos.iter().copied())
-                .collect();
-            Tape::new(g, &roots)
-        });
-        let dissipation = model.has_dissipation().then(|| {
-            let roots: Vec<Id> = model
-                .damping
-                .iter()
-                .chain(&model.friction)
-                .copied()
-                .collect();
-            Tape::new(g, &roots)
-        });
+        let t0 = Instant::now();
+        let tapes = crate::emit::tapes(model)?;
+        let g = &model.graph;
         let params_info: Vec<ParamInfo> = model
             .params
             .iter()
@@ -266,36 +206,29 @@ impl<const N: usize> Interpreted<N> {
             }));
             d
         });
+        let engine = match mode {
+            Mode::Interpret => Engine::Interpreted(None),
+            Mode::Compile => compile(&tapes),
+        };
+        let build_seconds = t0.elapsed().as_secs_f64();
+        let scratch = tapes
+            .all()
+            .iter()
+            .map(|(_, t)| t.n_regs() + t.outputs().len())
+            .max()
+            .unwrap_or(0);
         let compiled = Compiled {
-            q,
-            qd,
-            qdd,
-            n_symbols: g.n_symbols(),
-            terms: Tape::new(g, &terms),
-            potential: Tape::new(g, &[model.f]),
-            mh: Tape::new(g, &mh),
-            jac: Tape::new(g, &jac),
-            dissipation,
-            points,
-            params: model.params.iter().map(|p| p.sym).collect(),
-            lumped: model
-                .lumped
-                .iter()
-                .map(|l| (l.sym, Tape::new(g, &[l.def])))
-                .collect(),
-            energy_target: model
-                .control
-                .as_ref()
-                .and_then(|c| c.energy_target)
-                .map(|e| Tape::new(g, &[e])),
+            ops: tapes.terms.arithmetic(),
+            tapes,
+            engine,
+            scratch,
             control: model.control.clone(),
             info,
             drawing,
             overridden: leak(model.overridden.iter().map(|s| leak_str(s)).collect()),
-            ops: 0,
             seconds: f64::NAN,
+            build_seconds,
         };
-        let ops = compiled.terms.ops.len();
         let defaults: Vec<f64> = model.params.iter().map(|p| p.value).collect();
         let mut s = Self::with(Arc::new(compiled), defaults);
         // The cost per evaluation, measured here: 200 calls of `terms`.
@@ -308,22 +241,34 @@ impl<const N: usize> Interpreted<N> {
         let seconds = t0.elapsed().as_secs_f64() / 200.0;
         std::hint::black_box(sink);
         if let Some(c) = Arc::get_mut(&mut s.c) {
-            c.ops = ops;
             c.seconds = seconds;
         }
-        Some(s)
+        Ok(s)
+    }
+
+    /// Whether the tapes run as machine code.
+    pub fn is_compiled(&self) -> bool {
+        match &self.c.engine {
+            #[cfg(feature = "jit")]
+            Engine::Compiled(_) => true,
+            Engine::Interpreted(_) => false,
+        }
+    }
+
+    /// The model's tapes.
+    pub fn tapes(&self) -> &Tapes {
+        &self.c.tapes
+    }
+
+    /// Seconds taken to lower the tapes and compile them, at load.
+    pub fn build_seconds(&self) -> f64 {
+        self.c.build_seconds
     }
 
     fn with(c: Arc<Compiled>, params: Vec<f64>) -> Self {
-        let mut base = vec![f64::NAN; c.n_symbols];
-        for (s, x) in c.params.iter().zip(&params) {
-            base[s.0 as usize] = *x;
-        }
-        for (s, t) in &c.lumped {
-            base[s.0 as usize] = t.run(&base)[0];
-        }
-        let dissipation = c.dissipation.as_ref().map(|t| {
-            let v = t.run(&base);
+        let base: Arc<[f64]> = c.tapes.base(&params).into();
+        let dissipation = c.tapes.dissipation.as_ref().map(|t| {
+            let v = t.eval(&base, &[]);
             let n = N + 1;
             Dissipation {
                 damping_q1: Vector::<N>::from_fn(|i, _| v[i]),
@@ -340,15 +285,43 @@ impl<const N: usize> Interpreted<N> {
         }
     }
 
-    fn values(&self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Vec<f64> {
-        let mut v = self.base.clone();
-        for i in 0..N {
-            v[self.c.q[i].0 as usize] = q1[i];
-            v[self.c.qd[i].0 as usize] = q1dot[i];
-        }
-        v[self.c.q[N].0 as usize] = q2;
-        v[self.c.qd[N].0 as usize] = q2dot;
+    /// The state frame: `[q1.., q2, q1dot.., q2dot, qdd..]`, accelerations zero.
+    fn state(q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> [f64; MAX_STATE] {
+        let mut v = [0.0; MAX_STATE];
+        let n = N + 1;
+        v[..N].copy_from_slice(q1.as_slice());
+        v[N] = q2;
+        v[n..n + N].copy_from_slice(q1dot.as_slice());
+        v[n + N] = q2dot;
         v
+    }
+}
+
+/// The tapes compiled, or interpreted with the reason.
+fn compile(tapes: &Tapes) -> Engine {
+    #[cfg(feature = "jit")]
+    {
+        let all: Vec<&Tape> = [
+            Some(&tapes.terms),
+            Some(&tapes.potential),
+            Some(&tapes.mh),
+            Some(&tapes.jac),
+            tapes.points.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        // A failure is a note, never a crash: Cranelift's own panics included.
+        match std::panic::catch_unwind(|| crate::jit::compile(&all)) {
+            Ok(Ok(code)) => Engine::Compiled(code),
+            Ok(Err(e)) => Engine::Interpreted(Some(e.to_string())),
+            Err(_) => Engine::Interpreted(Some("Cranelift panicked".into())),
+        }
+    }
+    #[cfg(not(feature = "jit"))]
+    {
+        let _ = tapes;
+        Engine::Interpreted(Some("built without the `jit` feature".into()))
     }
 }
 
@@ -358,7 +331,10 @@ impl<const N: usize> System<N> for Interpreted<N> {
     }
 
     fn terms(&self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {
-        let x = self.c.terms.run(&self.values(q1, q2, q1dot, q2dot));
+        // At most 2 N^2 + 3 N + 4 outputs.
+        let mut x = [0.0; 2 * MAX_ACTIVE * MAX_ACTIVE + 3 * MAX_ACTIVE + 4];
+        let st = Self::state(q1, q2, q1dot, q2dot);
+        self.c.run(Which::Terms, &self.base, &st, &mut x);
         let mut at = 0;
         let mut take = |k: usize| {
             let s = &x[at..at + k];
@@ -389,15 +365,22 @@ impl<const N: usize> System<N> for Interpreted<N> {
 
     fn potential(&self, q1: &Vector<N>, q2: f64) -> f64 {
         let z = Vector::<N>::zeros();
-        self.c.potential.run(&self.values(q1, q2, &z, 0.0))[0]
+        let mut x = [0.0];
+        self.c.run(
+            Which::Potential,
+            &self.base,
+            &Self::state(q1, q2, &z, 0.0),
+            &mut x,
+        );
+        x[0]
     }
 
     fn defaults(&self) -> Option<Defaults<N>> {
         let c = self.c.control.as_ref()?;
         let up_q1 = Vector::<N>::from_row_slice(&c.upright[..N]);
         let up_q2 = c.upright[N];
-        let energy_target = match &self.c.energy_target {
-            Some(t) => t.run(&self.base)[0],
+        let energy_target = match &self.c.tapes.energy_target {
+            Some(t) => t.eval(&self.base, &[])[0],
             None => self.potential(&up_q1, up_q2),
         };
         let mut d = Defaults::upright(energy_target, up_q1, up_q2);
@@ -444,14 +427,16 @@ impl<const N: usize> System<N> for Interpreted<N> {
     }
 
     fn points_into(&self, q1: &Vector<N>, q2: f64, out: &mut [Point]) -> usize {
-        let (Some(d), Some(t)) = (self.c.drawing, &self.c.points) else {
+        let (Some(d), Some(t)) = (self.c.drawing, &self.c.tapes.points) else {
             return 0;
         };
         let z = Vector::<N>::zeros();
-        let x = t.run(&self.values(q1, q2, &z, 0.0));
+        let mut x = vec![0.0; t.outputs().len()];
+        self.c
+            .run(Which::Points, &self.base, &Self::state(q1, q2, &z, 0.0), &mut x);
         for (k, o) in out.iter_mut().enumerate().take(d.points.len()) {
-            let p = &x[k * d.dim..(k + 1) * d.dim];
-            *o = Point::new(p[0], p[1], if d.dim == 3 { p[2] } else { 0.0 });
+            let p = &x[3 * k..3 * k + 3];
+            *o = Point::new(p[0], p[1], p[2]);
         }
         d.points.len()
     }
@@ -465,10 +450,19 @@ impl<const N: usize> System<N> for Interpreted<N> {
     }
 
     fn evaluation(&self) -> Option<String> {
+        let how = match &self.c.engine {
+            #[cfg(feature = "jit")]
+            Engine::Compiled(_) => "compiled from the description at load (no build)".to_string(),
+            Engine::Interpreted(None) => "interpreted from the description (no build)".to_string(),
+            Engine::Interpreted(Some(why)) => {
+                format!("interpreted from the description (no build; not compiled: {why})")
+            }
+        };
         Some(format!(
-            "interpreted from the description (no generated code): {} operations per evaluation of every term, {:.1} us each (measured at load)",
+            "{how}: {} operations per evaluation of every term, {:.2} us each, {:.1} ms to load (measured at load)",
             self.c.ops,
-            self.c.seconds * 1e6
+            self.c.seconds * 1e6,
+            self.c.build_seconds * 1e3
         ))
     }
 
@@ -481,18 +475,25 @@ impl<const N: usize> System<N> for Interpreted<N> {
         u: &Vector<N>,
     ) -> Linearization<N> {
         let n = N + 1;
-        let mut v = self.values(q1, q2, q1dot, q2dot);
-        let mh = self.c.mh.run(&v);
+        let mut st = Self::state(q1, q2, q1dot, q2dot);
+        let mut mh = vec![0.0; n * n + n];
+        self.c.run(Which::Mh, &self.base, &st, &mut mh);
         let m = DMatrix::from_row_slice(n, n, &mh[..n * n]);
         let Some(chol) = m.cholesky() else {
             return Linearization::nan();
         };
-        let rhs = DVector::from_fn(n, |i, _| if i < N { u[i] } else { 0.0 } - mh[n * n + i]);
+        let rhs = DVector::from_fn(n, |i, _| {
+            if i < N {
+                u[i] - mh[n * n + i]
+            } else {
+                -mh[n * n + i]
+            }
+        });
         let qdd = chol.solve(&rhs);
-        for (s, a) in self.c.qdd.iter().zip(qdd.iter()) {
-            v[s.0 as usize] = *a;
-        }
-        let jx = -chol.solve(&DMatrix::from_row_slice(n, 2 * n, &self.c.jac.run(&v)));
+        st[2 * n..3 * n].copy_from_slice(qdd.as_slice());
+        let mut j = vec![0.0; n * 2 * n];
+        self.c.run(Which::Jac, &self.base, &st, &mut j);
+        let jx = -chol.solve(&DMatrix::from_row_slice(n, 2 * n, &j));
         let ju = chol.solve(&DMatrix::from_fn(n, N, |i, j| f64::from(u8::from(i == j))));
         Linearization {
             q1dd: Vector::<N>::from_fn(|i, _| qdd[i]),
@@ -511,18 +512,24 @@ impl<const N: usize> System<N> for Interpreted<N> {
     }
 }
 
-/// Calls `visitor` with the interpreted system of `model`, or says why it cannot.
+/// Calls `visitor` with the system of `model`, or says why it cannot.
 pub fn visit<V: Visitor>(model: &Model, visitor: V) -> Result<V::Output, String> {
     fn go<const N: usize, V: Visitor>(model: &Model, visitor: V) -> Result<V::Output, String> {
-        let s = Interpreted::<N>::new(model).ok_or("the number of active coordinates changed")?;
+        let s = Interpreted::<N>::with_mode(model, Mode::default())
+            .map_err(|e| format!("{}: {e}", model.path))?;
         Ok(visitor.visit::<N, _>(&s))
     }
     match model.n_active() {
         1 => go::<1, V>(model, visitor),
         2 => go::<2, V>(model, visitor),
         3 => go::<3, V>(model, visitor),
+        4 => go::<4, V>(model, visitor),
+        5 => go::<5, V>(model, visitor),
+        6 => go::<6, V>(model, visitor),
+        7 => go::<7, V>(model, visitor),
+        8 => go::<8, V>(model, visitor),
         k => Err(format!(
-            "{}: {k} active coordinates; the interpreter takes up to {MAX_ACTIVE}: add the description to systems/descriptions/ and build it",
+            "{}: {k} active coordinates; the command line takes up to {MAX_ACTIVE}",
             model.path
         )),
     }

@@ -64,10 +64,13 @@ pub mod expand;
 pub mod expr;
 pub mod hash;
 pub mod hoist;
+#[cfg(feature = "jit")]
+pub mod jit;
 pub mod interpreted;
 pub mod model;
 pub mod num;
 pub mod pipeline;
+pub mod tape;
 pub mod trig;
 pub mod urdf;
 

@@ -18,6 +18,8 @@ pub(super) struct Items {
     pub statics: TokenStream,
     /// Methods of the `System` impl.
     pub trait_items: TokenStream,
+    /// The block of `points`, for its tape.
+    pub block: Option<super::BlockTokens>,
 }
 
 pub(super) fn emit(em: &mut Emitter, n: &Literal) -> Items {
@@ -41,6 +43,7 @@ pub(super) fn emit(em: &mut Emitter, n: &Literal) -> Items {
     let mut named = FastMap::default();
     let mut taken = FastSet::default();
     let blk = em.block(&roots, &labels, &mut named, &mut taken, Scope::Method);
+    let block = Some(super::BlockTokens::from(&blk));
     let stmts = blk.stmts;
     let pts: Vec<TokenStream> = blk
         .exprs
@@ -129,5 +132,6 @@ pub(super) fn emit(em: &mut Emitter, n: &Literal) -> Items {
         methods: vec![method],
         statics,
         trait_items,
+        block,
     }
 }

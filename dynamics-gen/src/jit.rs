@@ -1,0 +1,303 @@
+//! Tapes compiled to machine code at run time with Cranelift (the `jit` feature).
+//!
+//! Why Cranelift: it is a maintained code generator on crates.io (Wasmtime's), pure Rust (no
+//! LLVM or C compiler on the user's machine, nothing to download at run time), and it
+//! compiles straight-line code of thousands of operations in milliseconds; LLVM through
+//! `inkwell` would optimize harder but needs the LLVM libraries installed and compiles an
+//! order of magnitude slower, and a C compiler at run time (CasADi's JIT) may be missing.
+//! The `jit` feature is off in this crate, whose build scripts and proc macro generate code
+//! and never load a description at run time, and on by default in the command line, which
+//! does.
+//!
+//! Each [`Tape`] becomes one function `fn(base, state, out)`: a load per frame slot, the
+//! tape's operations in its order (Cranelift does not reassociate or contract floating-point
+//! arithmetic, and `sqrt` is the correctly rounded instruction), a store per output. The
+//! elementary functions are calls to the Rust functions of [`crate::tape::elem`] registered
+//! as symbols, and `powi` is unrolled into the products [`crate::tape::powi`] computes, so a
+//! compiled tape gives its interpreter's values bit for bit.
+
+use crate::tape::{elem, Fun, Op, Tape};
+use cranelift_codegen::ir::{
+    types, AbiParam, FuncRef, InstBuilder, MemFlags, StackSlotData, StackSlotKind, UserFuncName,
+    Value,
+};
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
+use std::collections::HashMap;
+
+/// Most instructions of one tape compiled (a longer one is interpreted; the description
+/// limits keep real models far below).
+pub const MAX_INSTRS: usize = 1 << 20;
+
+/// Why a tape was not compiled (the caller then interprets it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum JitError {
+    /// Cranelift does not support this machine, or failed.
+    #[error("Cranelift: {0}")]
+    Codegen(String),
+    /// A tape longer than [`MAX_INSTRS`].
+    #[error("a tape of {0} instructions, more than the {MAX_INSTRS} compiled")]
+    TooLong(usize),
+}
+
+fn cg(e: impl std::fmt::Display) -> JitError {
+    JitError::Codegen(e.to_string())
+}
+
+/// A compiled function: `base`, `state`, `out` (see [`Tape::run`]).
+type RawFn = unsafe extern "C" fn(*const f64, *const f64, *mut f64);
+
+/// One compiled tape, with the frame lengths it was compiled for.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    f: RawFn,
+    n_base: usize,
+    n_state: usize,
+    n_out: usize,
+}
+
+/// Machine code for a list of tapes, freed when dropped.
+pub struct Code {
+    module: Option<JITModule>,
+    entries: Vec<Entry>,
+    /// Bytes of machine code.
+    bytes: usize,
+}
+
+impl std::fmt::Debug for Code {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Code")
+            .field("functions", &self.entries.len())
+            .field("bytes", &self.bytes)
+            .finish()
+    }
+}
+
+// SAFETY: after `finalize_definitions` the module is never used again (only kept to free its
+// memory on drop); the functions are pure: they read `base` and `state` and write `out`.
+unsafe impl Send for Code {}
+// SAFETY: as above; calling a compiled function needs no `&mut`.
+unsafe impl Sync for Code {}
+
+impl Drop for Code {
+    fn drop(&mut self) {
+        if let Some(m) = self.module.take() {
+            // SAFETY: the functions' pointers live in `self.entries` only, dropped with it.
+            unsafe { m.free_memory() };
+        }
+    }
+}
+
+impl Code {
+    /// Runs compiled tape `i` (in the order given to [`compile`]). Panics if a frame is
+    /// shorter than the tape's.
+    pub fn call(&self, i: usize, base: &[f64], state: &[f64], out: &mut [f64]) {
+        let e = self.entries[i];
+        assert!(
+            base.len() >= e.n_base && state.len() >= e.n_state && out.len() >= e.n_out,
+            "compiled tape: frames too short"
+        );
+        // SAFETY: the function reads `n_base` and `n_state` values and writes `n_out`, all
+        // checked above; the code lives as long as `self`.
+        unsafe { (e.f)(base.as_ptr(), state.as_ptr(), out.as_mut_ptr()) }
+    }
+
+    /// Bytes of machine code.
+    pub fn bytes(&self) -> usize {
+        self.bytes
+    }
+}
+
+/// Compiles every tape of `tapes` into one module.
+pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
+    if let Some(t) = tapes.iter().find(|t| t.instrs().len() > MAX_INSTRS) {
+        return Err(JitError::TooLong(t.instrs().len()));
+    }
+    let mut flags = settings::builder();
+    flags.set("opt_level", "speed").map_err(cg)?;
+    flags.set("use_colocated_libcalls", "false").map_err(cg)?;
+    flags.set("is_pic", "false").map_err(cg)?;
+    let isa = cranelift_native::builder()
+        .map_err(cg)?
+        .finish(settings::Flags::new(flags))
+        .map_err(cg)?;
+    let mut jb = JITBuilder::with_isa(isa, default_libcall_names());
+    let funs = [
+        Fun::Sin,
+        Fun::Cos,
+        Fun::StdSin,
+        Fun::StdCos,
+        Fun::Tan,
+        Fun::Exp,
+        Fun::Ln,
+    ];
+    for f in funs {
+        jb.symbol(f.symbol(), f.function() as *const u8);
+    }
+    jb.symbol("ua_sin_cos", elem::sin_cos as *const u8);
+    jb.symbol("ua_powf", elem::powf as *const u8);
+    let mut module = JITModule::new(jb);
+    let ptr = module.target_config().pointer_type();
+
+    let mut unary = module.make_signature();
+    unary.params.push(AbiParam::new(types::F64));
+    unary.returns.push(AbiParam::new(types::F64));
+    let mut binary = unary.clone();
+    binary.params.push(AbiParam::new(types::F64));
+    let mut sincos = module.make_signature();
+    sincos.params.push(AbiParam::new(types::F64));
+    sincos.params.push(AbiParam::new(ptr));
+    let mut imports: HashMap<&'static str, FuncId> = HashMap::new();
+    for f in funs {
+        let id = module
+            .declare_function(f.symbol(), Linkage::Import, &unary)
+            .map_err(cg)?;
+        imports.insert(f.symbol(), id);
+    }
+    imports.insert(
+        "ua_sin_cos",
+        module
+            .declare_function("ua_sin_cos", Linkage::Import, &sincos)
+            .map_err(cg)?,
+    );
+    imports.insert(
+        "ua_powf",
+        module
+            .declare_function("ua_powf", Linkage::Import, &binary)
+            .map_err(cg)?,
+    );
+
+    let mut sig = module.make_signature();
+    for _ in 0..3 {
+        sig.params.push(AbiParam::new(ptr));
+    }
+    let mut ctx = module.make_context();
+    let mut fctx = FunctionBuilderContext::new();
+    let mut ids = Vec::with_capacity(tapes.len());
+    let mut bytes = 0;
+    for (k, tape) in tapes.iter().enumerate() {
+        let id = module
+            .declare_function(&format!("tape{k}"), Linkage::Local, &sig)
+            .map_err(cg)?;
+        ctx.func.signature = sig.clone();
+        ctx.func.name = UserFuncName::user(0, id.as_u32());
+        {
+            let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+            let block = b.create_block();
+            b.append_block_params_for_function_params(block);
+            b.switch_to_block(block);
+            let (base, state, out) = {
+                let p = b.block_params(block);
+                (p[0], p[1], p[2])
+            };
+            let mut refs: HashMap<&'static str, FuncRef> = HashMap::new();
+            let mut fref = |b: &mut FunctionBuilder, name: &'static str| {
+                *refs
+                    .entry(name)
+                    .or_insert_with(|| module.declare_func_in_func(imports[name], b.func))
+            };
+            let slot = b.create_sized_stack_slot(StackSlotData::new(
+                StackSlotKind::ExplicitSlot,
+                16,
+                3,
+            ));
+            let mut reg: Vec<Option<Value>> = vec![None; tape.n_regs()];
+            let flags = MemFlags::trusted();
+            for ins in tape.instrs() {
+                let r = |x: u32| reg[x as usize].expect("a register read before it is written");
+                let v = match ins.op {
+                    Op::Const(c) => b.ins().f64const(c),
+                    Op::Base(i) => b.ins().load(types::F64, flags, base, 8 * i as i32),
+                    Op::State(i) => b.ins().load(types::F64, flags, state, 8 * i as i32),
+                    Op::Add(x, y) => b.ins().fadd(r(x), r(y)),
+                    Op::Sub(x, y) => b.ins().fsub(r(x), r(y)),
+                    Op::Mul(x, y) => b.ins().fmul(r(x), r(y)),
+                    Op::Div(x, y) => b.ins().fdiv(r(x), r(y)),
+                    Op::Neg(x) => b.ins().fneg(r(x)),
+                    Op::Sqrt(x) => b.ins().sqrt(r(x)),
+                    Op::Powi(x, n) => {
+                        // The products of `tape::powi`, in its order.
+                        let mut acc: Option<Value> = None;
+                        let mut square = r(x);
+                        let mut k = n.unsigned_abs();
+                        while k != 0 {
+                            if k & 1 == 1 {
+                                acc = Some(match acc {
+                                    Some(a) => b.ins().fmul(a, square),
+                                    None => square,
+                                });
+                            }
+                            k >>= 1;
+                            if k != 0 {
+                                square = b.ins().fmul(square, square);
+                            }
+                        }
+                        let acc = acc.unwrap_or_else(|| b.ins().f64const(1.0));
+                        if n < 0 {
+                            let one = b.ins().f64const(1.0);
+                            b.ins().fdiv(one, acc)
+                        } else {
+                            acc
+                        }
+                    }
+                    Op::Powf(x, e) => {
+                        let f = fref(&mut b, "ua_powf");
+                        let e = b.ins().f64const(e);
+                        let call = b.ins().call(f, &[r(x), e]);
+                        b.inst_results(call)[0]
+                    }
+                    Op::Call(fun, x) => {
+                        let f = fref(&mut b, fun.symbol());
+                        let call = b.ins().call(f, &[r(x)]);
+                        b.inst_results(call)[0]
+                    }
+                    Op::SinCos(x, c) => {
+                        let f = fref(&mut b, "ua_sin_cos");
+                        let addr = b.ins().stack_addr(ptr, slot, 0);
+                        b.ins().call(f, &[r(x), addr]);
+                        let s = b.ins().stack_load(types::F64, slot, 0);
+                        let co = b.ins().stack_load(types::F64, slot, 8);
+                        reg[c as usize] = Some(co);
+                        s
+                    }
+                };
+                reg[ins.dst as usize] = Some(v);
+            }
+            for (i, &o) in tape.outputs().iter().enumerate() {
+                let v = reg[o as usize].expect("an output register is written");
+                b.ins().store(flags, v, out, 8 * i as i32);
+            }
+            b.ins().return_(&[]);
+            b.seal_all_blocks();
+            b.finalize();
+        }
+        module.define_function(id, &mut ctx).map_err(cg)?;
+        bytes += ctx
+            .compiled_code()
+            .map_or(0, |c| c.code_info().total_size as usize);
+        module.clear_context(&mut ctx);
+        ids.push(id);
+    }
+    module.finalize_definitions().map_err(cg)?;
+    let entries = ids
+        .iter()
+        .zip(tapes)
+        .map(|(&id, t)| Entry {
+            // SAFETY: the function was defined with the signature `RawFn` (three pointers,
+            // no result) in the platform's C calling convention.
+            f: unsafe {
+                std::mem::transmute::<*const u8, RawFn>(module.get_finalized_function(id))
+            },
+            n_base: t.n_base(),
+            n_state: t.n_state(),
+            n_out: t.outputs().len(),
+        })
+        .collect();
+    Ok(Code {
+        module: Some(module),
+        entries,
+        bytes,
+    })
+}

@@ -1,0 +1,584 @@
+//! The one evaluator of the expression graph: a flat, register-allocated tape (after
+//! CasADi's `SXFunction` virtual machine), built once and run at every call.
+//!
+//! A [`Tape`] is a list of [`Instr`]s, each computing one value into a register from earlier
+//! registers, from a slot of the *base* frame (parameters, lumped parameters and the
+//! parameter-only constants, fixed for one parameter set) or from a slot of the *state* frame
+//! (coordinates, velocities, accelerations). [`Builder`] takes the values in SSA form (one
+//! virtual register each) and [`Builder::finish`] allocates the registers: a register is
+//! reused once its value's last reader has run, so the working set is what is live, not the
+//! tape's length.
+//!
+//! Two producers build tapes:
+//! - [`crate::emit::tapes`] lowers the generated code's own statements (the CSE schedule,
+//!   the trigonometric lowering, the hoisted constants, the operation order of every `+`,
+//!   `*` and `/` chain): what the interpreted and compiled models run, equal to the
+//!   generated code bit for bit (see `tests/tape.rs`);
+//! - [`Tape::from_graph`] lowers a graph node by node (every `Add` a fold from its constant,
+//!   every `Mul` a fold from 1): what [`crate::expr::Graph::eval_many`] runs for the checks
+//!   at generation time and `eval`.
+//!
+//! The `jit` feature compiles a tape to machine code ([`crate::jit`]); [`Op`] is all either
+//! has to implement, and the elementary functions are the Rust functions of [`elem`] in both.
+
+use crate::desc::Func;
+use crate::expr::{Graph, Id, Node};
+use std::collections::HashMap;
+
+/// A register (after [`Builder::finish`]) or a virtual register (in a [`Builder`]).
+pub type Reg = u32;
+
+/// A function of one argument, called the same way by the interpreter and the compiled code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Fun {
+    /// `dynamics_api::trig::sin`, what the generated code calls.
+    Sin,
+    /// `dynamics_api::trig::cos`.
+    Cos,
+    /// `f64::sin` (the C library), what [`Tape::from_graph`] and `Trig::Std` use.
+    StdSin,
+    /// `f64::cos` (the C library).
+    StdCos,
+    /// `f64::tan`.
+    Tan,
+    /// `f64::exp`.
+    Exp,
+    /// `f64::ln`.
+    Ln,
+}
+
+impl Fun {
+    /// The Rust function itself.
+    pub fn function(self) -> extern "C" fn(f64) -> f64 {
+        match self {
+            Fun::Sin => elem::sin,
+            Fun::Cos => elem::cos,
+            Fun::StdSin => elem::std_sin,
+            Fun::StdCos => elem::std_cos,
+            Fun::Tan => elem::tan,
+            Fun::Exp => elem::exp,
+            Fun::Ln => elem::ln,
+        }
+    }
+
+    /// A name for the symbol table of compiled code.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Fun::Sin => "ua_sin",
+            Fun::Cos => "ua_cos",
+            Fun::StdSin => "ua_std_sin",
+            Fun::StdCos => "ua_std_cos",
+            Fun::Tan => "ua_tan",
+            Fun::Exp => "ua_exp",
+            Fun::Ln => "ua_ln",
+        }
+    }
+}
+
+/// The elementary functions as `extern "C"` Rust functions: the interpreter calls them and
+/// the compiled code calls them through its symbol table, so both give the same bits.
+pub mod elem {
+    /// `dynamics_api::trig::sin`.
+    pub extern "C" fn sin(x: f64) -> f64 {
+        dynamics_api::trig::sin(x)
+    }
+    /// `dynamics_api::trig::cos`.
+    pub extern "C" fn cos(x: f64) -> f64 {
+        dynamics_api::trig::cos(x)
+    }
+    /// `dynamics_api::trig::sin_cos`, the sine to `out[0]`, the cosine to `out[1]`.
+    ///
+    /// # Safety
+    /// `out` points to two writable `f64`s.
+    pub unsafe extern "C" fn sin_cos(x: f64, out: *mut f64) {
+        let (s, c) = dynamics_api::trig::sin_cos(x);
+        // SAFETY: the caller passes two writable f64s.
+        unsafe {
+            *out = s;
+            *out.add(1) = c;
+        }
+    }
+    /// `f64::sin`.
+    pub extern "C" fn std_sin(x: f64) -> f64 {
+        x.sin()
+    }
+    /// `f64::cos`.
+    pub extern "C" fn std_cos(x: f64) -> f64 {
+        x.cos()
+    }
+    /// `f64::tan`.
+    pub extern "C" fn tan(x: f64) -> f64 {
+        x.tan()
+    }
+    /// `f64::exp`.
+    pub extern "C" fn exp(x: f64) -> f64 {
+        x.exp()
+    }
+    /// `f64::ln`.
+    pub extern "C" fn ln(x: f64) -> f64 {
+        x.ln()
+    }
+    /// `f64::powf`.
+    pub extern "C" fn powf(x: f64, e: f64) -> f64 {
+        x.powf(e)
+    }
+}
+
+/// `x^n` by repeated squaring, the sequence of products of `f64::powi` (LLVM's expansion of a
+/// constant exponent and compiler-rt's `__powidf2` alike): the compiled code unrolls the
+/// same products.
+pub fn powi(x: f64, n: i32) -> f64 {
+    let mut r: Option<f64> = None;
+    let mut square = x;
+    let mut k = n.unsigned_abs();
+    while k != 0 {
+        if k & 1 == 1 {
+            r = Some(match r {
+                Some(r) => r * square,
+                None => square,
+            });
+        }
+        k >>= 1;
+        if k != 0 {
+            square *= square;
+        }
+    }
+    let r = r.unwrap_or(1.0);
+    if n < 0 {
+        1.0 / r
+    } else {
+        r
+    }
+}
+
+/// One operation; its operands are registers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Op {
+    /// A constant.
+    Const(f64),
+    /// Slot of the base frame.
+    Base(u32),
+    /// Slot of the state frame.
+    State(u32),
+    /// `a + b`.
+    Add(Reg, Reg),
+    /// `a - b`.
+    Sub(Reg, Reg),
+    /// `a * b`.
+    Mul(Reg, Reg),
+    /// `a / b`.
+    Div(Reg, Reg),
+    /// `-a`.
+    Neg(Reg),
+    /// `a.sqrt()` (correctly rounded, an instruction in compiled code).
+    Sqrt(Reg),
+    /// `a.powi(n)`, see [`powi`].
+    Powi(Reg, i32),
+    /// `a.powf(e)`.
+    Powf(Reg, f64),
+    /// `f(a)`.
+    Call(Fun, Reg),
+    /// `dynamics_api::trig::sin_cos(a)`: the sine to the instruction's register, the cosine
+    /// to the second register given here.
+    SinCos(Reg, Reg),
+}
+
+impl Op {
+    /// The registers read (at most two).
+    fn reads(&self) -> ([Reg; 2], usize) {
+        match *self {
+            Op::Const(_) | Op::Base(_) | Op::State(_) => ([0, 0], 0),
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => ([a, b], 2),
+            Op::Neg(a)
+            | Op::Sqrt(a)
+            | Op::Powi(a, _)
+            | Op::Powf(a, _)
+            | Op::Call(_, a)
+            | Op::SinCos(a, _) => ([a, 0], 1),
+        }
+    }
+
+    fn map_reads(self, f: impl Fn(Reg) -> Reg) -> Op {
+        match self {
+            Op::Add(a, b) => Op::Add(f(a), f(b)),
+            Op::Sub(a, b) => Op::Sub(f(a), f(b)),
+            Op::Mul(a, b) => Op::Mul(f(a), f(b)),
+            Op::Div(a, b) => Op::Div(f(a), f(b)),
+            Op::Neg(a) => Op::Neg(f(a)),
+            Op::Sqrt(a) => Op::Sqrt(f(a)),
+            Op::Powi(a, n) => Op::Powi(f(a), n),
+            Op::Powf(a, e) => Op::Powf(f(a), e),
+            Op::Call(g, a) => Op::Call(g, f(a)),
+            Op::SinCos(a, c) => Op::SinCos(f(a), c),
+            op => op,
+        }
+    }
+
+    /// Whether the operation is arithmetic (counted in [`Tape::arithmetic`]), not a load.
+    pub fn is_arithmetic(&self) -> bool {
+        !matches!(self, Op::Const(_) | Op::Base(_) | Op::State(_))
+    }
+}
+
+/// One instruction: `op` into register `dst`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instr {
+    /// The register written.
+    pub dst: Reg,
+    /// What is computed.
+    pub op: Op,
+}
+
+/// A register-allocated tape (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tape {
+    instrs: Vec<Instr>,
+    outputs: Vec<Reg>,
+    n_regs: usize,
+    n_base: usize,
+    n_state: usize,
+}
+
+/// A tape in SSA form: every value its own virtual register, loads and constants shared.
+#[derive(Debug, Default)]
+pub struct Builder {
+    /// `ops[v]` defines virtual register `v`; a `SinCos` defines `v` (sine) and `v + 1`
+    /// (cosine, whose own entry is a placeholder).
+    ops: Vec<Op>,
+    consts: HashMap<u64, Reg>,
+    base: HashMap<u32, Reg>,
+    state: HashMap<u32, Reg>,
+}
+
+/// The placeholder for the second value of a `SinCos`.
+const SECOND: Op = Op::Const(f64::NAN);
+
+impl Builder {
+    /// An empty tape.
+    pub fn new() -> Builder {
+        Builder::default()
+    }
+
+    fn push(&mut self, op: Op) -> Reg {
+        self.ops.push(op);
+        (self.ops.len() - 1) as Reg
+    }
+
+    /// Virtual registers so far.
+    pub fn len(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// Whether nothing was added.
+    pub fn is_empty(&self) -> bool {
+        self.ops.is_empty()
+    }
+
+    /// A constant (one register per distinct value).
+    pub fn constant(&mut self, c: f64) -> Reg {
+        if let Some(&r) = self.consts.get(&c.to_bits()) {
+            return r;
+        }
+        let r = self.push(Op::Const(c));
+        self.consts.insert(c.to_bits(), r);
+        r
+    }
+
+    /// Slot `i` of the base frame.
+    pub fn base(&mut self, i: u32) -> Reg {
+        if let Some(&r) = self.base.get(&i) {
+            return r;
+        }
+        let r = self.push(Op::Base(i));
+        self.base.insert(i, r);
+        r
+    }
+
+    /// Slot `i` of the state frame.
+    pub fn state(&mut self, i: u32) -> Reg {
+        if let Some(&r) = self.state.get(&i) {
+            return r;
+        }
+        let r = self.push(Op::State(i));
+        self.state.insert(i, r);
+        r
+    }
+
+    /// An arithmetic operation or a call on earlier virtual registers (not a load, a
+    /// constant or a `SinCos`: see [`Builder::sin_cos`]).
+    pub fn op(&mut self, op: Op) -> Reg {
+        debug_assert!(op.is_arithmetic() && !matches!(op, Op::SinCos(..)));
+        self.push(op)
+    }
+
+    /// `(sin a, cos a)` by one `dynamics_api::trig::sin_cos`.
+    pub fn sin_cos(&mut self, a: Reg) -> (Reg, Reg) {
+        let s = self.push(Op::SinCos(a, 0));
+        let c = self.push(SECOND);
+        (s, c)
+    }
+
+    /// The tape computing `outputs`, with registers allocated; dead values dropped.
+    /// `n_base` and `n_state` are the frames' lengths, checked by [`Tape::run`].
+    pub fn finish(self, outputs: &[Reg], n_base: usize, n_state: usize) -> Tape {
+        let n = self.ops.len();
+        let is_second = |v: usize| v > 0 && matches!(self.ops[v - 1], Op::SinCos(..));
+        // Liveness: which values are needed, and the last instruction reading each.
+        let mut live = vec![false; n];
+        for &o in outputs {
+            live[o as usize] = true;
+        }
+        for v in (0..n).rev() {
+            if is_second(v) && live[v] {
+                live[v - 1] = true;
+            }
+            if live[v] && !is_second(v) {
+                let (r, k) = self.ops[v].reads();
+                for &x in &r[..k] {
+                    live[x as usize] = true;
+                }
+            }
+        }
+        const OUT: usize = usize::MAX;
+        let mut last = vec![0usize; n];
+        for v in 0..n {
+            if live[v] && !is_second(v) {
+                let (r, k) = self.ops[v].reads();
+                for &x in &r[..k] {
+                    last[x as usize] = v;
+                }
+            }
+        }
+        for &o in outputs {
+            last[o as usize] = OUT;
+        }
+        let mut phys = vec![Reg::MAX; n];
+        let mut free: Vec<Reg> = Vec::new();
+        let mut n_regs: Reg = 0;
+        let mut alloc = |free: &mut Vec<Reg>| {
+            free.pop().unwrap_or_else(|| {
+                n_regs += 1;
+                n_regs - 1
+            })
+        };
+        let mut instrs = Vec::with_capacity(n);
+        for v in 0..n {
+            if !live[v] || is_second(v) {
+                continue;
+            }
+            let op = self.ops[v].map_reads(|x| phys[x as usize]);
+            // Operands read for the last time free their registers first (an instruction
+            // reads before it writes).
+            let (r, k) = self.ops[v].reads();
+            for (i, &x) in r[..k].iter().enumerate() {
+                if last[x as usize] == v && !r[..i].contains(&x) {
+                    free.push(phys[x as usize]);
+                }
+            }
+            let dst = alloc(&mut free);
+            phys[v] = dst;
+            let op = match op {
+                Op::SinCos(a, _) => {
+                    let c = alloc(&mut free);
+                    phys[v + 1] = c;
+                    Op::SinCos(a, c)
+                }
+                op => op,
+            };
+            instrs.push(Instr { dst, op });
+            // A value nobody reads frees its register at once.
+            if last[v] == 0 && !outputs.contains(&(v as Reg)) {
+                free.push(dst);
+            }
+            if matches!(op, Op::SinCos(..)) && last[v + 1] == 0 && !outputs.contains(&((v + 1) as Reg)) {
+                free.push(phys[v + 1]);
+            }
+        }
+        Tape {
+            instrs,
+            outputs: outputs.iter().map(|&o| phys[o as usize]).collect(),
+            n_regs: n_regs as usize,
+            n_base,
+            n_state,
+        }
+    }
+}
+
+impl Tape {
+    /// The instructions, in order.
+    pub fn instrs(&self) -> &[Instr] {
+        &self.instrs
+    }
+
+    /// The registers holding the outputs after the last instruction.
+    pub fn outputs(&self) -> &[Reg] {
+        &self.outputs
+    }
+
+    /// Registers a run needs.
+    pub fn n_regs(&self) -> usize {
+        self.n_regs
+    }
+
+    /// Length of the base frame.
+    pub fn n_base(&self) -> usize {
+        self.n_base
+    }
+
+    /// Length of the state frame.
+    pub fn n_state(&self) -> usize {
+        self.n_state
+    }
+
+    /// Arithmetic operations and calls (loads and constants not counted).
+    pub fn arithmetic(&self) -> usize {
+        self.instrs.iter().filter(|i| i.op.is_arithmetic()).count()
+    }
+
+    /// Runs the tape: `regs` is scratch of at least [`Tape::n_regs`] values, `out` receives
+    /// the outputs. Panics if a frame or a buffer is too short.
+    pub fn run(&self, base: &[f64], state: &[f64], regs: &mut [f64], out: &mut [f64]) {
+        assert!(
+            base.len() >= self.n_base
+                && state.len() >= self.n_state
+                && regs.len() >= self.n_regs
+                && out.len() >= self.outputs.len(),
+            "tape frames too short"
+        );
+        let regs = &mut regs[..self.n_regs];
+        for ins in &self.instrs {
+            let r = |x: Reg| regs[x as usize];
+            let v = match ins.op {
+                Op::Const(c) => c,
+                Op::Base(i) => base[i as usize],
+                Op::State(i) => state[i as usize],
+                Op::Add(a, b) => r(a) + r(b),
+                Op::Sub(a, b) => r(a) - r(b),
+                Op::Mul(a, b) => r(a) * r(b),
+                Op::Div(a, b) => r(a) / r(b),
+                Op::Neg(a) => -r(a),
+                Op::Sqrt(a) => r(a).sqrt(),
+                Op::Powi(a, n) => powi(r(a), n),
+                Op::Powf(a, e) => elem::powf(r(a), e),
+                Op::Call(f, a) => (f.function())(r(a)),
+                Op::SinCos(a, c) => {
+                    let (s, co) = dynamics_api::trig::sin_cos(r(a));
+                    regs[c as usize] = co;
+                    s
+                }
+            };
+            regs[ins.dst as usize] = v;
+        }
+        for (o, &r) in out.iter_mut().zip(&self.outputs) {
+            *o = regs[r as usize];
+        }
+    }
+
+    /// Runs the tape into a new vector, with scratch of its own.
+    pub fn eval(&self, base: &[f64], state: &[f64]) -> Vec<f64> {
+        let mut regs = vec![0.0; self.n_regs];
+        let mut out = vec![0.0; self.outputs.len()];
+        self.run(base, state, &mut regs, &mut out);
+        out
+    }
+
+    /// The roots of `g` node by node: symbol `s` is slot `s` of the base frame (the state
+    /// frame is empty). `Add` folds `acc + k * t` from its constant, `Mul` folds `acc * b^e`
+    /// from 1 (`powi` for exponents that are `i32`s, `powf` otherwise), functions are the C
+    /// library's: the semantics the checks at generation time were written against.
+    pub fn from_graph(g: &Graph, roots: &[Id]) -> Tape {
+        let order = g.topo(roots);
+        let mut b = Builder::new();
+        let mut reg: HashMap<Id, Reg> = HashMap::with_capacity(order.len());
+        for id in order {
+            let v = match g.node(id) {
+                Node::Num(n) => b.constant(n.to_f64()),
+                Node::Pi => b.constant(std::f64::consts::PI),
+                Node::Sym(s) => b.base(s.0),
+                Node::Add(ts, c) => {
+                    let mut acc = b.constant(c.to_f64());
+                    for &(t, k) in ts.iter() {
+                        let k = b.constant(k.to_f64());
+                        let kt = b.op(Op::Mul(k, reg[&t]));
+                        acc = b.op(Op::Add(acc, kt));
+                    }
+                    acc
+                }
+                Node::Mul(fs) => {
+                    let mut acc = b.constant(1.0);
+                    for &(x, e) in fs.iter() {
+                        let p = match e.as_int().and_then(|n| i32::try_from(n).ok()) {
+                            Some(n) => b.op(Op::Powi(reg[&x], n)),
+                            None => b.op(Op::Powf(reg[&x], e.to_f64())),
+                        };
+                        acc = b.op(Op::Mul(acc, p));
+                    }
+                    acc
+                }
+                Node::Call(f, a) => {
+                    let f = match f {
+                        Func::Sin => Fun::StdSin,
+                        Func::Cos => Fun::StdCos,
+                        Func::Tan => Fun::Tan,
+                        Func::Exp => Fun::Exp,
+                        Func::Ln => Fun::Ln,
+                        Func::Sqrt => {
+                            let v = b.op(Op::Sqrt(reg[a]));
+                            reg.insert(id, v);
+                            continue;
+                        }
+                    };
+                    b.op(Op::Call(f, reg[a]))
+                }
+            };
+            reg.insert(id, v);
+        }
+        let outputs: Vec<Reg> = roots.iter().map(|r| reg[r]).collect();
+        b.finish(&outputs, g.n_symbols(), 0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn powi_is_the_standard_library_s_bit_for_bit() {
+        let mut x = 0.37_f64;
+        for _ in 0..2000 {
+            x = (x * 7.31 + 0.113).fract() * 6.0 - 3.0;
+            for n in -9..=9 {
+                let (a, b) = (powi(x, n), x.powi(n));
+                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{x}^{n}");
+            }
+        }
+    }
+
+    #[test]
+    fn registers_are_reused_once_their_values_are_read() {
+        // ((s0 + s1) * s2) - s3, with a dead value in the middle.
+        let mut b = Builder::new();
+        let (s0, s1, s2, s3) = (b.state(0), b.state(1), b.state(2), b.state(3));
+        let a = b.op(Op::Add(s0, s1));
+        let _dead = b.op(Op::Mul(s0, s0));
+        let m = b.op(Op::Mul(a, s2));
+        let d = b.op(Op::Sub(m, s3));
+        let t = b.finish(&[d, a], 0, 4);
+        assert_eq!(t.instrs().len(), 7);
+        assert!(t.n_regs() <= 4, "{} registers", t.n_regs());
+        let out = t.eval(&[], &[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(out, vec![5.0, 3.0]);
+    }
+
+    #[test]
+    fn sin_cos_writes_both_registers() {
+        let mut b = Builder::new();
+        let x = b.state(0);
+        let (s, c) = b.sin_cos(x);
+        let y = b.op(Op::Add(s, c));
+        let t = b.finish(&[y, c], 0, 1);
+        let out = t.eval(&[], &[0.7]);
+        let (s0, c0) = dynamics_api::trig::sin_cos(0.7);
+        assert_eq!(out, vec![s0 + c0, c0]);
+    }
+}
