@@ -135,7 +135,7 @@ fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
-        err.contains("interpreted") && err.contains("us each"),
+        err.contains("from the description") && err.contains("us each"),
         "{err}"
     );
     let out = simulate(&[

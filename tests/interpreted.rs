@@ -23,7 +23,7 @@ fn same<const N: usize, S: System<N>>(generated: &S, file: &str) {
     let interp = Interpreted::<N>::new(&model(file)).expect("N active coordinates");
     assert!(interp
         .evaluation()
-        .is_some_and(|e| e.contains("interpreted")));
+        .is_some_and(|e| e.contains("from the description")));
     assert_eq!(interp.info().params, generated.info().params);
     assert_eq!(interp.overridden(), generated.overridden());
     assert_eq!(interp.dissipation(), generated.dissipation());

@@ -301,3 +301,96 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
         bytes,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tape::Builder;
+
+    /// A tape with every operation, each elementary function at its argument.
+    fn every_op() -> Tape {
+        let mut b = Builder::new();
+        let (x, y) = (b.state(0), b.state(1));
+        let k = b.base(0);
+        let c = b.constant(-0.37);
+        let mut outs = vec![
+            b.op(Op::Add(x, y)),
+            b.op(Op::Sub(x, k)),
+            b.op(Op::Mul(x, c)),
+            b.op(Op::Div(y, x)),
+            b.op(Op::Neg(y)),
+            b.op(Op::Sqrt(x)),
+            b.op(Op::Powf(x, 1.37)),
+            b.op(Op::Powf(y, -2.5)),
+        ];
+        for n in -7..=9 {
+            outs.push(b.op(Op::Powi(y, n)));
+        }
+        for f in [
+            Fun::Sin,
+            Fun::Cos,
+            Fun::StdSin,
+            Fun::StdCos,
+            Fun::Tan,
+            Fun::Exp,
+            Fun::Ln,
+        ] {
+            outs.push(b.op(Op::Call(f, x)));
+            outs.push(b.op(Op::Call(f, y)));
+        }
+        let (s, co) = b.sin_cos(y);
+        let t = b.op(Op::Mul(s, co));
+        outs.extend([s, co, t]);
+        b.finish(&outs, 1, 2)
+    }
+
+    #[test]
+    fn compiled_tapes_equal_the_interpreter_bit_for_bit() {
+        let tape = every_op();
+        let code = compile(&[&tape]).unwrap();
+        assert!(code.bytes() > 0);
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = tape.outputs().len();
+        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+        let mut regs = vec![0.0; tape.n_regs()];
+        // Small and large arguments (past the trigonometric reduction's bound too), of both
+        // signs (NaN from `sqrt` and `ln` of negatives), and the edges.
+        let mut cases: Vec<[f64; 2]> = (0..3000)
+            .map(|i| {
+                let scale = [1.0, 10.0, 1e3, 1e6][i % 4];
+                [(next() - 0.3) * scale, (next() - 0.5) * scale]
+            })
+            .collect();
+        cases.extend([[0.0, -0.0], [f64::INFINITY, f64::NAN], [1e-310, -1e300]]);
+        for st in cases {
+            let base = [st[0] * 0.5 - 1.0];
+            tape.run(&base, &st, &mut regs, &mut a);
+            code.call(0, &base, &st, &mut b);
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert!(
+                    x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                    "output {i} at {st:?}: interpreted {x:e}, compiled {y:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn several_tapes_compile_into_one_module() {
+        let mut b = Builder::new();
+        let x = b.state(0);
+        let y = b.op(Op::Mul(x, x));
+        let square = b.finish(&[y], 0, 1);
+        let tape = every_op();
+        let code = compile(&[&square, &tape, &square]).unwrap();
+        let mut out = [0.0];
+        code.call(2, &[], &[3.0], &mut out);
+        assert_eq!(out, [9.0]);
+    }
+}

@@ -394,6 +394,15 @@ impl Builder {
                 free.push(phys[v + 1]);
             }
         }
+        // What `run` relies on to index without checks.
+        for ins in &instrs {
+            let ok = match ins.op {
+                Op::Base(i) => (i as usize) < n_base,
+                Op::State(i) => (i as usize) < n_state,
+                _ => true,
+            };
+            assert!(ok, "a load outside its frame: {:?}", ins.op);
+        }
         Tape {
             instrs,
             outputs: outputs.iter().map(|&o| phys[o as usize]).collect(),
@@ -446,31 +455,36 @@ impl Tape {
             "tape frames too short"
         );
         let regs = &mut regs[..self.n_regs];
-        for ins in &self.instrs {
-            let r = |x: Reg| regs[x as usize];
-            let v = match ins.op {
-                Op::Const(c) => c,
-                Op::Base(i) => base[i as usize],
-                Op::State(i) => state[i as usize],
-                Op::Add(a, b) => r(a) + r(b),
-                Op::Sub(a, b) => r(a) - r(b),
-                Op::Mul(a, b) => r(a) * r(b),
-                Op::Div(a, b) => r(a) / r(b),
-                Op::Neg(a) => -r(a),
-                Op::Sqrt(a) => r(a).sqrt(),
-                Op::Powi(a, n) => powi(r(a), n),
-                Op::Powf(a, e) => elem::powf(r(a), e),
-                Op::Call(f, a) => (f.function())(r(a)),
-                Op::SinCos(a, c) => {
-                    let (s, co) = dynamics_api::trig::sin_cos(r(a));
-                    regs[c as usize] = co;
-                    s
-                }
-            };
-            regs[ins.dst as usize] = v;
-        }
-        for (o, &r) in out.iter_mut().zip(&self.outputs) {
-            *o = regs[r as usize];
+        let regs = regs.as_mut_ptr();
+        // SAFETY: `Builder::finish` allocated every register below `n_regs` and checked every
+        // load against `n_base` and `n_state`; the frames and `regs` were checked above.
+        unsafe {
+            let r = |x: Reg| *regs.add(x as usize);
+            for ins in &self.instrs {
+                let v = match ins.op {
+                    Op::Const(c) => c,
+                    Op::Base(i) => *base.get_unchecked(i as usize),
+                    Op::State(i) => *state.get_unchecked(i as usize),
+                    Op::Add(a, b) => r(a) + r(b),
+                    Op::Sub(a, b) => r(a) - r(b),
+                    Op::Mul(a, b) => r(a) * r(b),
+                    Op::Div(a, b) => r(a) / r(b),
+                    Op::Neg(a) => -r(a),
+                    Op::Sqrt(a) => r(a).sqrt(),
+                    Op::Powi(a, n) => powi(r(a), n),
+                    Op::Powf(a, e) => elem::powf(r(a), e),
+                    Op::Call(f, a) => (f.function())(r(a)),
+                    Op::SinCos(a, c) => {
+                        let (s, co) = dynamics_api::trig::sin_cos(r(a));
+                        *regs.add(c as usize) = co;
+                        s
+                    }
+                };
+                *regs.add(ins.dst as usize) = v;
+            }
+            for (o, &x) in out.iter_mut().zip(&self.outputs) {
+                *o = r(x);
+            }
         }
     }
 

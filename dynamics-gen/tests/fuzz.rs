@@ -106,6 +106,40 @@ fn with_exprs(m11: &str, m12: &str, m22: &str, f: &str) -> String {
         .replace("F = \"gamma4 * sin(theta)\"", &format!("F = \"{f}\""))
 }
 
+/// A valid description's tapes (the generated code's statements lowered): every statement
+/// lowers, and, with the `jit` feature, the compiled tapes give the interpreter's bits.
+fn tapes_agree(model: &dynamics_gen::Model) {
+    let tapes = dynamics_gen::emit::tapes(model).expect("every emitted statement lowers");
+    let base = tapes.base(&model.params.iter().map(|p| p.value).collect::<Vec<_>>());
+    let states: Vec<Vec<f64>> = (0..4)
+        .map(|k| {
+            (0..tapes.n_state)
+                .map(|i| ((i * 7 + k * 3) % 11) as f64 * 0.37 - 1.6)
+                .collect()
+        })
+        .collect();
+    for st in &states {
+        let x = tapes.terms.eval(&base, st);
+        assert_eq!(x.len(), tapes.terms.outputs().len());
+    }
+    #[cfg(feature = "jit")]
+    {
+        let all = tapes.all();
+        let list: Vec<&dynamics_gen::tape::Tape> = all.iter().map(|(_, t)| *t).collect();
+        let code = dynamics_gen::jit::compile(&list).expect("the tapes compile");
+        for st in &states {
+            for (i, t) in list.iter().enumerate() {
+                let want = t.eval(&base, st);
+                let mut got = vec![0.0; want.len()];
+                code.call(i, &base, st, &mut got);
+                for (a, b) in want.iter().zip(&got) {
+                    assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+                }
+            }
+        }
+    }
+}
+
 /// Runs the generator on `text` in a 2 MiB stack and checks the outcome.
 fn check(text: String) -> Result<(), TestCaseError> {
     let lines = text.split(['\n', '\r']).count();
@@ -113,8 +147,10 @@ fn check(text: String) -> Result<(), TestCaseError> {
     let (outcome, text) = std::thread::Builder::new()
         .stack_size(2 << 20)
         .spawn(move || {
-            let r =
-                generate("fuzz.toml", &text).map(|g| (g.model.graph.expand_budget, g.code.len()));
+            let r = generate("fuzz.toml", &text).map(|g| {
+                tapes_agree(&g.model);
+                (g.model.graph.expand_budget, g.code.len())
+            });
             (r, text)
         })
         .unwrap()
