@@ -731,6 +731,10 @@ fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Captured) {
         ("a", "Drift of the active accelerations `A = B (M12 h2 / M22 - h1)`, eq. (11).", &l.a, &raw.a, true, Shape::Vector),
     ];
     for &(name, doc, roots, raw_roots, velocities, shape) in &specs {
+        // The tapes take `potential` alone of these (none of them changes the graph).
+        if !code && name != "potential" {
+            continue;
+        }
         let mut named = FastMap::default();
         let mut taken = FastSet::default();
         let (inputs, used) = em.bind_inputs(roots);
@@ -811,7 +815,7 @@ fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Captured) {
         .iter()
         .flat_map(|&(n, k)| labels_for(n, k, na))
         .collect();
-        if em.trig != Trig::Std {
+        if em.trig != Trig::Std && code {
             let (method, item) = lanes::terms_x4(&em, &roots, &labels, na);
             x4_method = Some(method);
             x4_item = Some(item);

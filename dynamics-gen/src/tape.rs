@@ -319,7 +319,8 @@ impl Builder {
     }
 
     /// The tape computing `outputs`, with registers allocated; dead values dropped.
-    /// `n_base` and `n_state` are the frames' lengths, checked by [`Tape::run`].
+    /// `n_base` and `n_state` bound the frames' lengths; the tape's are what its loads reach
+    /// (checked by [`Tape::run`]).
     pub fn finish(self, outputs: &[Reg], n_base: usize, n_state: usize) -> Tape {
         let n = self.ops.len();
         let is_second = |v: usize| v > 0 && matches!(self.ops[v - 1], Op::SinCos(..));
@@ -394,21 +395,26 @@ impl Builder {
                 free.push(phys[v + 1]);
             }
         }
-        // What `run` relies on to index without checks.
+        // What `run` relies on to index without checks: the frames' lengths are the loads'
+        // reach (within the bounds given).
+        let (mut reach_base, mut reach_state) = (0, 0);
         for ins in &instrs {
-            let ok = match ins.op {
-                Op::Base(i) => (i as usize) < n_base,
-                Op::State(i) => (i as usize) < n_state,
-                _ => true,
-            };
-            assert!(ok, "a load outside its frame: {:?}", ins.op);
+            match ins.op {
+                Op::Base(i) => reach_base = reach_base.max(i as usize + 1),
+                Op::State(i) => reach_state = reach_state.max(i as usize + 1),
+                _ => {}
+            }
         }
+        assert!(
+            reach_base <= n_base && reach_state <= n_state,
+            "a load outside its frame"
+        );
         Tape {
             instrs,
             outputs: outputs.iter().map(|&o| phys[o as usize]).collect(),
             n_regs: n_regs as usize,
-            n_base,
-            n_state,
+            n_base: reach_base,
+            n_state: reach_state,
         }
     }
 }
@@ -429,12 +435,12 @@ impl Tape {
         self.n_regs
     }
 
-    /// Length of the base frame.
+    /// Length of the base frame read.
     pub fn n_base(&self) -> usize {
         self.n_base
     }
 
-    /// Length of the state frame.
+    /// Length of the state frame read.
     pub fn n_state(&self) -> usize {
         self.n_state
     }

@@ -41,7 +41,8 @@ pub struct Tapes {
     pub potential: Tape,
     /// `linearize`'s first block: `M` (full, row-major), then `h`.
     pub mh: Tape,
-    /// `linearize`'s second block: `d(M qdd + h)_i / d(q, qd)_k`, row-major `(n, 2n)`.
+    /// `linearize`'s second block: `d(M qdd + h)_i / d(q, qd)_k`, row-major `(n, 2n)` (with
+    /// the first block's statements, whose names it reads).
     pub jac: Tape,
     /// Damping then friction per coordinate (a model with a `[dissipation]` table).
     pub dissipation: Option<Tape>,
@@ -161,7 +162,12 @@ fn lower(model: &Model, cap: &Captured) -> Result<Tapes, TapeError> {
         terms: method(&cap.terms)?,
         potential: method(&cap.potential)?,
         mh: method(&cap.mh)?,
-        jac: method(&cap.jac)?,
+        // The second block reads the first's names: its tape runs both (the first's
+        // outputs unused).
+        jac: method(&BlockTokens {
+            stmts: cap.mh.stmts.iter().chain(&cap.jac.stmts).cloned().collect(),
+            exprs: cap.jac.exprs.clone(),
+        })?,
         dissipation: cap.dissipation.as_ref().map(method).transpose()?,
         points: cap.points.as_ref().map(method).transpose()?,
         lumped: model
