@@ -25,7 +25,11 @@ impl Visitor for Evaluate<'_> {
         let name = s.info().name;
         let model = dynamics_gen::load_file(&path(name)).unwrap();
         let compiled = Interpreted::<N>::with_mode(&model, Mode::Compile).unwrap();
-        assert!(compiled.is_compiled(), "{name}: {:?}", compiled.evaluation());
+        assert!(
+            compiled.is_compiled(),
+            "{name}: {:?}",
+            compiled.evaluation()
+        );
         let tape = Interpreted::<N>::with_mode(&model, Mode::Interpret).unwrap();
         eprintln!(
             "{name}: {} tape operations per terms call",
@@ -38,13 +42,28 @@ impl Visitor for Evaluate<'_> {
             group.bench_function(label, |b| b.iter(sys));
         };
         one("generated", &|| {
-            s.terms(black_box(&q1), black_box(0.7), black_box(&q1dot), black_box(-0.4))
+            s.terms(
+                black_box(&q1),
+                black_box(0.7),
+                black_box(&q1dot),
+                black_box(-0.4),
+            )
         });
         one("compiled", &|| {
-            compiled.terms(black_box(&q1), black_box(0.7), black_box(&q1dot), black_box(-0.4))
+            compiled.terms(
+                black_box(&q1),
+                black_box(0.7),
+                black_box(&q1dot),
+                black_box(-0.4),
+            )
         });
         one("tape", &|| {
-            tape.terms(black_box(&q1), black_box(0.7), black_box(&q1dot), black_box(-0.4))
+            tape.terms(
+                black_box(&q1),
+                black_box(0.7),
+                black_box(&q1dot),
+                black_box(-0.4),
+            )
         });
         group.finish();
     }

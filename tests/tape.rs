@@ -49,7 +49,12 @@ impl Visitor for Compare<'_> {
         if self.mode == Mode::Interpret {
             assert!(!t.is_compiled());
         } else {
-            assert_eq!(t.is_compiled(), cfg!(feature = "jit"), "{name}: {:?}", t.evaluation());
+            assert_eq!(
+                t.is_compiled(),
+                cfg!(feature = "jit"),
+                "{name}: {:?}",
+                t.evaluation()
+            );
         }
         let how = format!("{name} ({:?})", self.mode);
         assert_eq!(t.dissipation(), g.dissipation(), "{how}: dissipation");
@@ -68,12 +73,35 @@ impl Visitor for Compare<'_> {
                 let q1dot = Vector::<N>::from_fn(|_, _| rng.gen_range(-3.0..3.0));
                 let (q2, q2dot) = (rng.gen_range(-4.0..4.0), rng.gen_range(-3.0..3.0));
                 let u = Vector::<N>::from_fn(|_, _| rng.gen_range(-2.0..2.0));
-                let (a, b) = (t.terms(&q1, q2, &q1dot, q2dot), g.terms(&q1, q2, &q1dot, q2dot));
-                all(&format!("{at}: m11"), a.m11.iter().copied(), b.m11.iter().copied());
-                all(&format!("{at}: m12"), a.m12.iter().copied(), b.m12.iter().copied());
-                all(&format!("{at}: h1"), a.h1.iter().copied(), b.h1.iter().copied());
-                all(&format!("{at}: b"), a.b.iter().copied(), b.b.iter().copied());
-                all(&format!("{at}: a"), a.a.iter().copied(), b.a.iter().copied());
+                let (a, b) = (
+                    t.terms(&q1, q2, &q1dot, q2dot),
+                    g.terms(&q1, q2, &q1dot, q2dot),
+                );
+                all(
+                    &format!("{at}: m11"),
+                    a.m11.iter().copied(),
+                    b.m11.iter().copied(),
+                );
+                all(
+                    &format!("{at}: m12"),
+                    a.m12.iter().copied(),
+                    b.m12.iter().copied(),
+                );
+                all(
+                    &format!("{at}: h1"),
+                    a.h1.iter().copied(),
+                    b.h1.iter().copied(),
+                );
+                all(
+                    &format!("{at}: b"),
+                    a.b.iter().copied(),
+                    b.b.iter().copied(),
+                );
+                all(
+                    &format!("{at}: a"),
+                    a.a.iter().copied(),
+                    b.a.iter().copied(),
+                );
                 same(&format!("{at}: m22"), a.m22, b.m22);
                 same(&format!("{at}: h2"), a.h2, b.h2);
                 same(&format!("{at}: potential"), a.potential, b.potential);
@@ -108,13 +136,21 @@ impl Visitor for Compare<'_> {
                 let na = t.points_into(&q1, q2, &mut pa);
                 assert_eq!(na, g.points_into(&q1, q2, &mut pb), "{at}: points");
                 for (x, y) in pa[..na].iter().zip(&pb[..na]) {
-                    all(&format!("{at}: points"), x.iter().copied(), y.iter().copied());
+                    all(
+                        &format!("{at}: points"),
+                        x.iter().copied(),
+                        y.iter().copied(),
+                    );
                 }
             }
             let (d, e) = (t.defaults(), g.defaults());
             assert_eq!(d.is_some(), e.is_some(), "{how}: defaults");
             if let (Some(d), Some(e)) = (d, e) {
-                same(&format!("{how}: energy target"), d.energy_target, e.energy_target);
+                same(
+                    &format!("{how}: energy target"),
+                    d.energy_target,
+                    e.energy_target,
+                );
             }
         }
     }
@@ -125,8 +161,14 @@ fn compare(mode: Mode) {
     assert!(list.len() >= 15, "{} descriptions", list.len());
     for (name, path) in list {
         let model = dynamics_gen::load_file(&path).unwrap_or_else(|e| panic!("{e}"));
-        systems::visit(&name, Compare { model: &model, mode })
-            .unwrap_or_else(|| panic!("{name}: not a generated system"));
+        systems::visit(
+            &name,
+            Compare {
+                model: &model,
+                mode,
+            },
+        )
+        .unwrap_or_else(|| panic!("{name}: not a generated system"));
     }
 }
 

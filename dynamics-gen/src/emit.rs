@@ -16,12 +16,12 @@ use quote::{format_ident, quote};
 mod assemble;
 mod lanes;
 mod points;
-mod tokens;
 mod to_tape;
+mod tokens;
 
 use assemble::assemble;
-pub use to_tape::{tapes, TapeError, Tapes};
 pub use assemble::doc_text;
+pub use to_tape::{tapes, TapeError, Tapes};
 use tokens::{
     field, float, grouped_product, grouped_sum, ident, labels_for, num_tokens, sanitize, signature,
     to_upper_snake, wrap, Prec, Shape, MAX_FLAT,

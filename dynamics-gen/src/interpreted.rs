@@ -432,8 +432,12 @@ impl<const N: usize> System<N> for Interpreted<N> {
         };
         let z = Vector::<N>::zeros();
         let mut x = vec![0.0; t.outputs().len()];
-        self.c
-            .run(Which::Points, &self.base, &Self::state(q1, q2, &z, 0.0), &mut x);
+        self.c.run(
+            Which::Points,
+            &self.base,
+            &Self::state(q1, q2, &z, 0.0),
+            &mut x,
+        );
         for (k, o) in out.iter_mut().enumerate().take(d.points.len()) {
             let p = &x[3 * k..3 * k + 3];
             *o = Point::new(p[0], p[1], p[2]);

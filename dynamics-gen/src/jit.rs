@@ -198,11 +198,8 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
                     .entry(name)
                     .or_insert_with(|| module.declare_func_in_func(imports[name], b.func))
             };
-            let slot = b.create_sized_stack_slot(StackSlotData::new(
-                StackSlotKind::ExplicitSlot,
-                16,
-                3,
-            ));
+            let slot =
+                b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
             let mut reg: Vec<Option<Value>> = vec![None; tape.n_regs()];
             let flags = MemFlags::trusted();
             for ins in tape.instrs() {

@@ -64,9 +64,9 @@ pub mod expand;
 pub mod expr;
 pub mod hash;
 pub mod hoist;
+pub mod interpreted;
 #[cfg(feature = "jit")]
 pub mod jit;
-pub mod interpreted;
 pub mod model;
 pub mod num;
 pub mod pipeline;

@@ -391,7 +391,10 @@ impl Builder {
             if last[v] == 0 && !outputs.contains(&(v as Reg)) {
                 free.push(dst);
             }
-            if matches!(op, Op::SinCos(..)) && last[v + 1] == 0 && !outputs.contains(&((v + 1) as Reg)) {
+            if matches!(op, Op::SinCos(..))
+                && last[v + 1] == 0
+                && !outputs.contains(&((v + 1) as Reg))
+            {
                 free.push(phys[v + 1]);
             }
         }
@@ -569,7 +572,10 @@ mod tests {
             x = (x * 7.31 + 0.113).fract() * 6.0 - 3.0;
             for n in -9..=9 {
                 let (a, b) = (powi(x, n), x.powi(n));
-                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{x}^{n}");
+                assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "{x}^{n}"
+                );
             }
         }
     }

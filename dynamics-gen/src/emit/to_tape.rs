@@ -281,7 +281,9 @@ impl<'a> Lowering<'a> {
                 }
                 // `let (s_a, c_a) = trig::sin_cos(a);`
                 let a = match e {
-                    Expr::Call(c) if path_is(&c.func, &["trig", "sin_cos"]) && c.args.len() == 1 => {
+                    Expr::Call(c)
+                        if path_is(&c.func, &["trig", "sin_cos"]) && c.args.len() == 1 =>
+                    {
                         &c.args[0]
                     }
                     _ => return Err(unsupported(s)),
@@ -325,7 +327,12 @@ impl<'a> Lowering<'a> {
             Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => Self::constant(&u.expr).map(|x| -x),
             Expr::Paren(p) => Self::constant(&p.expr),
             Expr::Path(p) => {
-                let segs: Vec<String> = p.path.segments.iter().map(|s| s.ident.to_string()).collect();
+                let segs: Vec<String> = p
+                    .path
+                    .segments
+                    .iter()
+                    .map(|s| s.ident.to_string())
+                    .collect();
                 let segs: Vec<&str> = segs.iter().map(|s| s.as_str()).collect();
                 match segs.as_slice() {
                     ["f64", "NAN"] => Some(f64::NAN),
