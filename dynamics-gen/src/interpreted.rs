@@ -44,7 +44,7 @@ thread_local! {
 #[derive(Debug)]
 enum Engine {
     #[cfg(feature = "jit")]
-    Compiled(crate::jit::Code),
+    Compiled(Box<crate::jit::Code>),
     /// Interpreted, with the reason when compilation was tried and failed.
     Interpreted(Option<String>),
 }
@@ -313,7 +313,7 @@ fn compile(tapes: &Tapes) -> Engine {
         .collect();
         // A failure is a note, never a crash: Cranelift's own panics included.
         match std::panic::catch_unwind(|| crate::jit::compile(&all)) {
-            Ok(Ok(code)) => Engine::Compiled(code),
+            Ok(Ok(code)) => Engine::Compiled(Box::new(code)),
             Ok(Err(e)) => Engine::Interpreted(Some(e.to_string())),
             Err(_) => Engine::Interpreted(Some("Cranelift panicked".into())),
         }
