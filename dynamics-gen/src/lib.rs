@@ -65,9 +65,12 @@ pub mod expr;
 pub mod hash;
 pub mod hoist;
 pub mod interpreted;
+#[cfg(feature = "jit")]
+pub mod jit;
 pub mod model;
 pub mod num;
 pub mod pipeline;
+pub mod tape;
 pub mod trig;
 pub mod urdf;
 
