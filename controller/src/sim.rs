@@ -18,8 +18,7 @@ use crate::brake::Brake;
 use crate::dopri::{Dopri5, Step};
 use crate::events::{polish, scan, Active, Constants, Dense, EventFn, MAX_ACTIVE};
 use crate::levelset::{brake_jump, LevelSet};
-use crate::outcome::HELD_ANGLE;
-use crate::realtime::{Command, ControlMode, Controller, FaultKind, Law, Model, Reading};
+use crate::realtime::{Command, ControlMode, Controller, FaultKind, Law, Model, Reading, Rollouts};
 use crate::record::End;
 use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
 use crate::Error;
@@ -61,11 +60,8 @@ struct Sim<'a, const N: usize, S: System<N>> {
     pending_brake: Option<f64>,
     /// End of the current engagement's dwell (`Config::brake_dwell`), while it lasts.
     release_after: Option<f64>,
-    /// Earliest time of the next rollout check ([`crate::switch::Rollout`]).
-    next_rollout: f64,
-    /// A caught run is lost beyond `e' S e > lost_level rho` (`Config::lost_ratio`, times the
-    /// rollout's gate after a switch made by a rollout).
-    lost_level: f64,
+    /// The continuous-time rollout checks ([`crate::switch::Rollout`]).
+    rollouts: Rollouts,
     instant: u64,
     run: Run<N>,
     jumps: VecDeque<f64>,
@@ -319,7 +315,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     fn lost_level(&self) -> f64 {
         self.ctl
             .as_ref()
-            .map_or(self.lost_level, |c| c.lost_level())
+            .map_or(self.rollouts.lost_level, |c| c.lost_level())
     }
 
     /// How the run must end at `(x, energy)` after an accepted step, if it must.
@@ -523,40 +519,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         }
         let may_switch = self.mode == Mode::Swing
             || (self.mode == Mode::Braking && self.switches_from_braking());
-        if !may_switch || t < self.next_rollout {
-            return false;
-        }
-        let Some(c) = self.cfg.catch.as_ref() else {
-            return false;
-        };
-        let Some((basin, r)) = c.rule.rollout() else {
-            return false;
-        };
-        let ratio = basin.ratio(x);
-        if ratio.is_nan() || ratio > r.gate {
-            return false;
-        }
-        self.next_rollout = t + r.period;
-        if wrap_angle(x.q2 - c.rule.upright_q2).abs() > HELD_ANGLE {
-            // The rollout would start where a held catch may not be; the slot is spent as if
-            // it had been run, so the switch times do not depend on this shortcut.
-            return false;
-        }
-        self.run.rollouts += 1;
-        let level = c.rule.basin.as_ref().map_or(1.0, |b| b.level);
-        let cfg = self.cfg.for_rollout(&c.rule, basin, r);
-        let held = match simulate(self.model, x, &cfg, None) {
-            Ok(run) => {
-                run.end == End::Completed
-                    && run.t_switch == Some(0.0)
-                    && run.stats.max_angle_caught <= HELD_ANGLE
-                    && basin.ratio(&run.stats.last.x) <= level
-            }
-            Err(_) => false,
-        };
-        if held {
-            self.lost_level = self.cfg.lost_ratio * r.gate.max(1.0);
-        }
+        let held = self.rollouts.holds(self.cfg, self.model, may_switch, t, x);
+        self.run.rollouts = self.rollouts.count;
         held
     }
 
@@ -816,8 +780,7 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
         lag_from: None,
         pending_brake: None,
         release_after: None,
-        next_rollout: 0.0,
-        lost_level: cfg.lost_ratio,
+        rollouts: Rollouts::new(0.0, cfg.lost_ratio),
         instant: 0,
         run: Run::start(*x0),
         jumps: VecDeque::with_capacity(cfg.zeno_max_jumps.min(4096) + 2),
@@ -1003,6 +966,9 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     }
     if sim.last_pt != Some((t, x)) {
         sim.push_fresh(t, &x)?;
+    }
+    if let Some(c) = &sim.ctl {
+        sim.run.rollouts = c.rollouts();
     }
     Ok(sim.run)
 }

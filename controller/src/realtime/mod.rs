@@ -279,14 +279,12 @@ pub struct Controller<'m, const N: usize, S> {
     excite_spent: bool,
     pending_brake: Option<f64>,
     release_after: Option<f64>,
-    next_rollout: f64,
-    lost_level: f64,
+    rollouts: Rollouts,
     est: Estimator<N>,
     t0: f64,
     last_t: Option<f64>,
     fault: Option<Fault>,
     t_switch: Option<f64>,
-    rollouts: usize,
     /// The last `delay + 1` motor commands, newest at `sent % len` (the torque acting in the
     /// coming period is the one computed `delay` samples ago).
     sent_u: [Vector<N>; rig::MAX_DELAY as usize + 1],
@@ -335,14 +333,12 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             excite_spent: false,
             pending_brake: None,
             release_after: None,
-            next_rollout: 0.0,
-            lost_level: cfg.lost_ratio,
+            rollouts: Rollouts::new(0.0, cfg.lost_ratio),
             est,
             t0: 0.0,
             last_t: None,
             fault: None,
             t_switch: None,
-            rollouts: 0,
             sent_u: [Vector::zeros(); rig::MAX_DELAY as usize + 1],
             sent: 0,
         })
@@ -373,14 +369,12 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         self.excite_spent = false;
         self.pending_brake = None;
         self.release_after = None;
-        self.next_rollout = t0;
-        self.lost_level = self.cfg.lost_ratio;
+        self.rollouts = Rollouts::new(t0, self.cfg.lost_ratio);
         self.est.reset();
         self.t0 = t0;
         self.last_t = None;
         self.fault = None;
         self.t_switch = None;
-        self.rollouts = 0;
         self.sent_u = [Vector::zeros(); rig::MAX_DELAY as usize + 1];
         self.sent = 0;
         if first.q2.is_finite() && first.q1.iter().all(|v| v.is_finite()) {
@@ -400,12 +394,12 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
 
     /// Rollout checks run so far.
     pub fn rollouts(&self) -> usize {
-        self.rollouts
+        self.rollouts.count
     }
 
     /// A caught run is lost beyond `e' S e > lost_level rho`.
     pub fn lost_level(&self) -> f64 {
-        self.lost_level
+        self.rollouts.lost_level
     }
 
     /// The mode as the simulator records it (an excitation is part of the swing).
@@ -584,8 +578,8 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             .map(|b| &b.basin);
         let cost_ratio = basin.map(|b| b.ratio(&y));
         if self.rig.is_some() && self.mode == Mode::Caught {
-            if let Some(r) = cost_ratio.filter(|r| r.is_nan() || *r > self.lost_level) {
-                return self.latch(fault(FaultKind::Lost, None, r, self.lost_level), y);
+            if let Some(r) = cost_ratio.filter(|r| r.is_nan() || *r > self.rollouts.lost_level) {
+                return self.latch(fault(FaultKind::Lost, None, r, self.rollouts.lost_level), y);
             }
         }
         let u = match (self.mode, self.exciting) {
@@ -775,39 +769,73 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         saturate(u, self.cfg.torque_limit)
     }
 
-    /// The rollout check of the basin rule at a sample: true when the linear law, simulated
-    /// on the model from the estimated state, ends inside the switching level without
-    /// leaving `lost_ratio gate rho` or letting the passive angle fall more than `pi/4` from
-    /// the upright ([`crate::switch::Rollout`]). Off on a rig unless [`Rig::rollout`].
+    /// The rollout check of the basin rule at a sample (see [`Rollouts::holds`]); off on a
+    /// rig unless [`Rig::rollout`].
     fn rollout_holds(&mut self, t: f64, y: &State<N>) -> bool {
         if self.rig.is_some_and(|r| !r.rollout) {
             return false;
         }
         let may_switch = self.mode == Mode::Swing
             || (self.mode == Mode::Braking && self.law().switches_from_braking());
-        if !may_switch || t < self.next_rollout {
+        self.rollouts
+            .holds(&self.cfg, self.model.get(), may_switch, t, y)
+    }
+}
+
+/// The rollout check's state over a run: the earliest time of the next check, how many ran,
+/// and the lost level (times `rho`) after a switch, which a switch made by a rollout widens
+/// by its gate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rollouts {
+    pub next: f64,
+    pub count: usize,
+    pub lost_level: f64,
+}
+
+impl Rollouts {
+    pub(crate) fn new(t0: f64, lost_ratio: f64) -> Self {
+        Self {
+            next: t0,
+            count: 0,
+            lost_level: lost_ratio,
+        }
+    }
+
+    /// True when the linear law, simulated on the model from `x`, ends inside the switching
+    /// level without leaving `lost_ratio gate rho` or letting the passive angle fall more
+    /// than `pi/4` from the upright ([`crate::switch::Rollout`]); checked only when the mode
+    /// `may_switch`, at most once per the rollout's period, inside its gate.
+    pub(crate) fn holds<const N: usize, S: System<N>>(
+        &mut self,
+        cfg: &Config<N>,
+        model: &S,
+        may_switch: bool,
+        t: f64,
+        x: &State<N>,
+    ) -> bool {
+        if !may_switch || t < self.next {
             return false;
         }
-        let Some(c) = self.cfg.catch.as_ref() else {
+        let Some(c) = cfg.catch.as_ref() else {
             return false;
         };
         let Some((basin, r)) = c.rule.rollout() else {
             return false;
         };
-        let ratio = basin.ratio(y);
+        let ratio = basin.ratio(x);
         if ratio.is_nan() || ratio > r.gate {
             return false;
         }
-        self.next_rollout = t + r.period;
-        if wrap_angle(y.q2 - c.rule.upright_q2).abs() > HELD_ANGLE {
+        self.next = t + r.period;
+        if wrap_angle(x.q2 - c.rule.upright_q2).abs() > HELD_ANGLE {
             // The rollout would start where a held catch may not be; the slot is spent as if
             // it had been run, so the switch times do not depend on this shortcut.
             return false;
         }
-        self.rollouts += 1;
+        self.count += 1;
         let level = c.rule.basin.as_ref().map_or(1.0, |b| b.level);
-        let cfg = self.cfg.for_rollout(&c.rule, basin, r);
-        let held = match simulate(self.model.get(), y, &cfg, None) {
+        let rollout = cfg.for_rollout(&c.rule, basin, r);
+        let held = match simulate(model, x, &rollout, None) {
             Ok(run) => {
                 run.end == End::Completed
                     && run.t_switch == Some(0.0)
@@ -817,7 +845,7 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             Err(_) => false,
         };
         if held {
-            self.lost_level = self.cfg.lost_ratio * r.gate.max(1.0);
+            self.lost_level = cfg.lost_ratio * r.gate.max(1.0);
         }
         held
     }
