@@ -124,16 +124,7 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
         .finish(settings::Flags::new(flags))
         .map_err(cg)?;
     let mut jb = JITBuilder::with_isa(isa, default_libcall_names());
-    let funs = [
-        Fun::Sin,
-        Fun::Cos,
-        Fun::StdSin,
-        Fun::StdCos,
-        Fun::Tan,
-        Fun::Exp,
-        Fun::Ln,
-    ];
-    for f in funs {
+    for f in Fun::ALL {
         jb.symbol(f.symbol(), f.function() as *const u8);
     }
     jb.symbol("ua_sin_cos", elem::sin_cos as *const u8);
@@ -323,15 +314,7 @@ mod tests {
         for n in -7..=9 {
             outs.push(b.op(Op::Powi(y, n)));
         }
-        for f in [
-            Fun::Sin,
-            Fun::Cos,
-            Fun::StdSin,
-            Fun::StdCos,
-            Fun::Tan,
-            Fun::Exp,
-            Fun::Ln,
-        ] {
+        for f in Fun::ALL {
             outs.push(b.op(Op::Call(f, x)));
             outs.push(b.op(Op::Call(f, y)));
         }

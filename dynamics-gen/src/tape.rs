@@ -48,6 +48,17 @@ pub enum Fun {
 }
 
 impl Fun {
+    /// Every function, in declaration order.
+    pub const ALL: [Fun; 7] = [
+        Fun::Sin,
+        Fun::Cos,
+        Fun::StdSin,
+        Fun::StdCos,
+        Fun::Tan,
+        Fun::Exp,
+        Fun::Ln,
+    ];
+
     /// The Rust function itself.
     pub fn function(self) -> extern "C" fn(f64) -> f64 {
         match self {
