@@ -141,7 +141,7 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
     sincos.params.push(AbiParam::new(types::F64));
     sincos.params.push(AbiParam::new(ptr));
     let mut imports: HashMap<&'static str, FuncId> = HashMap::new();
-    for f in funs {
+    for f in Fun::ALL {
         let id = module
             .declare_function(f.symbol(), Linkage::Import, &unary)
             .map_err(cg)?;
