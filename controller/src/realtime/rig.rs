@@ -68,7 +68,7 @@ pub struct Rig {
     /// Travel limits of the active joints, `(lower, upper)` per joint, in the joint's unit;
     /// `(-inf, inf)` is unlimited.
     pub travel: [(f64, f64); MAX_JOINTS],
-    /// The excitation that leaves a resting equilibrium ([`super::excite`]) is on.
+    /// The excitation that leaves a resting equilibrium (see [`super::Controller`]) is on.
     pub excite: bool,
     /// The rollout check of the basin switch runs inside `update` (a nested simulation:
     /// it allocates and is not bounded in time, so it is off on a rig by default).
