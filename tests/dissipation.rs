@@ -128,9 +128,9 @@ fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
         "{}/systems/descriptions/double-pendulum.toml",
         env!("CARGO_MANIFEST_DIR")
     );
-    let gains = "kp=1 kd=0.05 kc=0.01 ke=0.01";
+    // The description's law (Spong's, whose gains are its own: `--gains` would be refused).
     let out = simulate(&[
-        "simulate", &desc, "--gains", gains, "--t-end", "2", "--switch", "box", "--json",
+        "simulate", &desc, "--t-end", "2", "--switch", "box", "--json",
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
@@ -143,8 +143,6 @@ fn a_damped_sweep_and_an_interpreted_run_work_from_the_command_line() {
         "double-pendulum",
         "--switch",
         "box",
-        "--gains",
-        gains,
         "--over",
         "joint1=-3.1:-2.9:2 joint2=-0.1:0.1:2",
         "--t-end",
@@ -204,8 +202,6 @@ fn the_catch_of_a_damped_plant_is_designed_on_the_damped_linearization() {
     let out = simulate(&[
         "simulate",
         "double-pendulum",
-        "--gains",
-        "kp=1 kd=0.05 kc=0.01 ke=0.01",
         "--switch",
         "box",
         "--x0=0,0.05,0,0",

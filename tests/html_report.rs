@@ -338,9 +338,7 @@ fn passive_angle_is_plotted_about_the_systems_own_upright() {
         // At rest 1.2 rad from the upright, past the horizontal on the side the resets cut.
         "--x0",
         "0,1.2,0,0",
-        // Any gains (the lead tunes the double pendulum's): the plot is what is checked.
-        "--gains",
-        "kp=1 kd=0.05 kc=0.01 ke=0.01",
+        // The description's law (Spong's): the plot is what is checked.
         "--switch",
         "box",
         "--t-end",
