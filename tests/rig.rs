@@ -123,6 +123,18 @@ fn from_exactly_hanging_at_rest_on_a_2048_count_rig_each_is_caught() {
 }
 
 #[test]
+fn from_rest_the_rotary_pendulum_is_caught_on_the_default_rig_without_the_rollout() {
+    let j = from_rest("rotary-pendulum", "rate=1000 encoder=2048 delay=1", None);
+    let t = j["t_caught"].as_f64();
+    assert!(
+        t.is_some_and(|t| t <= 10.0),
+        "caught at {t:?} ({})",
+        j["end"]
+    );
+    assert!(j["brakings"].as_u64().unwrap() > 0);
+}
+
+#[test]
 fn from_rest_the_rotary_arm_keeps_a_two_radian_travel_limit() {
     let dir = std::env::temp_dir().join(format!("ua-rig-travel-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
