@@ -151,3 +151,45 @@ fn from_rest_the_rotary_arm_keeps_a_two_radian_travel_limit() {
     assert!(peak < 2.0, "the arm reached {peak} rad");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The rotary pendulum's description with a `[rig]` table, in a fresh folder.
+fn rotary_on_a_described_rig(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/systems/descriptions/rotary-pendulum.toml"
+    ))
+    .unwrap();
+    let text = text.replace("name = \"RotaryPendulum\"", "name = \"RotaryOnARig\"");
+    let text = format!(
+        "{text}\n[rig]\nrate = 1000\nencoder = 2048\ndelay = 1\ntravel = [[-2.0, 2.0]]\n"
+    );
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("rotary-on-a-rig.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_descriptions_rig_table_puts_its_plain_runs_on_the_rig() {
+    let dir = std::env::temp_dir().join(format!("ua-rig-table-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let file = rotary_on_a_described_rig(&dir);
+    let file = file.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["simulate", file, "--from-rest", "--t-end", "20", "--json"];
+        args.extend_from_slice(extra);
+        common::run_json(&args)
+    };
+    // From exactly hanging at rest only the rig's controller (its excitation) moves it.
+    let on = run(&[]);
+    assert!(on["t_caught"].as_f64().is_some_and(|t| t <= 10.0), "{on}");
+    assert_eq!(on["end"], "completed", "{on}");
+    let off = run(&["--rig", "off"]);
+    assert!(off["t_caught"].is_null(), "{off}");
+    // `--rig` words go on top of the table's: the same run with the table's own values.
+    let same = run(&["--rig", "delay=1"]);
+    assert_eq!(same["t_caught"], on["t_caught"]);
+    let err = common::run_err(&["simulate", file, "--rig", "delay=1 delay=2"]);
+    assert!(err.contains("given twice"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

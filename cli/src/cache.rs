@@ -61,6 +61,7 @@ fn dir() -> Option<PathBuf> {
 
 fn key<const N: usize, S: System<N>>(
     s: &S,
+    plants: &[S],
     law: &LinearLaw<N>,
     cost: &DMatrix<f64>,
     limit: Option<f64>,
@@ -92,6 +93,15 @@ fn key<const N: usize, S: System<N>>(
     k.bytes(&(opts.bisections as u64).to_le_bytes());
     k.f(opts.lost_ratio);
     k.bytes(&[u8::from(opts.dissipation)]);
+    opts.travel.iter().for_each(|(lo, hi)| {
+        k.f(*lo);
+        k.f(*hi);
+    });
+    k.bytes(&(plants.len() as u64).to_le_bytes());
+    plants
+        .iter()
+        .flat_map(|p| p.parameters())
+        .for_each(|v| k.f(v));
     // The plant's damping and friction (not in the terms above).
     if let Some(d) = s.dissipation() {
         d.damping_q1
@@ -102,7 +112,7 @@ fn key<const N: usize, S: System<N>>(
         k.f(d.friction_q2);
     }
     // The estimate's own version: bump when roa's checks change.
-    k.bytes(b"roa-3");
+    k.bytes(b"roa-4");
     // The build that estimates: the estimate depends on the simulator's code, which no input
     // above captures (a basin cached by an older build once gave the rotary pendulum's Figs.
     // 5-6 runs a switch 2.2 s later than a fresh estimate).
@@ -217,17 +227,18 @@ fn validated<const N: usize>(
     })
 }
 
-/// The basin of `law` (cost matrix `cost`) under `limit`: from the cache when it holds this
-/// exact problem, else estimated (and cached). The flag is true on a cache hit.
+/// The basin of `law` (cost matrix `cost`) under `limit`, its samples on `plants` (the model
+/// when empty): from the cache when it holds this exact problem, else estimated (and cached). The flag is true on a cache hit.
 pub fn basin<const N: usize, S: System<N> + Sync>(
     s: &S,
+    plants: &[S],
     ls: &LevelSet<N>,
     law: &LinearLaw<N>,
     cost: &DMatrix<f64>,
     limit: Option<f64>,
     opts: &Options,
 ) -> Result<(Estimate<N>, bool)> {
-    let k = key(s, law, cost, limit, opts);
+    let k = key(s, plants, law, cost, limit, opts);
     let name = format!("basin-{k:016x}.json");
     let dir = dir();
     if let Some(v) = dir.as_ref().and_then(|d| read(&d.join(&name))) {
@@ -236,7 +247,7 @@ pub fn basin<const N: usize, S: System<N> + Sync>(
             return Ok((est, true));
         }
     }
-    let est = roa::estimate(s, ls, law, cost, limit, opts)?;
+    let est = roa::estimate_on(s, plants, ls, law, cost, limit, opts)?;
     if let Some(d) = &dir {
         let v = json!({
             "rho": est.basin.rho,

@@ -19,6 +19,7 @@ mod cmd;
 mod options;
 mod ranges;
 mod report;
+mod robust;
 mod setup;
 
 /// The command line's definitions (for the reference in docs/reference/cli.md).

@@ -129,7 +129,8 @@ pub struct SimArgs {
     pub rate: Option<f64>,
     /// A rig between the plant and the controller, e.g. "rate=1000 encoder=2048 delay=1":
     /// the controller reads quantized angles and estimates the velocities, starts from rest,
-    /// keeps travel limits and faults (keys in docs/guide/rig.md); sets the rate.
+    /// keeps travel limits and faults (keys in docs/guide/rig.md); sets the rate. On top of the
+    /// description's `[rig]` table and URDF limits; "off" runs without the table's rig.
     #[arg(long)]
     pub rig: Option<String>,
     /// Turn off the plant's damping and friction (the description's `[dissipation]` or the
@@ -164,6 +165,10 @@ pub struct SimArgs {
     /// Basin estimate: sample points on its boundary (and half as many inside).
     #[arg(long, default_value_t = 512)]
     pub basin_samples: usize,
+    /// The basin held on every plant of a parameter box, e.g. "m1=10% m2=10%" (or absolute
+    /// half-widths, "m1=0.02"): its samples run on the box's corners (at most 8 parameters).
+    #[arg(long, value_name = "BOX")]
+    pub robust: Option<String>,
     /// The basin switch without its rollout check (switch inside `e' S e <= 0.5 rho` only;
     /// by default a state within `100 rho` is also handed over when the linear law, simulated
     /// on the model from it, ends inside the basin).
@@ -215,6 +220,7 @@ impl SimArgs {
             // defaults switches at the paper's instant, see controller::switch).
             switch: SwitchArg::Box,
             basin_samples: 512,
+            robust: None,
             no_rollout: false,
             tolerances: SwitchTolerances::default(),
             out: Some(PathBuf::from("out/tiptoebot")),

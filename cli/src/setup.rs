@@ -165,6 +165,26 @@ pub fn upright<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<(Vect
     }
 }
 
+/// The run's rig: `--rig` on top of the description's (its `[rig]` table, which puts the
+/// plain runs on it, and its URDF's travel limits, which every rig of the system starts
+/// from); `--rig off` runs without one.
+pub fn rig<const N: usize, S: System<N>>(s: &S, a: &SimArgs) -> Result<Option<controller::Rig>> {
+    let d = s.defaults();
+    let table = d.and_then(|d| d.rig);
+    let mut base = controller::Rig::default();
+    if let Some(t) = d.and_then(|d| d.travel) {
+        base = base.parse_onto(t, N, "the URDF's <limit>")?;
+    }
+    if let Some(t) = table {
+        base = base.parse_onto(t, N, "the description's [rig]")?;
+    }
+    Ok(match a.rig.as_deref().map(str::trim) {
+        Some("off" | "none") => None,
+        Some(text) => Some(base.parse_onto(text, N, "--rig")?),
+        None => table.map(|_| base),
+    })
+}
+
 /// `E_des`: `--energy-target`, else the description's for its own upright, else `F(upright)`.
 pub fn energy_target<const N: usize, S: System<N>>(
     s: &S,
@@ -301,8 +321,7 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
     crate::ranges::within("--brake-dwell", a.brake_dwell, crate::ranges::BRAKE_DELAY)?;
     cfg.brake_dwell = a.brake_dwell;
     cfg.rate = a.rate;
-    if let Some(text) = &a.rig {
-        let rig = controller::Rig::parse(text, N)?;
+    if let Some(rig) = rig(s, a)? {
         if let Some(r) = a.rate.filter(|r| *r != rig.rate) {
             bail!(
                 "--rate {r} and --rig rate={}: give the rate once, in --rig",
@@ -418,13 +437,20 @@ pub fn setup<const N: usize, S: System<N> + Sync>(s: &S, a: &SimArgs) -> Result<
         let w = weights.as_ref().map(|w| (w.q.as_slice(), w.r.as_slice()));
         let cost = controller::basin::cost_matrix(s, law, w)
             .context("the catch's cost-to-go (--switch basin; --switch box does without)")?;
-        let opts = controller::roa::Options {
+        let mut opts = controller::roa::Options {
             boundary: a.basin_samples,
             interior: a.basin_samples / 2,
             dissipation: cfg.dissipation,
             ..Default::default()
         };
-        let (est, hit) = crate::cache::basin(s, &ls, law, &cost, cfg.torque_limit, &opts)
+        if let Some(r) = &cfg.rig {
+            opts.travel = r.travel;
+        }
+        let plants = match &a.robust {
+            Some(text) => crate::robust::corners(s, &crate::robust::parse(s, text)?)?,
+            None => Vec::new(),
+        };
+        let (est, hit) = crate::cache::basin(s, &plants, &ls, law, &cost, cfg.torque_limit, &opts)
             .context("the catch's basin (--switch basin; --switch box does without)")?;
         rule = SwitchRule::basin(&rule, est.basin.clone(), controller::switch::BASIN_SAFETY);
         if !a.no_rollout {

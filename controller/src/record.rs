@@ -151,6 +151,23 @@ pub struct Stats<const N: usize> {
     /// Largest wrapped passive-angle error from the catch's upright after the switch (rad;
     /// 0 before it).
     pub max_angle_caught: f64,
+    /// Least and largest value of each active coordinate over the samples.
+    pub q1_range: (Vector<N>, Vector<N>),
+}
+
+impl<const N: usize> Stats<N> {
+    /// True when every active coordinate stayed within its `(lower, upper)` of `travel`
+    /// (missing entries are unlimited).
+    pub fn within_travel(&self, travel: &[(f64, f64)]) -> bool {
+        let (lo, hi) = &self.q1_range;
+        (0..N).all(|j| {
+            let (a, b) = travel
+                .get(j)
+                .copied()
+                .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+            lo[j] >= a && hi[j] <= b
+        })
+    }
 }
 
 /// Result of a run.
@@ -249,6 +266,10 @@ impl<const N: usize> Run<N> {
                 min_cond_i: f64::INFINITY,
                 t_min_cond_i: 0.0,
                 max_angle_caught: 0.0,
+                q1_range: (
+                    Vector::repeat(f64::INFINITY),
+                    Vector::repeat(f64::NEG_INFINITY),
+                ),
             },
             end: End::Completed,
             fault: None,

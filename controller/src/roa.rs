@@ -7,9 +7,11 @@
 //! drawn uniformly in the ellipsoid's volume, a level `rho` passes when
 //! from every point, the hybrid simulator ([`crate::simulate`]) with the linear law from
 //! `t = 0` and the torque limit keeps `e' S e` below `lost_ratio rho` and ends its horizon
-//! with `e' S e <= rho / 20` (caught and held). The estimate `rho` is the largest level that
-//! passes, by decades and then bisection in `log rho`; the passive angle's half-width is kept
-//! at most `pi/2` (the cost wraps the angle).
+//! with `e' S e <= rho / 20` (caught and held), and no active joint past a travel limit
+//! ([`Options::travel`]); [`estimate_on`] runs the samples on plants unlike the model. The
+//! estimate `rho` is the largest level that passes, by decades and then bisection in
+//! `log rho`; the passive angle's half-width is kept at most `pi/2` (the cost wraps the
+//! angle).
 //!
 //! Reported beside it, `rho_decrease <= rho`: the largest level at which also
 //! `d/dt (e' S e) = 2 e' S f(x, sat(u(x))) < 0` at every sample, for the full nonlinear model
@@ -23,7 +25,7 @@
 
 use crate::basin::Basin;
 use crate::levelset::LevelSet;
-use crate::sim::{normal_draw, simulate, Catch, Config, SwingLaw};
+use crate::sim::{normal_draw, simulate, simulate_plant, Catch, Config, SwingLaw};
 use crate::state::State;
 use crate::switch::{LinearLaw, SwitchRule};
 use crate::Error;
@@ -51,6 +53,9 @@ pub struct Options {
     /// The plant's dissipation acts in the sampled runs and the decrease check (as
     /// [`Config::dissipation`]); `false` estimates the basin on the conservative plant.
     pub dissipation: bool,
+    /// The active joints' travel limits `(lower, upper)` (a rig's): a sampled run that takes
+    /// a joint past one fails.
+    pub travel: [(f64, f64); dynamics_api::rig::MAX_JOINTS],
 }
 
 impl Default for Options {
@@ -63,6 +68,7 @@ impl Default for Options {
             bisections: 10,
             lost_ratio: 2.0,
             dissipation: true,
+            travel: [(f64::NEG_INFINITY, f64::INFINITY); dynamics_api::rig::MAX_JOINTS],
         }
     }
 }
@@ -190,6 +196,22 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
     torque_limit: Option<f64>,
     opts: &Options,
 ) -> Result<Estimate<N>, Error> {
+    estimate_on(system, &[], ls, law, s, torque_limit, opts)
+}
+
+/// [`estimate`] over plants unlike the model: sample `k` is simulated on
+/// `plants[k % plants.len()]` (the model's own dynamics when `plants` is empty), under the
+/// linear law (which needs no model), so `rho` is the largest level held on every plant that
+/// its samples meet. The decrease check stays on the model.
+pub fn estimate_on<const N: usize, S: System<N> + Sync>(
+    system: &S,
+    plants: &[S],
+    ls: &LevelSet<N>,
+    law: &LinearLaw<N>,
+    s: &DMatrix<f64>,
+    torque_limit: Option<f64>,
+    opts: &Options,
+) -> Result<Estimate<N>, Error> {
     let started = Instant::now();
     if opts.boundary == 0 {
         return Err(Error::BadParameter {
@@ -261,12 +283,17 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
                 .with_basin(basin.clone(), f64::INFINITY);
         }
         c.lost_ratio = opts.lost_ratio;
-        dirs.par_iter().all(|d| {
+        dirs.par_iter().enumerate().all(|(k, d)| {
             simulations.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            match simulate(system, &point(d, rho), &c, None) {
+            let run = match plants.get(k % plants.len().max(1)) {
+                Some(plant) => simulate_plant(plant, system, &point(d, rho), &c, None),
+                None => simulate(system, &point(d, rho), &c, None),
+            };
+            match run {
                 Ok(run) => {
                     run.end == crate::record::End::Completed
                         && basin.cost(&run.stats.last.x) <= rho / 20.0
+                        && run.stats.within_travel(&opts.travel)
                 }
                 Err(_) => false,
             }

@@ -224,6 +224,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
         for j in 0..N {
             st.peak_torque[j] = st.peak_torque[j].max(s.u[j].abs());
             st.peak_brake_torque[j] = st.peak_brake_torque[j].max(s.brake[j].abs());
+            st.q1_range.0[j] = st.q1_range.0[j].min(x.q1[j]);
+            st.q1_range.1[j] = st.q1_range.1[j].max(x.q1[j]);
         }
         if s.cond_i < st.min_cond_i {
             st.min_cond_i = s.cond_i;

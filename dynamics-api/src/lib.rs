@@ -25,6 +25,7 @@ use nalgebra::{SMatrix, SVector};
 
 pub mod erased;
 pub mod lanes;
+pub mod rig;
 pub mod trig;
 
 pub use erased::{AnySystem, DynSystem, Erased, Registry};
@@ -174,6 +175,12 @@ pub struct Defaults<const N: usize> {
     pub swing_law: Option<SwingLawKind>,
     /// The gains of Spong's law, when the description gives them.
     pub spong: Option<SpongGains<N>>,
+    /// The description's `[rig]` table in `--rig`'s words (checked with the description):
+    /// the system's plain runs are on this rig.
+    pub rig: Option<&'static str>,
+    /// The active joints' travel from the URDF's `<limit lower upper>`, as a `--rig` item
+    /// (`travel=lo:hi,...`): every rig of the system starts from it.
+    pub travel: Option<&'static str>,
 }
 
 /// The swing-up laws a description can choose for its plain runs.
@@ -215,6 +222,8 @@ impl<const N: usize> Defaults<N> {
             torque_limit: None,
             swing_law: None,
             spong: None,
+            rig: None,
+            travel: None,
         }
     }
 }

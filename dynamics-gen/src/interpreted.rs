@@ -400,6 +400,8 @@ impl<const N: usize> System<N> for Interpreted<N> {
         // The command line reads these once per run; leaking them keeps `Defaults` plain.
         d.lqr_q = c.lqr_q.clone().map(leak);
         d.lqr_r = c.lqr_r.clone().map(leak);
+        d.rig = c.rig.as_deref().map(leak_str);
+        d.travel = c.travel.as_deref().map(leak_str);
         d.torque_limit = c.torque_limit;
         d.swing_law = c.swing_law.map(|l| match l {
             crate::desc::SwingLawName::LevelSet => dynamics_api::SwingLawKind::LevelSet,

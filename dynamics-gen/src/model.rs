@@ -80,6 +80,10 @@ pub struct ControlDef {
     pub spans: ControlSpans,
     /// The file says why `energy_target` is not `F(upright)`.
     pub energy_target_differs: bool,
+    /// The `[rig]` table in `--rig`'s words: the plain runs' rig.
+    pub rig: Option<String>,
+    /// The URDF's travel limits as a `--rig` item, the start of every rig of the system.
+    pub travel: Option<String>,
 }
 
 /// Spong's gains of a `[control]` table: `kp`, `kd`, `ke` (one per active coordinate) and

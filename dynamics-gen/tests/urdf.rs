@@ -571,3 +571,46 @@ fn a_negative_or_non_finite_damping_is_a_urdf_error() {
         );
     }
 }
+
+/// The acrobot fixture with its elbow made `revolute` with `limit`, described beside it in a
+/// fresh folder with a `[control]` table and `extra` appended; the parsed description.
+fn limited_acrobot(limit: &str, extra: &str) -> Result<dynamics_gen::desc::Description, String> {
+    let dir = std::env::temp_dir().join(format!(
+        "ua-urdf-limit-{}-{}",
+        std::process::id(),
+        limit.len() + 31 * extra.len()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = fixture("acrobot-test.urdf").replace(
+        "<joint name=\"elbow\" type=\"continuous\">",
+        &format!("<joint name=\"elbow\" type=\"revolute\">\n    {limit}"),
+    );
+    std::fs::write(dir.join("acrobot-test.urdf"), urdf).unwrap();
+    let (_, text) = description("acrobot-test.toml");
+    let text = format!("{text}\n[control]\nupright = [0.0, -3.141592653589793]\n{extra}");
+    let path = dir.join("acrobot-test.toml");
+    let out = dynamics_gen::desc::parse(path.to_str().unwrap(), &text).map_err(|e| e.to_string());
+    let _ = std::fs::remove_dir_all(&dir);
+    out
+}
+
+#[test]
+fn a_revolute_joints_limit_is_its_travel_on_every_rig() {
+    let limit = "<limit lower=\"-1.5\" upper=\"2\" effort=\"1\" velocity=\"1\"/>";
+    let d = limited_acrobot(limit, "").unwrap();
+    assert_eq!(d.travel.as_deref(), Some("travel=-1.5:2.0"));
+    assert_eq!(d.rig, None);
+    // The table's own travel comes after the URDF's, so it wins; both are checked.
+    let d = limited_acrobot(limit, "[rig]\nencoder = 2048\ntravel = [[-1.0, 1.0]]\n").unwrap();
+    let r = dynamics_api::rig::Rig::default()
+        .parse_onto(d.travel.as_deref().unwrap(), 1, "urdf")
+        .unwrap()
+        .parse_onto(&d.rig.unwrap().words, 1, "[rig]")
+        .unwrap();
+    assert_eq!(r.travel[0], (-1.0, 1.0));
+    // An absent <limit> (urdf-rs reads 0..0) and a continuous joint's limit are no travel.
+    let d = limited_acrobot("", "").unwrap();
+    assert_eq!(d.travel, None);
+    let e = limited_acrobot("<limit lower=\"-inf\" upper=\"1\" effort=\"1\" velocity=\"1\"/>", "");
+    assert!(e.as_ref().is_err_and(|e| e.contains("not finite")), "{e:?}");
+}

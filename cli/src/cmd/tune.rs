@@ -207,6 +207,7 @@ impl Args {
             lqr_r: None,
             switch: self.switch,
             basin_samples: self.basin_samples,
+            robust: None,
             no_rollout: self.no_rollout,
             tolerances: self.tolerances.clone(),
             out: None,
@@ -800,7 +801,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         let Ok(cost) = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r))) else {
             return None;
         };
-        let Ok((est, _)) = crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
+        let Ok((est, _)) = crate::cache::basin(s, &[], &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
         else {
             tried.push(format!("Q1 x 1e{a}, R x 1e{d}: no basin"));
             return None;
@@ -909,7 +910,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         ..
     } = best.context("no scaling of the LQR weights has a basin under the torque limit")?;
     let cost = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r)))?;
-    let (est, hit) = crate::cache::basin(s, &st.ls, &law, &cost, st.cfg.torque_limit, &full)?;
+    let (est, hit) = crate::cache::basin(s, &[], &st.ls, &law, &cost, st.cfg.torque_limit, &full)?;
     st.rule = with_rollout(
         controller::SwitchRule::basin(
             &reports,

@@ -31,7 +31,9 @@
 
 pub mod estimator;
 pub mod law;
-pub mod rig;
+/// The rig's plain data and its parser live upstream, in `dynamics_api::rig`, so that a
+/// description's `[rig]` table is checked where the description is.
+pub use dynamics_api::rig;
 
 pub use estimator::Estimator;
 pub use law::{saturate, Law};
@@ -802,8 +804,9 @@ impl Rollouts {
     }
 
     /// True when the linear law, simulated on the model from `x`, ends inside the switching
-    /// level without leaving `lost_ratio gate rho` or letting the passive angle fall more
-    /// than `pi/4` from the upright ([`crate::switch::Rollout`]); checked only when the mode
+    /// level without leaving `lost_ratio gate rho`, letting the passive angle fall more
+    /// than `pi/4` from the upright ([`crate::switch::Rollout`]) or an active joint pass the
+    /// rig's travel limits; checked only when the mode
     /// `may_switch`, at most once per the rollout's period, inside its gate.
     pub(crate) fn holds<const N: usize, S: System<N>>(
         &mut self,
@@ -841,6 +844,7 @@ impl Rollouts {
                     && run.t_switch == Some(0.0)
                     && run.stats.max_angle_caught <= HELD_ANGLE
                     && basin.ratio(&run.stats.last.x) <= level
+                    && cfg.rig.is_none_or(|r| run.stats.within_travel(&r.travel))
             }
             Err(_) => false,
         };

@@ -311,6 +311,20 @@ pub struct Description {
     /// Viscous damping and Coulomb friction per coordinate, from a URDF's `<dynamics>` and
     /// the `[dissipation]` table (which takes precedence); empty when there is none.
     pub dissipation: Vec<Dissipation>,
+    /// The `[rig]` table, checked: the rig the system's plain runs are on.
+    pub rig: Option<RigDesc>,
+    /// The active joints' travel from a URDF's `<limit lower upper>`, as a `--rig` item
+    /// (`travel=lo:hi,...`, `free` for a joint without one); `None` when no joint has one.
+    pub travel: Option<String>,
+}
+
+/// A `[rig]` table: its keys and values in `--rig`'s words (`rate=1000 encoder=2048`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigDesc {
+    /// The words, checked by `dynamics_api::rig::Rig::parse_onto`.
+    pub words: String,
+    /// The table's header.
+    pub span: Span,
 }
 
 /// The dissipation of one coordinate: `d qdot + f sign(qdot)` opposes its motion.

@@ -14,6 +14,7 @@ mod bodies;
 mod control;
 mod dissipation;
 mod drawing;
+mod rig;
 
 type TStr = toml::Spanned<String>;
 type Table<V> = toml::Spanned<BTreeMap<TStr, toml::Spanned<V>>>;
@@ -40,6 +41,7 @@ struct RawFile {
     urdf: Option<toml::Spanned<urdf::RawUrdf>>,
     drawing: Option<toml::Spanned<drawing::RawDrawing>>,
     dissipation: Option<Table<dissipation::RawDissipation>>,
+    rig: Option<Table<toml::Value>>,
 }
 
 #[derive(Deserialize)]
@@ -359,6 +361,7 @@ impl<'a> Cx<'a> {
         let coords: Vec<&Spanned<String>> = active.iter().chain([&passive]).collect();
         let dissipation =
             self.dissipation(raw.dissipation, &coords, &names, &[], Span::default())?;
+        let rig = self.rig_table(raw.rig, active.len(), None, control.is_some())?;
         Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
@@ -376,6 +379,8 @@ impl<'a> Cx<'a> {
             drawing,
             overridden: Vec::new(),
             dissipation,
+            rig,
+            travel: None,
         })
     }
 
@@ -510,6 +515,28 @@ impl<'a> Cx<'a> {
     }
 
     /// Entries of a table in the order they appear in the file.
+    /// The `[rig]` table, which needs a `[control]` table (a rig runs the controller).
+    fn rig_table(
+        &self,
+        table: Option<Table<toml::Value>>,
+        n_active: usize,
+        travel: Option<&str>,
+        has_control: bool,
+    ) -> Result<Option<crate::desc::RigDesc>> {
+        let Some(table) = table else {
+            return Ok(None);
+        };
+        if !has_control {
+            return Err(self.err(
+                ErrorKind::MissingBlock,
+                self.header(span(table.span())),
+                "a [rig] table without a [control] table",
+                "a rig runs the controller: add a [control] table with the upright",
+            ));
+        }
+        self.rig(table, n_active, travel).map(Some)
+    }
+
     fn in_order<V>(table: Table<V>) -> Vec<(TStr, toml::Spanned<V>)> {
         let mut entries: Vec<_> = table.into_inner().into_iter().collect();
         entries.sort_by_key(|(k, _)| k.span().start);

@@ -149,6 +149,8 @@ pub(super) fn assemble(
                 let (kp, kd, ke, sat) = (vector(&g.kp), vector(&g.kd), vector(&g.ke), float(g.sat));
                 quote!(dynamics_api::SpongGains { kp: #kp, kd: #kd, ke: #ke, sat: #sat })
             }));
+            let rig = option(c.rig.as_deref().map(|w| quote!(#w)));
+            let travel = option(c.travel.as_deref().map(|w| quote!(#w)));
             quote! {
                 let upright_q1 = #up1;
                 let upright_q2 = #up2;
@@ -166,6 +168,8 @@ pub(super) fn assemble(
                     torque_limit: #tl,
                     swing_law: #law,
                     spong: #spong,
+                    rig: #rig,
+                    travel: #travel,
                 })
             }
         }

@@ -284,6 +284,8 @@ pub fn lower(desc: &Description) -> Result<Lowered, DescError> {
                 energy_target: c.energy_target.as_ref().map(|e| e.span()),
             },
             energy_target_differs: c.energy_target_differs.is_some(),
+            rig: desc.rig.as_ref().map(|r| r.words.clone()),
+            travel: desc.travel.clone(),
         }),
         None => None,
     };

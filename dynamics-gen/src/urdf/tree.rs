@@ -10,7 +10,8 @@ use std::collections::HashMap;
 /// The kind of a joint that the model takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
-    /// Revolute (its limits are ignored) or continuous: a rotation about the axis.
+    /// Revolute or continuous: a rotation about the axis (a revolute joint's `<limit>` is
+    /// [`Joint::limit`]).
     Revolute,
     /// A translation along the axis.
     Prismatic,
@@ -88,6 +89,9 @@ pub struct Joint {
     pub damping: f64,
     /// `<dynamics friction>`: Coulomb friction (N m, or N; 0 when absent).
     pub friction: f64,
+    /// `<limit lower upper>` of a revolute or prismatic joint (rad, or m), when it gives a
+    /// range (`lower < upper`); a continuous joint has none, whatever its file says.
+    pub limit: Option<(f64, f64)>,
     /// The `<joint ...>` start tag in the URDF text.
     pub span: Span,
 }
@@ -679,6 +683,21 @@ impl Tree {
                     }
                 }
             }
+            let limited = matches!(
+                j.joint_type,
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+            );
+            let (lower, upper) = (j.limit.lower, j.limit.upper);
+            if limited && !(lower.is_finite() && upper.is_finite()) {
+                return Err(UrdfError::new(
+                    ErrorKind::InvalidValue,
+                    at(span),
+                    format!("joint `{}` has <limit lower=\"{lower}\" upper=\"{upper}\">: not finite numbers", j.name),
+                    "give the joint's travel as finite numbers, lower < upper (rad, or m)",
+                ));
+            }
+            // `urdf-rs` reads an absent `<limit>` as 0..0: no range, so no travel limit.
+            let limit = (limited && lower < upper).then_some((lower, upper));
             let axis_unit = if kind == JointKind::Fixed {
                 Vector3::x()
             } else {
@@ -698,6 +717,7 @@ impl Tree {
                 coord: coord_joints.iter().position(|&c| c == ji),
                 damping: j.dynamics.as_ref().map_or(0.0, |d| d.damping),
                 friction: j.dynamics.as_ref().map_or(0.0, |d| d.friction),
+                limit,
                 span,
             });
         }
@@ -834,6 +854,13 @@ impl Tree {
             .iter()
             .map(|&j| (self.joints[j].damping, self.joints[j].friction))
             .collect()
+    }
+
+    /// The `<limit lower upper>` of each active coordinate's joint, in `q1..` order (see
+    /// [`Joint::limit`]).
+    pub fn travel(&self) -> Vec<Option<(f64, f64)>> {
+        let active = &self.coords[..self.coords.len().saturating_sub(1)];
+        active.iter().map(|&j| self.joints[j].limit).collect()
     }
 
     /// Every parameter, `(name, default value, unit)`: per link with an `<inertial>`, in

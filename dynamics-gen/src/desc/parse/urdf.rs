@@ -201,7 +201,9 @@ impl Cx<'_> {
             &tree.dissipation(),
             file_span,
         )?;
-        Ok(Description {
+let travel = dynamics_api::rig::Rig::travel_item(&tree.travel());
+        let rig = self.rig_table(raw.rig, na, travel.as_deref(), control.is_some())?;
+                Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
             name,
@@ -220,6 +222,8 @@ impl Cx<'_> {
             drawing: None,
             overridden,
             dissipation,
+            rig,
+            travel,
             urdf: Some(Box::new(Source {
                 path,
                 text,

@@ -6,6 +6,7 @@ use super::*;
 mod bodies;
 mod missing;
 mod names;
+mod rig;
 mod sizes;
 mod syntax;
 mod values;

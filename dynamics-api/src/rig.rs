@@ -17,6 +17,12 @@ pub const MAX_JOINTS: usize = 9;
 /// Most samples of computation delay.
 pub const MAX_DELAY: u32 = 100;
 
+/// The keys of a rig's text and of a description's `[rig]` table.
+pub const KEYS: &[&str] = &[
+    "rate", "encoder", "delay", "velocity", "cutoff", "noise", "motor_lag", "travel", "excite",
+    "rollout", "late", "seed",
+];
+
 /// The velocity estimate the controller works with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Velocity {
@@ -68,7 +74,7 @@ pub struct Rig {
     /// Travel limits of the active joints, `(lower, upper)` per joint, in the joint's unit;
     /// `(-inf, inf)` is unlimited.
     pub travel: [(f64, f64); MAX_JOINTS],
-    /// The excitation that leaves a resting equilibrium (see [`super::Controller`]) is on.
+    /// The excitation that leaves a resting equilibrium (see `controller::Controller`) is on.
     pub excite: bool,
     /// The rollout check of the basin switch runs inside `update` (a nested simulation:
     /// it allocates and is not bounded in time, so it is off on a rig by default).
@@ -95,6 +101,17 @@ impl Default for Rig {
             late: 1.5,
             seed: 0,
         }
+    }
+}
+
+/// The values of a per-joint list for `count` joints: one value for every joint, or one
+/// each; `None` for any other length.
+fn each(v: &str, count: usize) -> Option<Vec<&str>> {
+    let vals: Vec<&str> = v.split(',').collect();
+    match vals.len() {
+        1 => Some(vec![vals[0]; count]),
+        n if n == count => Some(vals),
+        _ => None,
     }
 }
 
@@ -158,7 +175,7 @@ impl Rig {
                 why,
             };
             let Some((key, value)) = item.split_once('=') else {
-                return Err(err("not key=value (keys: rate, encoder, delay, velocity, cutoff, noise, motor_lag, travel, excite, rollout, late, seed)".into()));
+                return Err(err(format!("not key=value (keys: {})", KEYS.join(", "))));
             };
             if seen.contains(&key) {
                 return Err(err(format!("`{key}` is given twice")));
@@ -179,9 +196,6 @@ impl Rig {
                 }
                 Ok(x)
             };
-            fn list(v: &str) -> Vec<&str> {
-                v.split(',').collect()
-            }
             let flag = |v: &str| -> Result<bool, RigError> {
                 match v {
                     "on" | "true" | "1" => Ok(true),
@@ -192,15 +206,13 @@ impl Rig {
             match key {
                 "rate" => self.rate = num(value, 1.0, 1e6, "the rate in Hz")?,
                 "encoder" => {
-                    let vals = list(value);
-                    if vals.len() != 1 && vals.len() != joints {
-                        return Err(err(format!(
+                    let vals = each(value, joints).ok_or_else(|| {
+                        err(format!(
                             "expected 1 or {joints} counts (one per joint: the active ones, then the passive one), got {}",
-                            vals.len()
-                        )));
-                    }
-                    for j in 0..joints {
-                        let v = vals[if vals.len() == 1 { 0 } else { j }];
+                            value.split(',').count()
+                        ))
+                    })?;
+                    for (j, v) in vals.into_iter().enumerate() {
                         let c = num(v, 0.0, 1e9, "counts per revolution (0 reads exactly)")?;
                         if c.fract() != 0.0 {
                             return Err(err(format!("{c} counts is not a whole number")));
@@ -251,17 +263,19 @@ impl Rig {
                 }
                 "rollout" => self.rollout = flag(value)?,
                 "travel" => {
-                    let vals = list(value);
-                    if vals.len() != 1 && vals.len() != n_active {
-                        return Err(err(format!(
-                            "expected 1 or {n_active} limits lower:upper (one per active joint), got {}",
-                            vals.len()
-                        )));
-                    }
-                    for j in 0..n_active {
-                        let v = vals[if vals.len() == 1 { 0 } else { j }];
+                    let vals = each(value, n_active).ok_or_else(|| {
+                        err(format!(
+                            "expected 1 or {n_active} limits lower:upper or free (one per active joint), got {}",
+                            value.split(',').count()
+                        ))
+                    })?;
+                    for (j, v) in vals.into_iter().enumerate() {
+                        if v == "free" {
+                            self.travel[j] = (f64::NEG_INFINITY, f64::INFINITY);
+                            continue;
+                        }
                         let Some((lo, hi)) = v.split_once(':') else {
-                            return Err(err(format!("`{v}` is not lower:upper")));
+                            return Err(err(format!("`{v}` is not lower:upper (or free)")));
                         };
                         let lo = num(lo, -1e6, 1e6, "a travel limit")?;
                         let hi = num(hi, -1e6, 1e6, "a travel limit")?;
@@ -271,7 +285,7 @@ impl Rig {
                         self.travel[j] = (lo, hi);
                     }
                 }
-                _ => return Err(err(format!("unknown key `{key}` (keys: rate, encoder, delay, velocity, cutoff, noise, motor_lag, travel, excite, rollout, late, seed)"))),
+                _ => return Err(err(format!("unknown key `{key}` (keys: {})", KEYS.join(", ")))),
             }
         }
         if seen.contains(&"encoder") && !seen.contains(&"velocity") && !seen.contains(&"cutoff") {
@@ -283,6 +297,22 @@ impl Rig {
             }
         }
         Ok(self)
+    }
+
+    /// The `travel` item of `limits` (one per active joint, `None` for a free joint), in
+    /// words [`Rig::parse_onto`] reads back exactly; `None` when no joint is limited.
+    pub fn travel_item(limits: &[Option<(f64, f64)>]) -> Option<String> {
+        if limits.iter().all(Option::is_none) {
+            return None;
+        }
+        let each: Vec<String> = limits
+            .iter()
+            .map(|l| match l {
+                Some((lo, hi)) => format!("{lo:?}:{hi:?}"),
+                None => "free".to_string(),
+            })
+            .collect();
+        Some(format!("travel={}", each.join(",")))
     }
 
     /// Parses `--rig` text onto the defaults.
