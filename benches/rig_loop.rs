@@ -36,12 +36,7 @@ pub fn config<const N: usize, S: System<N>>(s: &S) -> Option<Config<N>> {
 /// Hanging at rest below the configuration's upright.
 pub fn hanging<const N: usize>(cfg: &Config<N>) -> State<N> {
     let c = cfg.catch.as_ref().expect("a catch");
-    let up = c.rule.upright_q2;
-    let down = if up - std::f64::consts::PI > -1.5 * std::f64::consts::PI {
-        up - std::f64::consts::PI
-    } else {
-        up + std::f64::consts::PI
-    };
+    let down = controller::conventions::hanging_q2(c.rule.upright_q2);
     State::new(c.rule.upright_q1, down, Vector::zeros(), 0.0)
 }
 

@@ -2,7 +2,7 @@
 //! run, and the controller about an upright with `q1* != 0`.
 
 use controller::basin::cost_matrix;
-use controller::roa::{estimate, Options};
+use controller::roa::{estimate, estimate_on, Options};
 use controller::switch::{default_catch, BASIN_SAFETY};
 use controller::{
     simulate, Catch, Config, End, Gains, LevelSet, LinearLaw, Mode, State, SwingLaw, SwitchRule,
@@ -117,6 +117,75 @@ fn basin_holds_inside_and_the_switch_refuses_outside() {
     let run = simulate(&f.sys, &far, &swing, None).expect("run");
     assert_ne!(run.t_switch, Some(0.0));
     assert_ne!(run.stats.last.mode, Mode::Caught);
+}
+
+/// A travel limit on the arm and plants unlike the model only shrink the basin, and what
+/// they give holds where they say: from its boundary along unsampled directions, the runs
+/// keep the arm within the travel, and on the heavier and lighter plants are caught.
+#[test]
+fn travel_limits_and_other_plants_shrink_the_basin_to_what_holds_on_them() {
+    let f = fixture();
+    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
+    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
+    let free = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    // The free basin's arm half-width, and a travel limit at 60% of it.
+    let half = free.basin.half_widths()[0];
+    let mut opts = small();
+    opts.travel[0] = (-0.6 * half, 0.6 * half);
+    let limited = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &opts).expect("basin");
+    assert!(
+        limited.basin.rho < free.basin.rho,
+        "{} vs {}",
+        limited.basin.rho,
+        free.basin.rho
+    );
+    let mut cfg = Config::new(SwingLaw::LevelSet(f.ls), 8.0);
+    cfg.torque_limit = Some(LIMIT);
+    cfg.hold = 8.0;
+    cfg.record = false;
+    cfg.catch = Some(Catch {
+        law: f.law.clone(),
+        rule: SwitchRule::always(f.law.x_eq.q1, f.law.x_eq.q2),
+    });
+    for dir in [
+        [0.3, -0.7, 0.2, 0.5],
+        [-0.9, 0.1, 0.4, -0.2],
+        [0.6, 0.2, -0.5, 0.3],
+    ] {
+        let x0 = at_level(&f.law, &s, dir, limited.basin.rho);
+        let run = simulate(&f.sys, &x0, &cfg, None).expect("run");
+        assert!(
+            run.stats.within_travel(&opts.travel),
+            "{:?}",
+            run.stats.q1_range
+        );
+    }
+    // The plants at +-20% of every lumped parameter.
+    let p = f.sys.parameters();
+    let plants: Vec<RotaryPendulum> = [0.8, 1.2]
+        .iter()
+        .map(|k| {
+            let q: Vec<f64> = p.iter().map(|v| v * k).collect();
+            f.sys.with_parameters(&q).expect("plant")
+        })
+        .collect();
+    let robust =
+        estimate_on(&f.sys, &plants, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    assert!(robust.basin.rho <= free.basin.rho);
+    for (k, plant) in plants.iter().enumerate() {
+        let x0 = at_level(
+            &f.law,
+            &s,
+            [0.3, -0.7, 0.2, 0.5 - k as f64],
+            0.5 * robust.basin.rho,
+        );
+        let run = controller::simulate_plant(plant, &f.sys, &x0, &cfg, None).expect("run");
+        assert_eq!(run.end, End::Completed, "plant {k}");
+        assert!(
+            robust.basin.cost(&run.stats.last.x) < 0.05 * robust.basin.rho,
+            "plant {k}"
+        );
+    }
 }
 
 /// The rollout check: from states outside the switching level (between 1 and 60 times

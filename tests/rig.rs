@@ -160,9 +160,8 @@ fn rotary_on_a_described_rig(dir: &std::path::Path) -> std::path::PathBuf {
     ))
     .unwrap();
     let text = text.replace("name = \"RotaryPendulum\"", "name = \"RotaryOnARig\"");
-    let text = format!(
-        "{text}\n[rig]\nrate = 1000\nencoder = 2048\ndelay = 1\ntravel = [[-2.0, 2.0]]\n"
-    );
+    let text =
+        format!("{text}\n[rig]\nrate = 1000\nencoder = 2048\ndelay = 1\ntravel = [[-2.0, 2.0]]\n");
     std::fs::create_dir_all(dir).unwrap();
     let path = dir.join("rotary-on-a-rig.toml");
     std::fs::write(&path, text).unwrap();

@@ -242,7 +242,7 @@ pub fn basin<const N: usize, S: System<N> + Sync>(
     let name = format!("basin-{k:016x}.json");
     let dir = dir();
     if let Some(v) = dir.as_ref().and_then(|d| read(&d.join(&name))) {
-        let range = roa::range(s, law, cost, opts)?;
+        let range = roa::range(s, plants, law, cost, opts)?;
         if let Some(est) = validated(&v, &range, law, cost) {
             return Ok((est, true));
         }

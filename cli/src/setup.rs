@@ -7,7 +7,6 @@ use controller::*;
 use dynamics_api::{System, Vector};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::DMatrix;
-use std::f64::consts::PI;
 
 /// The paper's own linear law at the top, `u = -K (x - x_eq)`, where it prints one.
 pub fn paper_linear_gain(name: &str) -> Option<Vec<f64>> {
@@ -137,12 +136,12 @@ fn parse_spong<const N: usize>(
 /// active coordinates, the passive angle half a turn from the upright (inside the domain
 /// (22)) plus 0.1 rad, at rest.
 pub fn hanging_start<const N: usize>(up_q1: Vector<N>, up_q2: f64) -> State<N> {
-    let down = if up_q2 - PI > -1.5 * PI {
-        up_q2 - PI
-    } else {
-        up_q2 + PI
-    };
-    State::new(up_q1, down + 0.1, Vector::zeros(), 0.0)
+    State::new(
+        up_q1,
+        controller::conventions::hanging_q2(up_q2) + 0.1,
+        Vector::zeros(),
+        0.0,
+    )
 }
 
 /// The upright `(q1, q2)` from `--upright`, else the description's.

@@ -70,3 +70,14 @@ pub fn check_upright<const N: usize, S: System<N>>(
     }
     Ok(())
 }
+
+/// The passive angle half a turn from the upright's `up_q2`, inside the domain (22)
+/// (`[-3 pi/2, pi/2]`): where the passive joint hangs.
+pub fn hanging_q2(up_q2: f64) -> f64 {
+    use std::f64::consts::PI;
+    if up_q2 - PI > -1.5 * PI {
+        up_q2 - PI
+    } else {
+        up_q2 + PI
+    }
+}

@@ -71,16 +71,7 @@ impl End {
             End::Completed => "completed",
             End::Lost => "lost",
             End::Diverged => "diverged",
-            End::Fault(k) => match k {
-                crate::realtime::FaultKind::LateSample => "fault: late-sample",
-                crate::realtime::FaultKind::TimeOrder => "fault: time-order",
-                crate::realtime::FaultKind::NonFinite => "fault: non-finite",
-                crate::realtime::FaultKind::ImpossibleJump => "fault: impossible-jump",
-                crate::realtime::FaultKind::TravelLimit => "fault: travel-limit",
-                crate::realtime::FaultKind::Lost => "fault: lost",
-                crate::realtime::FaultKind::SingularModel => "fault: singular-model",
-                crate::realtime::FaultKind::SingularLaw => "fault: singular-law",
-            },
+            End::Fault(k) => k.outcome(),
         }
     }
 }

@@ -135,10 +135,29 @@ fn erf(x: f64) -> f64 {
 }
 
 /// The horizon of the estimate's simulations: the given one, else three time constants of
-/// the slowest closed-loop mode to a cost 20 times smaller, within [1, 30] s.
+/// the slowest closed-loop mode (over the model and the plants) to a cost 20 times smaller, within [1, 30] s.
 fn horizon_of(opts: &Options, sigma: f64) -> f64 {
     opts.horizon
         .unwrap_or_else(|| (3.0 * 20f64.ln() / (2.0 * sigma)).clamp(1.0, 30.0))
+}
+
+/// The slowest decay rate of the closed loop `A - B K` of `law` over the model and `plants`.
+fn slowest_decay<const N: usize, S: System<N>>(
+    system: &S,
+    plants: &[S],
+    law: &LinearLaw<N>,
+) -> f64 {
+    std::iter::once(system)
+        .chain(plants)
+        .map(|p| {
+            let (a, b) = crate::switch::linear_model(p, &law.x_eq, &law.u_eq);
+            (a - b * &law.k)
+                .complex_eigenvalues()
+                .iter()
+                .map(|c| -c.re)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The angle cap of `rho`: the level whose ellipsoid reaches a quarter turn of the passive
@@ -165,17 +184,13 @@ pub struct Range {
 /// The [`Range`] of [`estimate`] for these arguments.
 pub fn range<const N: usize, S: System<N>>(
     system: &S,
+    plants: &[S],
     law: &LinearLaw<N>,
     s: &DMatrix<f64>,
     opts: &Options,
 ) -> Result<Range, Error> {
     let unit = Basin::new(law.x_eq, s, 1.0)?;
-    let (a, b) = crate::switch::linear_model(system, &law.x_eq, &law.u_eq);
-    let sigma = (a - b * &law.k)
-        .complex_eigenvalues()
-        .iter()
-        .map(|c| -c.re)
-        .fold(f64::INFINITY, f64::min);
+    let sigma = slowest_decay(system, plants, law);
     let hi = rho_angle_of(&unit);
     Ok(Range {
         horizon: horizon_of(opts, sigma),
@@ -239,14 +254,9 @@ pub fn estimate_on<const N: usize, S: System<N> + Sync>(
             e.iter().map(|v| v * r).collect()
         })
         .collect();
-    let sigma = {
-        let (a, b) = crate::switch::linear_model(system, &law.x_eq, &law.u_eq);
-        (a - b * &law.k)
-            .complex_eigenvalues()
-            .iter()
-            .map(|c| -c.re)
-            .fold(f64::INFINITY, f64::min)
-    };
+    // On plants unlike the model the closed loop may decay more slowly: the horizon is the
+    // slowest one's.
+    let sigma = slowest_decay(system, plants, law);
     let horizon = horizon_of(opts, sigma);
     crate::positive("basin horizon", horizon)?;
     let rho_angle = rho_angle_of(&unit);

@@ -19,8 +19,18 @@ pub const MAX_DELAY: u32 = 100;
 
 /// The keys of a rig's text and of a description's `[rig]` table.
 pub const KEYS: &[&str] = &[
-    "rate", "encoder", "delay", "velocity", "cutoff", "noise", "motor_lag", "travel", "excite",
-    "rollout", "late", "seed",
+    "rate",
+    "encoder",
+    "delay",
+    "velocity",
+    "cutoff",
+    "noise",
+    "motor_lag",
+    "travel",
+    "excite",
+    "rollout",
+    "late",
+    "seed",
 ];
 
 /// The velocity estimate the controller works with.
@@ -242,18 +252,29 @@ impl Rig {
                                 _ => DEFAULT_BANDWIDTH,
                             },
                         },
-                        _ => return Err(err(format!("`{value}` is not a velocity estimator (exact, diff, observer)"))),
+                        _ => {
+                            return Err(err(format!(
+                                "`{value}` is not a velocity estimator (exact, diff, observer)"
+                            )))
+                        }
                     }
                 }
                 "cutoff" => {
-                    let c = num(value, 0.01, 1e5, "the estimator's cut-off or bandwidth in Hz")?;
+                    let c = num(
+                        value,
+                        0.01,
+                        1e5,
+                        "the estimator's cut-off or bandwidth in Hz",
+                    )?;
                     self.velocity = match self.velocity {
                         Velocity::Difference { .. } => Velocity::Difference { cutoff: c },
                         _ => Velocity::Observer { bandwidth: c },
                     };
                 }
                 "noise" => self.noise = num(value, 0.0, 1e3, "the angle noise in counts")?,
-                "motor_lag" => self.motor_lag = num(value, 0.0, 10.0, "the motor's time constant in s")?,
+                "motor_lag" => {
+                    self.motor_lag = num(value, 0.0, 10.0, "the motor's time constant in s")?
+                }
                 "late" => self.late = num(value, 1.0, 1e3, "periods before a sample is late")?,
                 "excite" => self.excite = flag(value)?,
                 "seed" => {
@@ -285,7 +306,12 @@ impl Rig {
                         self.travel[j] = (lo, hi);
                     }
                 }
-                _ => return Err(err(format!("unknown key `{key}` (keys: {})", KEYS.join(", ")))),
+                _ => {
+                    return Err(err(format!(
+                        "unknown key `{key}` (keys: {})",
+                        KEYS.join(", ")
+                    )))
+                }
             }
         }
         if seen.contains(&"encoder") && !seen.contains(&"velocity") && !seen.contains(&"cutoff") {

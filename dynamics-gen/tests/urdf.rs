@@ -611,6 +611,9 @@ fn a_revolute_joints_limit_is_its_travel_on_every_rig() {
     // An absent <limit> (urdf-rs reads 0..0) and a continuous joint's limit are no travel.
     let d = limited_acrobot("", "").unwrap();
     assert_eq!(d.travel, None);
-    let e = limited_acrobot("<limit lower=\"-inf\" upper=\"1\" effort=\"1\" velocity=\"1\"/>", "");
+    let e = limited_acrobot(
+        "<limit lower=\"-inf\" upper=\"1\" effort=\"1\" velocity=\"1\"/>",
+        "",
+    );
     assert!(e.as_ref().is_err_and(|e| e.contains("not finite")), "{e:?}");
 }

@@ -801,7 +801,8 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         let Ok(cost) = controller::basin::cost_matrix(s, &law, Some((&w.q, &w.r))) else {
             return None;
         };
-        let Ok((est, _)) = crate::cache::basin(s, &[], &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
+        let Ok((est, _)) =
+            crate::cache::basin(s, &[], &st.ls, &law, &cost, st.cfg.torque_limit, &opts)
         else {
             tried.push(format!("Q1 x 1e{a}, R x 1e{d}: no basin"));
             return None;

@@ -86,15 +86,20 @@ pub enum FaultKind {
 impl FaultKind {
     /// The short name (`late-sample`, ...), as reports and sweeps print it after `fault: `.
     pub fn name(&self) -> &'static str {
+        &self.outcome()["fault: ".len()..]
+    }
+
+    /// The run's outcome it gives, as reports and sweeps count it (`fault: late-sample`).
+    pub fn outcome(&self) -> &'static str {
         match self {
-            FaultKind::LateSample => "late-sample",
-            FaultKind::TimeOrder => "time-order",
-            FaultKind::NonFinite => "non-finite",
-            FaultKind::ImpossibleJump => "impossible-jump",
-            FaultKind::TravelLimit => "travel-limit",
-            FaultKind::Lost => "lost",
-            FaultKind::SingularModel => "singular-model",
-            FaultKind::SingularLaw => "singular-law",
+            FaultKind::LateSample => "fault: late-sample",
+            FaultKind::TimeOrder => "fault: time-order",
+            FaultKind::NonFinite => "fault: non-finite",
+            FaultKind::ImpossibleJump => "fault: impossible-jump",
+            FaultKind::TravelLimit => "fault: travel-limit",
+            FaultKind::Lost => "fault: lost",
+            FaultKind::SingularModel => "fault: singular-model",
+            FaultKind::SingularLaw => "fault: singular-law",
         }
     }
 
@@ -905,11 +910,7 @@ fn design_excitation<const N: usize, S: System<N>>(
 ) -> Excitation {
     let ls = cfg.swing.level_set();
     let up_q2 = cfg.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
-    let hang = if up_q2 - PI > -1.5 * PI {
-        up_q2 - PI
-    } else {
-        up_q2 + PI
-    };
+    let hang = crate::conventions::hanging_q2(up_q2);
     let h = 1e-4;
     let f = |q2: f64| model.potential(&ls.q1_up, q2);
     let curvature = (f(hang + h) - 2.0 * f(hang) + f(hang - h)) / (h * h);
@@ -959,7 +960,9 @@ fn largest_speed<const N: usize, S: System<N>>(model: &S, cfg: &Config<N>) -> f6
         return f64::INFINITY;
     };
     let ls = cfg.swing.level_set();
-    let t = model.terms(&ls.q1_up, -0.5 * PI, &Vector::zeros(), 0.0);
+    let up_q2 = cfg.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
+    let hang = crate::conventions::hanging_q2(up_q2);
+    let t = model.terms(&ls.q1_up, hang, &Vector::zeros(), 0.0);
     let m = dynamics_api::Matrix::<N>::from_fn(|i, j| t.m11[(i, j)]);
     let lam = crate::linalg::sym_min_eigenvalue(&m).min(t.m22).max(1e-12);
     let e = bound + (t.energy - ls.e_des).abs();

@@ -25,9 +25,7 @@ fn word(v: &toml::Value) -> Option<String> {
         toml::Value::Integer(i) => i.to_string(),
         toml::Value::Float(f) => format!("{f:?}"),
         toml::Value::Boolean(b) => if *b { "on" } else { "off" }.to_string(),
-        toml::Value::String(s) if !s.is_empty() && !s.contains([' ', '\t', '\n', '=']) => {
-            s.clone()
-        }
+        toml::Value::String(s) if !s.is_empty() && !s.contains([' ', '\t', '\n', '=']) => s.clone(),
         toml::Value::Array(items) => {
             let parts: Option<Vec<String>> = items
                 .iter()
@@ -99,7 +97,12 @@ impl Cx<'_> {
                 .rev()
                 .find(|(col, _)| *col <= e.column)
                 .map_or(header, |(_, s)| *s);
-            self.err(ErrorKind::InvalidValue, at, e.why, "the keys and values of docs/guide/rig.md")
+            self.err(
+                ErrorKind::InvalidValue,
+                at,
+                e.why,
+                "the keys and values of docs/guide/rig.md",
+            )
         })?;
         Ok(RigDesc {
             words,

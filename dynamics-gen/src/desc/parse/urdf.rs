@@ -201,9 +201,9 @@ impl Cx<'_> {
             &tree.dissipation(),
             file_span,
         )?;
-let travel = dynamics_api::rig::Rig::travel_item(&tree.travel());
+        let travel = dynamics_api::rig::Rig::travel_item(&tree.travel());
         let rig = self.rig_table(raw.rig, na, travel.as_deref(), control.is_some())?;
-                Ok(Description {
+        Ok(Description {
             path: self.path.to_string(),
             text: self.text.to_string(),
             name,

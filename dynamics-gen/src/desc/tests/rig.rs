@@ -44,7 +44,14 @@ fn a_bad_rig_value_is_located_at_its_key() {
     let text = with_rig("delay = 1\nrate = -3\n");
     let e = parse("test.toml", &text).unwrap_err();
     let line = text.lines().position(|l| l.starts_with("rate")).unwrap() + 1;
-    expect(&e, ErrorKind::InvalidValue, line, 1, "rate = -3", "out of range");
+    expect(
+        &e,
+        ErrorKind::InvalidValue,
+        line,
+        1,
+        "rate = -3",
+        "out of range",
+    );
     let text = with_rig("travel = [[2.0, -2.0]]\n");
     let e = parse("test.toml", &text).unwrap_err();
     assert!(e.message.contains("not below upper"), "{e}");
