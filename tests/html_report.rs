@@ -389,3 +389,51 @@ fn passive_angle_is_plotted_about_the_systems_own_upright() {
     // the horizontal; the plot does not.
     assert!(raw_jumps > 0, "the run never swings past the horizontal");
 }
+
+#[test]
+fn the_summary_shows_objects_as_tables_and_the_sect_4_2_bound_as_check_gains_words_it() {
+    // The rotary pendulum with the paper's gains (48): the Sect. 4.2 bound is not met while
+    // (i) holds, which check-gains calls "sufficient only", not a failure.
+    let dir = scratch("html-words");
+    let html = dir.join("r.html");
+    run_ok(&[
+        "simulate",
+        "rotary-pendulum",
+        "--t-end",
+        "2",
+        "--html",
+        html.to_str().unwrap(),
+    ]);
+    let page = std::fs::read_to_string(&html).unwrap();
+    let summary =
+        &page[page.find("<h2>Summary</h2>").unwrap()..page.find("<h2>Theorem 2</h2>").unwrap()];
+    // No raw JSON object: the basin, the weights and the switching rule are tables of their own.
+    for raw in ["{", "}", "&quot;", "\":"] {
+        assert!(!summary.contains(raw), "raw JSON `{raw}` in the summary");
+    }
+    let basin = &summary[summary.find("<th>basin</th>").expect("a basin row")..];
+    assert!(
+        basin.starts_with("<th>basin</th><td><table class=\"nested\"><tr><th>rho</th><td>"),
+        "{}",
+        &basin[..200.min(basin.len())]
+    );
+    // The bound's row says what check-gains says, and is not marked as a failure.
+    let check = run_ok(&["check-gains", "rotary-pendulum"]);
+    let line = check
+        .lines()
+        .find(|l| l.contains("Sect. 4.2 bound"))
+        .expect("check-gains prints the bound");
+    let (name, verdict) = (
+        "(i) Sect. 4.2 bound (sufficient only)",
+        "not met (this alone does not fail (i))",
+    );
+    assert!(line.contains(name) && line.ends_with(verdict), "{line}");
+    let theorem = &page[page.find("<h2>Theorem 2</h2>").unwrap()..];
+    let row = &theorem[theorem.find(name).expect("the bound's row")..];
+    let row = &row[..row.find("</tr>").unwrap()];
+    assert!(
+        row.contains(&format!("<span class=\"muted\">{verdict}</span>")),
+        "{row}"
+    );
+    assert!(!row.contains("class=\"no\"") && !row.contains("fails"), "{row}");
+}

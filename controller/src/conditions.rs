@@ -48,6 +48,15 @@ impl ConditionI {
     pub fn bound_holds(&self) -> bool {
         self.bound_lhs > self.bound_rhs
     }
+    /// What the Sect. 4.2 bound says, in the words every report uses: it is a sufficient
+    /// condition for (i), so not meeting it does not fail (i).
+    pub fn bound_verdict(&self) -> &'static str {
+        if self.bound_holds() {
+            BOUND_MET
+        } else {
+            BOUND_NOT_MET
+        }
+    }
     /// The condition itself holds at every grid point.
     pub fn pointwise_holds(&self) -> bool {
         self.pointwise_min > 0.0
@@ -356,6 +365,13 @@ pub fn check<const N: usize, S: System<N>>(
     }
 }
 
+/// The Sect. 4.2 bound's name in the reports: a sufficient condition for (i), not (i).
+pub const BOUND_NAME: &str = "(i) Sect. 4.2 bound (sufficient only)";
+/// [`ConditionI::bound_verdict`] when the bound is met.
+pub const BOUND_MET: &str = "met";
+/// [`ConditionI::bound_verdict`] when it is not: (i) may hold all the same.
+pub const BOUND_NOT_MET: &str = "not met (this alone does not fail (i))";
+
 fn yes(b: bool) -> &'static str {
     if b {
         "holds"
@@ -387,14 +403,14 @@ impl fmt::Display for Report {
         )?;
         writeln!(
             f,
-            "  (i) Sect. 4.2 bound (sufficient only): lambda_min(Kd)/Ke = {:.6} vs (Edes - min F) max lambda_max(B^-1) = ({:.6}) x {:.6} (at q = {}) = {:.6}; margin {:+.6}: {}",
+            "  {BOUND_NAME}: lambda_min(Kd)/Ke = {:.6} vs (Edes - min F) max lambda_max(B^-1) = ({:.6}) x {:.6} (at q = {}) = {:.6}; margin {:+.6}: {}",
             i.bound_lhs,
             self.i.bound_rhs / i.lambda_max_binv,
             i.lambda_max_binv,
             fmt_q(&i.at_q),
             i.bound_rhs,
             i.bound_lhs - i.bound_rhs,
-            if i.bound_holds() { "met" } else { "not met (this alone does not fail (i))" }
+            i.bound_verdict()
         )?;
         if let Some((m, t)) = self.trajectory {
             writeln!(

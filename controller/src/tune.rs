@@ -136,7 +136,9 @@ pub fn starts<const N: usize>(x0: &State<N>, n: usize, spread: f64, seed: u64) -
 /// The result of one start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StartRun {
-    /// First `V <= 1/2 Ke tol_E^2` (on the level set by the rule's energy tolerance).
+    /// First `V <= 1/2 Ke tol_E^2` (on the level set by the rule's energy tolerance) during
+    /// the swing: `None` when the switch (or the end) came first. After the switch the
+    /// linear law drives `V` down near the upright, which is not the swing's level set.
     pub t_level_set: Option<f64>,
     /// Switch time, when the catch held.
     pub t_caught: Option<f64>,
@@ -436,7 +438,9 @@ pub(crate) fn run_start<const N: usize, S: System<N>>(
     let e_swing = t.catch.rule.energy.map_or(1.0, |w| w.e_swing);
     match simulate(system, x0, &cfg, None) {
         Ok(run) => StartRun {
-            t_level_set: run.t_level_set,
+            t_level_set: run
+                .t_level_set
+                .filter(|&t| run.t_switch.is_none_or(|ts| t <= ts)),
             t_caught: run.t_held(&t.catch.rule, t.hold),
             brakings: run.stats.brakings,
             peak_torque: run.stats.peak_torque.amax(),

@@ -58,7 +58,8 @@ pub struct Args {
     /// Default: the description's `[control] torque_limit`, else none.
     #[arg(long, allow_negative_numbers = true)]
     pub torque_limit: Option<f64>,
-    /// Most candidate evaluations.
+    /// Most evaluations in all: each scaling the LQR weight scan tries counts as one (it
+    /// stops when only one is left), the search has the rest.
     #[arg(long, default_value_t = 400, allow_negative_numbers = true)]
     pub budget: usize,
     /// Generations without improvement before stopping.
@@ -384,6 +385,10 @@ fn eval_text<const N: usize>(
                     .map_or(String::new(), |e| format!("  ({e})"))
             );
         }
+        let _ = writeln!(
+            o,
+            "  (level set: the swing's first V <= 1/2 Ke tol_E^2, before the switch; -: the switch or the end came first)"
+        );
     } else {
         let _ = writeln!(o, "  infeasible (objective {:.4e})", e.objective);
     }
@@ -426,7 +431,7 @@ impl Visitor for TuneV {
             setup(s, &sim)?.ls.gains
         };
         let mut st = setup(s, &sim)?;
-        let (starts, horizon, mut notes, mut task) = prepare(s, &a, &mut st)?;
+        let (starts, horizon, mut notes, mut task, scanned) = prepare(s, &a, &mut st)?;
         // (iii) relaxed for the probe: the starting gains are repaired for (i) and (ii).
         task.margin_iii = -1e6;
         let probe = Problem::new(s, task.clone(), initial.ke).context("setting up the tuner")?;
@@ -475,13 +480,17 @@ impl Visitor for TuneV {
         task.margin_iii = margin_iii;
         let problem = Problem::new(s, task, initial.ke).context("setting up the tuner")?;
         let search = Search {
-            budget: a.budget,
+            budget: (a.budget - scanned).max(1),
             seed: a.seed,
             stall: a.stall,
             sigma: 1.0,
             threads: a.threads,
         };
-        let (bar, mut cb) = progress(format!("tune {name}"), a.budget, "no feasible gains yet");
+        let (bar, mut cb) = progress(
+            format!("tune {name}"),
+            search.budget,
+            "no feasible gains yet",
+        );
         let t0 = std::time::Instant::now();
         let res = problem.tune(&initial, &search, &mut cb)?;
         bar.finish_and_clear();
@@ -530,6 +539,7 @@ impl Visitor for TuneV {
                 stop: res.stop,
                 wall,
                 horizon,
+                scanned,
             };
             search_json(m, name, &st, &w, &run, &snippet, &notes);
             println!("{}", Value::Object(m.clone()));
@@ -551,8 +561,13 @@ impl Visitor for TuneV {
             }
             let _ = writeln!(
                 o,
-                "search: CMA-ES, seed {}, {} evaluations in {} generations, stopped: {:?}, {:.1} s",
-                a.seed, res.evaluations, res.generations, res.stop, wall
+                "search: CMA-ES, seed {}, {} evaluations in {} generations, stopped: {:?}, {:.1} s{}",
+                a.seed,
+                res.evaluations,
+                res.generations,
+                res.stop,
+                wall,
+                scan_text(a.budget, scanned)
             );
             eval_text(&mut o, "starting gains", &res.initial, &starts);
             eval_text(&mut o, "tuned gains", &best, &starts);
@@ -598,6 +613,17 @@ struct SearchRun {
     stop: tune::Stop,
     wall: f64,
     horizon: f64,
+    /// Evaluations of `--budget` the weight scan spent before the search.
+    scanned: usize,
+}
+
+/// How `--budget` was shared between the weight scan and the search, for the search's line.
+fn scan_text(budget: usize, scanned: usize) -> String {
+    if scanned == 0 {
+        String::new()
+    } else {
+        format!(" (--budget {budget}: {scanned} to the weight scan, the rest to the search)")
+    }
 }
 
 /// The members both laws' `--json` objects share.
@@ -613,6 +639,7 @@ fn search_json<const N: usize>(
     m.insert("system".into(), json!(name));
     m.insert("lqr_weights".into(), json!({"q": w.q, "r": w.r}));
     m.insert("evaluations".into(), json!(run.evaluations));
+    m.insert("weight_scan_evaluations".into(), json!(run.scanned));
     m.insert("generations".into(), json!(run.generations));
     m.insert("stop".into(), json!(format!("{:?}", run.stop)));
     m.insert("wall_seconds".into(), json!(run.wall));
@@ -623,12 +650,14 @@ fn search_json<const N: usize>(
 }
 
 /// What both laws' searches start from: the starts, the horizon (with a note when it was
-/// chosen here), the LQR weights of the widest basin (unless `--keep-weights`), and the task.
+/// chosen here), the LQR weights of the widest basin (unless `--keep-weights`), the task, and
+/// the evaluations of `--budget` that the weight scan spent (one per scaling it tried; the
+/// search has the rest, at least one).
 fn prepare<const N: usize, S: System<N> + Sync>(
     s: &S,
     a: &Args,
     st: &mut crate::setup::Setup<N>,
-) -> Result<(Vec<controller::State<N>>, f64, Vec<String>, Task<N>)> {
+) -> Result<(Vec<controller::State<N>>, f64, Vec<String>, Task<N>, usize)> {
     controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
     let mut notes: Vec<String> = Vec::new();
     let starts = start_states(s, a, &st.x0)?;
@@ -640,9 +669,27 @@ fn prepare<const N: usize, S: System<N> + Sync>(
             h.0
         }
     };
+    let mut scanned = 0;
     if st.basin.is_some() && !a.keep_weights {
-        let note = widest_basin(s, st, a.basin_samples, &starts, horizon, a.hold, a.quantile)?;
-        notes.push(note);
+        // The scan's scalings count in --budget, leaving the search one evaluation at least.
+        let limit = a.budget.saturating_sub(1);
+        if limit == 0 {
+            notes.push(format!(
+                "LQR weights kept as they are: --budget {} leaves no evaluation for the weight scan, which counts each scaling it tries as one",
+                a.budget
+            ));
+        } else {
+            let scan = Scan {
+                samples: a.basin_samples,
+                horizon,
+                hold: a.hold,
+                quantile: a.quantile,
+                limit,
+            };
+            let (note, used) = widest_basin(s, st, &scan, &starts)?;
+            notes.push(note);
+            scanned = used;
+        }
     }
     let catch = st.cfg.catch.clone().context("tune needs the LQR catch")?;
     let task = Task {
@@ -658,7 +705,7 @@ fn prepare<const N: usize, S: System<N> + Sync>(
         dissipation: st.cfg.dissipation,
         damped_law: st.cfg.damped_law,
     };
-    Ok((starts, horizon, notes, task))
+    Ok((starts, horizon, notes, task, scanned))
 }
 
 /// A progress bar of `budget` evaluations and the search's callback that moves it.
@@ -728,6 +775,21 @@ struct Candidate<const N: usize> {
     score: f64,
 }
 
+/// What [`widest_basin`] scans with.
+struct Scan {
+    /// `--basin-samples`: the chosen scaling's estimate has them all, each candidate's a
+    /// quarter.
+    samples: usize,
+    /// The runs' horizon and hold (s).
+    horizon: f64,
+    hold: f64,
+    /// The quantile of the held-catch times compared.
+    quantile: f64,
+    /// The most scalings tried (each one evaluation of `--budget`): when it is fewer than
+    /// the scan's, the set-up's own weights first, then the scan's order.
+    limit: usize,
+}
+
 /// Chooses the scalings of the LQR's weights (the active coordinates' `Q` by decades from 1
 /// to 1e-3 and `R` from 0.1 to 10; or, when Bryson's `R` asks for less than 3% of the torque
 /// limit, `R` by decades down to `0.1 / limit^2` first) whose basin
@@ -735,16 +797,20 @@ struct Candidate<const N: usize> {
 /// `starts` within `horizon` under the basin rule (ties, and runs never caught, by the basin's
 /// volume `rho^(n/2) / sqrt(det S)`), and puts its law and basin rule into the set-up. The
 /// weights are rounded to 4 digits first, so that what the `[control]` snippet prints is what
-/// was estimated.
+/// was estimated. At most `scan.limit` scalings are tried; returns the note and how many were.
 fn widest_basin<const N: usize, S: System<N> + Sync>(
     s: &S,
     st: &mut crate::setup::Setup<N>,
-    samples: usize,
+    scan: &Scan,
     starts: &[controller::State<N>],
-    horizon: f64,
-    hold: f64,
-    quantile: f64,
-) -> Result<String> {
+) -> Result<(String, usize)> {
+    let Scan {
+        samples,
+        horizon,
+        hold,
+        quantile,
+        limit,
+    } = *scan;
     let w0 = st
         .weights
         .clone()
@@ -774,9 +840,20 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         ..full
     };
     let mut tried = Vec::new();
+    // The scalings tried (each once), and whether the limit left some of the scan out.
+    let mut done: Vec<(i32, i32)> = Vec::new();
+    let mut cut = false;
     // One candidate: the active coordinates' weights (q1 and q1dot) scaled by `qa` (a basin
     // wide in the directions the swing-up moves most) and R by `c`, `10^a` and `10^d`.
     let mut candidate = |a: i32, d: i32| -> Option<Candidate<N>> {
+        if done.contains(&(a, d)) {
+            return None;
+        }
+        if done.len() >= limit {
+            cut = true;
+            return None;
+        }
+        done.push((a, d));
         let (qa, c) = (10f64.powi(a), 10f64.powi(d));
         let r: Vec<f64> = w0.r.iter().map(|v| round4(v * c)).collect();
         let q: Vec<f64> =
@@ -882,6 +959,14 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
         }
         _ => None,
     };
+    // The scan's most scalings; under a smaller limit the set-up's own weights go first.
+    let planned = match low_decades {
+        Some(d_low) => (2 - d_low) as usize + 9,
+        None => 12,
+    };
+    if limit < planned {
+        keep(candidate(0, 0), &mut best);
+    }
     match low_decades {
         Some(d_low) => {
             for d in d_low..=1 {
@@ -902,6 +987,7 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
             }
         }
     }
+    let used = done.len();
     let Candidate {
         scaling: c,
         weights: w,
@@ -924,12 +1010,20 @@ fn widest_basin<const N: usize, S: System<N> + Sync>(
     });
     st.weights = Some(w);
     st.basin = Some((est, hit));
-    Ok(format!(
-        "LQR weights: the active coordinates' Q scaled by 1e{}, R by 1e{}: the soonest catch of the starting gains of {} scalings ({})",
-        c.0,
-        c.1,
-        tried.len(),
-        tried.join("; ")
+    Ok((
+        format!(
+            "LQR weights: the active coordinates' Q scaled by 1e{}, R by 1e{}: the soonest catch of the starting gains of {} scalings ({}){}",
+            c.0,
+            c.1,
+            tried.len(),
+            tried.join("; "),
+            if cut {
+                format!("; the scan stopped at {used} scalings, one evaluation of --budget each")
+            } else {
+                String::new()
+            }
+        ),
+        used,
     ))
 }
 

@@ -14,7 +14,7 @@
 use crate::setup::Setup;
 use anyhow::Result;
 use base64::Engine as _;
-use controller::conditions::Report;
+use controller::conditions::{self, Report};
 use controller::{EventKind, Mode, Run};
 use dynamics_api::{Point, PointKind, System};
 use serde_json::{json, Value};
@@ -272,8 +272,21 @@ fn value_text(v: &Value) -> String {
         },
         Value::String(s) => s.clone(),
         Value::Bool(b) => if *b { "yes" } else { "no" }.into(),
-        Value::Array(a) => a.iter().map(value_text).collect::<Vec<_>>().join(", "),
-        Value::Object(_) => v.to_string(),
+        // A list of lists (the closed-loop poles' [re, im]) keeps its inner grouping.
+        Value::Array(a) => a
+            .iter()
+            .map(|x| match x {
+                Value::Array(_) => format!("({})", value_text(x)),
+                _ => value_text(x),
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
+        // Key: value pairs (the summary table shows objects as tables of their own).
+        Value::Object(m) => m
+            .iter()
+            .map(|(k, x)| format!("{k}: {}", value_text(x)))
+            .collect::<Vec<_>>()
+            .join("; "),
     }
 }
 
@@ -329,13 +342,18 @@ fn theorem_table(r: &Report) -> String {
         ),
         yes(i.pointwise_holds()).into(),
     ));
+    // A sufficient condition: not meeting it is not a failure of (i), so no red here.
     rows.push((
-        "(i) Sect. 4.2 bound".into(),
+        conditions::BOUND_NAME.into(),
         format!(
             "lambda_min(Kd)/Ke = {:.6} vs (Edes - min F) max lambda_max(B^-1) = {:.6}",
             i.bound_lhs, i.bound_rhs
         ),
-        yes(i.bound_holds()).into(),
+        format!(
+            "<span class=\"{}\">{}</span>",
+            if i.bound_holds() { "yes" } else { "muted" },
+            escape(i.bound_verdict())
+        ),
     ));
     if let Some((m, t)) = r.trajectory {
         rows.push((
@@ -416,12 +434,26 @@ fn long_list(v: &Value) -> Option<String> {
     ))
 }
 
-fn summary_table(summary: &Value) -> String {
-    let mut o = String::from("<table>");
+/// One value of the summary as HTML: an object as a table of its own (the basin, the LQR
+/// weights, the switching rule), a long list summarized, anything else as text.
+fn summary_cell(v: &Value) -> String {
+    match v {
+        Value::Object(_) => summary_table(v, "nested"),
+        _ => long_list(v).unwrap_or_else(|| escape(&value_text(v))),
+    }
+}
+
+/// The summary's keys and values, a row each; `class` names the table's style.
+fn summary_table(summary: &Value, class: &str) -> String {
+    let mut o = format!("<table class=\"{class}\">");
     if let Value::Object(m) = summary {
         for (k, v) in m {
-            let cell = long_list(v).unwrap_or_else(|| escape(&value_text(v)));
-            let _ = write!(o, "<tr><th>{}</th><td>{cell}</td></tr>", escape(k));
+            let _ = write!(
+                o,
+                "<tr><th>{}</th><td>{}</td></tr>",
+                escape(k),
+                summary_cell(v)
+            );
         }
     }
     o.push_str("</table>");
@@ -538,7 +570,7 @@ pub fn render<const N: usize, S: System<N>>(
         source = escape(info.source),
         nev = run.events.len(),
         e_des = st.ls.e_des,
-        summary = summary_table(summary),
+        summary = summary_table(summary, "summary"),
     );
     o
 }

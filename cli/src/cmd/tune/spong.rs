@@ -2,7 +2,7 @@
 //! the same starts, horizon, LQR weights and report as the paper's law, and its own
 //! `[control]` snippet (`swing_law = "spong"`).
 
-use super::{prepare, progress, round4, search_json, verdict, Args, SearchRun};
+use super::{prepare, progress, round4, scan_text, search_json, verdict, Args, SearchRun};
 use crate::options::ControllerArg;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
@@ -99,17 +99,19 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
     let SwingLaw::Spong(initial) = st.cfg.swing else {
         bail!("internal: the set-up did not build Spong's law");
     };
-    let (starts, horizon, notes, task) = prepare(s, &a, &mut st)?;
+    let (starts, horizon, notes, task, scanned) = prepare(s, &a, &mut st)?;
     let problem = SpongProblem::new(s, task, st.ls, &initial).context("setting up the tuner")?;
+    // The weight scan's scalings were evaluations of --budget; the search has the rest.
+    let budget = (a.budget - scanned).max(1);
     let search = Search {
-        budget: a.budget,
+        budget,
         seed: a.seed,
         stall: a.stall,
         sigma: 0.5,
         threads: a.threads,
     };
-    let scan = a.budget / 4;
-    let (bar, mut cb) = progress(format!("tune {name} (Spong)"), a.budget, "");
+    let scan = budget / 4;
+    let (bar, mut cb) = progress(format!("tune {name} (Spong)"), budget, "");
     let t0 = std::time::Instant::now();
     let res = problem.tune(&initial, scan, &search, &mut cb)?;
     bar.finish_and_clear();
@@ -166,6 +168,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
             stop: res.stop,
             wall,
             horizon,
+            scanned,
         };
         search_json(m, name, &st, &w, &run, &snippet, &notes);
         println!("{}", Value::Object(m.clone()));
@@ -187,8 +190,14 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         }
         let _ = writeln!(
             o,
-            "search: {} seeded points of the gain box (seed {}), then CMA-ES from the best: {} evaluations in all, {} generations, stopped: {:?}, {:.1} s",
-            res.scanned, a.seed, res.evaluations, res.generations, res.stop, wall
+            "search: {} seeded points of the gain box (seed {}), then CMA-ES from the best: {} evaluations in all, {} generations, stopped: {:?}, {:.1} s{}",
+            res.scanned,
+            a.seed,
+            res.evaluations,
+            res.generations,
+            res.stop,
+            wall,
+            scan_text(a.budget, scanned)
         );
         eval_text(&mut o, "starting gains", &res.initial);
         eval_text(&mut o, "tuned gains", &best);
