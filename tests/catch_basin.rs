@@ -380,3 +380,50 @@ fn an_upright_with_q1_away_from_zero_gives_the_same_runs() {
     let vb = ls.v(&y.terms(&Shifted(base.clone(), c)), &y);
     assert!((va - vb).abs() < 1e-12, "{va} vs {vb}");
 }
+
+#[test]
+fn the_estimate_stops_at_its_budget_of_simulated_time() {
+    // controller::roa::MAX_SIMULATED bounds an estimate's simulated time (the command line's
+    // default); a smaller budget here shows what it does without simulating that long.
+    assert_eq!(Options::default().budget, controller::roa::MAX_SIMULATED);
+    let f = fixture();
+    let w = (f.weights.q.as_slice(), f.weights.r.as_slice());
+    let s = cost_matrix(&f.sys, &f.law, Some(w)).expect("S");
+    let full = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &small()).expect("basin");
+    assert_eq!(full.limited_by, "simulation", "{full:?}");
+    let per_level = full.samples as f64 * full.horizon;
+    // Room for one level only: the angle cap, which fails here, so no basin, and the error
+    // says what the budget is and what to change.
+    let one = Options {
+        budget: 1.5 * per_level,
+        ..small()
+    };
+    let err = estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &one).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("budget") && msg.contains("MAX_SIMULATED") && msg.contains("--basin-samples"),
+        "{msg}"
+    );
+    // With room for a few levels more than the decades need, the bisection stops early: a
+    // verified level no larger than the full estimate's, within the budget's simulations.
+    let cut = (2..12)
+        .find_map(|k| {
+            let opts = Options {
+                budget: (k as f64 + 0.5) * per_level,
+                ..small()
+            };
+            estimate(&f.sys, &f.ls, &f.law, &s, Some(LIMIT), &opts)
+                .ok()
+                .map(|e| (k, e))
+        })
+        .expect("a budget that fits the decades");
+    let (k, est) = cut;
+    assert_eq!(est.limited_by, "budget", "{est:?}");
+    assert!(
+        est.basin.rho <= full.basin.rho,
+        "{} > {}",
+        est.basin.rho,
+        full.basin.rho
+    );
+    assert!(est.simulations <= k * full.samples, "{est:?}");
+}

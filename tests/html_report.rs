@@ -435,5 +435,8 @@ fn the_summary_shows_objects_as_tables_and_the_sect_4_2_bound_as_check_gains_wor
         row.contains(&format!("<span class=\"muted\">{verdict}</span>")),
         "{row}"
     );
-    assert!(!row.contains("class=\"no\"") && !row.contains("fails"), "{row}");
+    assert!(
+        !row.contains("class=\"no\"") && !row.contains("fails"),
+        "{row}"
+    );
 }

@@ -161,3 +161,53 @@ fn tune_heuristic_starts_from_the_scales_even_when_the_description_has_gains() {
     let kd = init["gains"]["kd"][0].as_f64().unwrap();
     assert!((kd - 0.01605).abs() > 1e-3, "{kd}");
 }
+
+#[test]
+fn the_budget_covers_the_weight_scan_and_the_level_set_column_is_the_swings() {
+    // Every scaling the LQR weight scan tries is one evaluation of --budget (issue 31, item
+    // 8): 3 leaves the scan 2 (the set-up's own weights first) and the search 1.
+    let js = run_tune_json(&[
+        "tune",
+        "rotary-pendulum",
+        "--budget",
+        "3",
+        "--starts",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(js["weight_scan_evaluations"], 2, "{js}");
+    assert_eq!(js["evaluations"], 1, "{js}");
+    let notes: Vec<&str> = js["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert!(
+        notes.iter().any(|n| n.contains("Q1 x 1e0, R x 1e0")
+            && n.contains("of 2 scalings")
+            && n.contains("the scan stopped at 2 scalings")),
+        "{notes:?}"
+    );
+    // The "level set" column is the swing's (issue 31, item 14): never a time after the
+    // catch's switch, when the linear law drives V down near the upright.
+    for r in js["starts"].as_array().unwrap() {
+        if let (Some(l), Some(c)) = (r["t_level_set"].as_f64(), r["t_caught"].as_f64()) {
+            assert!(l <= c, "level set at {l} s after the catch at {c} s: {r}");
+        }
+    }
+    // --budget 1 leaves the scan nothing: the weights are kept and the note says why.
+    let one = run_tune_json(&[
+        "tune",
+        "rotary-pendulum",
+        "--budget",
+        "1",
+        "--starts",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(one["weight_scan_evaluations"], 0);
+    assert!(one["notes"]
+        .to_string()
+        .contains("LQR weights kept as they are: --budget 1"));
+}

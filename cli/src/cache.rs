@@ -92,6 +92,7 @@ fn key<const N: usize, S: System<N>>(
     k.bytes(&(opts.bisections as u64).to_le_bytes());
     k.f(opts.lost_ratio);
     k.bytes(&[u8::from(opts.dissipation)]);
+    k.f(opts.budget);
     // The plant's damping and friction (not in the terms above).
     if let Some(d) = s.dissipation() {
         d.damping_q1
@@ -203,6 +204,7 @@ fn validated<const N: usize>(
     let limited_by = match v.get("limited_by").and_then(|x| x.as_str())? {
         "simulation" => "simulation",
         "angle" => "angle",
+        "budget" => "budget",
         _ => return None,
     };
     Some(Estimate {

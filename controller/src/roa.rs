@@ -32,6 +32,16 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// The most simulated time one estimate may plan (s): every level whose runs are checked
+/// counts its samples times the horizon before it is checked (the failing sample stops a
+/// level early, but the count is the plan, so the estimate stays deterministic). Past it the
+/// bisection stops at the largest level verified so far (`limited_by = "budget"`: a smaller,
+/// still verified `rho`); when not even the first level fits, or no level passed before it
+/// ran out, the estimate is an error naming the samples and the horizon. The systems built
+/// here plan at most about 40,000 s with the default samples (the default 768 samples and a
+/// horizon of 1 to 5 s, up to 27 levels); a horizon at its 30 s cap plans 23,000 s a level.
+pub const MAX_SIMULATED: f64 = 100_000.0;
+
 /// How densely and how long the basin is checked.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
@@ -51,6 +61,9 @@ pub struct Options {
     /// The plant's dissipation acts in the sampled runs and the decrease check (as
     /// [`Config::dissipation`]); `false` estimates the basin on the conservative plant.
     pub dissipation: bool,
+    /// The most simulated time the estimate plans (s); [`MAX_SIMULATED`] by default, which
+    /// is what the command line uses.
+    pub budget: f64,
 }
 
 impl Default for Options {
@@ -63,6 +76,7 @@ impl Default for Options {
             bisections: 10,
             lost_ratio: 2.0,
             dissipation: true,
+            budget: MAX_SIMULATED,
         }
     }
 }
@@ -87,9 +101,20 @@ pub struct Estimate<const N: usize> {
     pub horizon: f64,
     /// Wall time (s).
     pub seconds: f64,
-    /// What stopped `rho` from growing: `"simulation"` (a sampled run was not held) or
-    /// `"angle"` (the passive angle's half-width reached `pi/2`).
+    /// What stopped `rho` from growing: `"simulation"` (a sampled run was not held),
+    /// `"angle"` (the passive angle's half-width reached `pi/2`) or `"budget"` (the bisection
+    /// stopped at [`MAX_SIMULATED`]).
     pub limited_by: &'static str,
+}
+
+/// What the search for the largest passing level found.
+enum Found {
+    /// The level and what stopped it from growing (see [`Estimate::limited_by`]).
+    Level(f64, &'static str),
+    /// No level passed within 16 decades.
+    Nothing,
+    /// The budget ran out before a level passed.
+    OutOfBudget,
 }
 
 /// Unit directions in `2N + 2` dimensions and interior radii, seeded.
@@ -199,6 +224,7 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
         });
     }
     crate::positive("basin lost ratio", opts.lost_ratio)?;
+    crate::positive("basin budget", opts.budget)?;
     let n = 2 * N + 2;
     let unit = Basin::new(law.x_eq, s, 1.0)?;
     let chol = unit
@@ -292,44 +318,72 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
         })
     };
     let mut levels = 0usize;
+    // The simulated time planned so far, and each checked level's (samples x horizon).
+    let mut planned = 0.0f64;
+    let per_level = dirs.len() as f64 * horizon;
     // The largest level in [.., hi] that passes `ok`: decades down from `hi`, then bisection
-    // in log10; `None` when 16 decades down still fail.
-    let mut largest = |hi: f64, ok: &dyn Fn(f64) -> bool| -> Option<(f64, bool)> {
-        levels += 1;
-        if ok(hi) {
-            return Some((hi, true));
+    // in log10. A level costs `cost` of the budget before it is checked.
+    let mut largest = |hi: f64, ok: &dyn Fn(f64) -> bool, cost: f64| -> Found {
+        let mut check = |level: f64| -> Option<bool> {
+            if planned + cost > opts.budget {
+                return None;
+            }
+            planned += cost;
+            levels += 1;
+            Some(ok(level))
+        };
+        match check(hi) {
+            None => return Found::OutOfBudget,
+            Some(true) => return Found::Level(hi, "angle"),
+            Some(false) => {}
         }
         let mut up = hi.log10();
         let mut lo = None;
         for d in 1..=16 {
             let l = hi.log10() - d as f64;
-            levels += 1;
-            if ok(10f64.powf(l)) {
-                lo = Some(l);
-                break;
+            match check(10f64.powf(l)) {
+                None => return Found::OutOfBudget,
+                Some(true) => {
+                    lo = Some(l);
+                    break;
+                }
+                Some(false) => up = l,
             }
-            up = l;
         }
-        let mut lo = lo?;
+        let Some(mut lo) = lo else {
+            return Found::Nothing;
+        };
         for _ in 0..opts.bisections {
             let mid = 0.5 * (lo + up);
-            levels += 1;
-            if ok(10f64.powf(mid)) {
-                lo = mid;
-            } else {
-                up = mid;
+            match check(10f64.powf(mid)) {
+                None => return Found::Level(10f64.powf(lo), "budget"),
+                Some(true) => lo = mid,
+                Some(false) => up = mid,
             }
         }
-        Some((10f64.powf(lo), false))
+        Found::Level(10f64.powf(lo), "simulation")
     };
-    let (rho, capped) = largest(rho_angle, &held).ok_or_else(|| {
-        Error::Linear(format!(
-            "no basin: the linear law does not hold the runs from the level set e' S e = {:.3e} (16 decades below the angle cap) under the torque limit",
-            rho_angle * 1e-16
-        ))
-    })?;
-    let rho_decrease = largest(rho, &decreasing).map_or(0.0, |r| r.0);
-    let limited_by = if capped { "angle" } else { "simulation" };
+    let (rho, limited_by) = match largest(rho_angle, &held, per_level) {
+        Found::Level(rho, why) => (rho, why),
+        Found::Nothing => {
+            return Err(Error::Linear(format!(
+                "no basin: the linear law does not hold the runs from the level set e' S e = {:.3e} (16 decades below the angle cap) under the torque limit",
+                rho_angle * 1e-16
+            )))
+        }
+        Found::OutOfBudget => {
+            return Err(Error::Linear(format!(
+                "no basin within the estimate's budget of {} simulated seconds (controller::roa::MAX_SIMULATED): each level checked plans {} samples x {horizon:.3} s = {per_level:.0} s, and no level passed in the {levels} that fit; fewer samples (--basin-samples) or a faster-settling linear law (its slowest closed-loop mode sets the horizon)",
+                opts.budget,
+                dirs.len()
+            )))
+        }
+    };
+    // The decrease check simulates nothing: it is not counted.
+    let rho_decrease = match largest(rho, &decreasing, 0.0) {
+        Found::Level(r, _) => r,
+        _ => 0.0,
+    };
     Ok(Estimate {
         basin: unit.with_rho(rho),
         rho_decrease,
