@@ -412,10 +412,12 @@ fn the_summary_shows_objects_as_tables_and_the_sect_4_2_bound_as_check_gains_wor
         assert!(!summary.contains(raw), "raw JSON `{raw}` in the summary");
     }
     let basin = &summary[summary.find("<th>basin</th>").expect("a basin row")..];
+    let basin = &basin[..basin.find("</table>").expect("the basin's table")];
     assert!(
-        basin.starts_with("<th>basin</th><td><table class=\"nested\"><tr><th>rho</th><td>"),
-        "{}",
-        &basin[..200.min(basin.len())]
+        basin.starts_with("<th>basin</th><td><table class=\"nested\"><tr><th>")
+            && basin.contains("<tr><th>rho</th><td>")
+            && basin.contains("<tr><th>half_widths</th><td>"),
+        "{basin}"
     );
     // The bound's row says what check-gains says, and is not marked as a failure.
     let check = run_ok(&["check-gains", "rotary-pendulum"]);
