@@ -12,7 +12,8 @@ A figure is marked by an HTML comment (not rendered) on the line or lines before
 - `fig`: the text as printed, with each figure a placeholder `{path}` or `{path:spec}`:
   `path` picks from the command's JSON output (`basin.rho`, `peak_torque.0`,
   `max(peak_torque)`, `min(...)`, `len(...)`), `spec` is Python's format specification
-  (`.2f`, `,.2f`, `.4g`); the rest of the text is literal and must occur as written. The
+  (`.2f`, `,.2f`, `.4g`); `{*}` matches a figure another marker checks (to make the template
+  unique on its line). The rest of the text is literal and must occur as written. The
   template must match exactly one line of the block, exactly once.
 - `file` (optional): read the JSON from this file of `OUT` instead of the standard output
   (`file="summary.json"`); `csv` (optional): pick from a CSV file of `OUT` instead: paths are
@@ -293,9 +294,15 @@ class Runner:
         self.done[mark.cmd] = (p.stdout, out, dt)
         return self.done[mark.cmd]
 
-    def figures(self, mark: Mark) -> list[str]:
+    def figures(self, mark: Mark, old: list[str]) -> list[str]:
+        """The figures as the command prints them now; a `{*}` keeps the page's."""
+        new = self.computed(mark, [p for p, _ in template_regex(mark.fig)[1] if p != "*"])
+        it = iter(new)
+        return [o if p == "*" else next(it) for o, (p, _) in zip(old, template_regex(mark.fig)[1])]
+
+    def computed(self, mark: Mark, _paths: list[str]) -> list[str]:
         stdout, out, _ = self.run(mark)
-        _, holes = template_regex(mark.fig)
+        holes = [(p, s) for p, s in template_regex(mark.fig)[1] if p != "*"]
         if mark.csv:
             try:
                 with open(out / mark.csv, newline="", encoding="utf-8") as f:
@@ -362,7 +369,7 @@ def main(argv: list[str]) -> int:
         lines = texts[m.page]
         try:
             j, hit = locate(m, lines)
-            new = runner.figures(m)
+            new = runner.figures(m, list(hit.groups()))
         except MarkError as e:
             print(f"results: {e}", file=sys.stderr)
             errors += 1
