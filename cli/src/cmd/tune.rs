@@ -649,6 +649,10 @@ fn search_json<const N: usize>(
     m.insert("basin".into(), crate::report::json::basin_json(st));
 }
 
+/// What [`prepare`] gives: the starts, the horizon, the notes, the task and the evaluations
+/// the weight scan spent.
+type Prepared<const N: usize> = (Vec<controller::State<N>>, f64, Vec<String>, Task<N>, usize);
+
 /// What both laws' searches start from: the starts, the horizon (with a note when it was
 /// chosen here), the LQR weights of the widest basin (unless `--keep-weights`), the task, and
 /// the evaluations of `--budget` that the weight scan spent (one per scaling it tried; the
@@ -657,7 +661,7 @@ fn prepare<const N: usize, S: System<N> + Sync>(
     s: &S,
     a: &Args,
     st: &mut crate::setup::Setup<N>,
-) -> Result<(Vec<controller::State<N>>, f64, Vec<String>, Task<N>, usize)> {
+) -> Result<Prepared<N>> {
     controller::conditions::validate_x0(&st.x0).context("--x0 for tune")?;
     let mut notes: Vec<String> = Vec::new();
     let starts = start_states(s, a, &st.x0)?;
