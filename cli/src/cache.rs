@@ -102,6 +102,7 @@ fn key<const N: usize, S: System<N>>(
         .iter()
         .flat_map(|p| p.parameters())
         .for_each(|v| k.f(v));
+    k.f(opts.budget);
     // The plant's damping and friction (not in the terms above).
     if let Some(d) = s.dissipation() {
         d.damping_q1
@@ -213,6 +214,7 @@ fn validated<const N: usize>(
     let limited_by = match v.get("limited_by").and_then(|x| x.as_str())? {
         "simulation" => "simulation",
         "angle" => "angle",
+        "budget" => "budget",
         _ => return None,
     };
     Some(Estimate {
