@@ -40,20 +40,7 @@ use table::TABLE;
 /// Largest `|x|` reduced here; beyond it `sin_cos` calls the C library.
 pub const REDUCTION_BOUND: f64 = 262_144.0;
 
-/// `64 / pi` (four times the f64 nearest `16 / pi`, exactly).
-const SIXTY_FOUR_OVER_PI: f64 = 4.0 * 5.092958178940651;
-/// `pi / 64 = P1 + P2 + P3 + P4` (to about 2^-148): the four parts of `pi / 16` (written
-/// below) divided by 4, which is exact; the first three have 30 significant bits, so that
-/// `k P1`, `k P2` and `k P3` are exact for `|k| < 2^23` (which `|x| <= REDUCTION_BOUND`
-/// keeps). Three parts are not enough: near a zero of `sin` or `cos` at `|x|` about 10^6 the
-/// rounding of `k P3` was 10 ulp of the result (with pi/16 steps).
-const P1: f64 = 0.19634954095818102 / 4.0;
-const P2: f64 = -1.0881894615000914e-10 / 4.0;
-const P3: f64 = -4.3792929961935226e-20 / 4.0;
-const P4: f64 = -1.4188898259402752e-29 / 4.0;
-/// `1.5 * 2^52`: adding it rounds a number of magnitude below 2^51 to an integer, held in
-/// the low bits of the sum's significand (round to nearest even, no call to `round`).
-const ROUNDER: f64 = 6_755_399_441_055_744.0;
+use parts::{P1, P2, P3, P4, ROUNDER, SIXTY_FOUR_OVER_PI};
 
 /// The arithmetic the method needs, on one value (`f64`) or on SIMD lanes (`wide`'s
 /// `f64x2`, `f64x4`), each lane rounded as the scalar operation is: the lanes give the
@@ -72,12 +59,56 @@ impl Real for f64 {}
 impl Real for wide::f64x2 {}
 impl Real for wide::f64x4 {}
 
+/// The pieces of [`sin_cos`] for code generators that inline it (`dynamics-gen`'s compiled
+/// tapes): the constants and the table it reads, so that a copy of its arithmetic in another
+/// code generator uses the same values (its own tests check the copy bit for bit).
+pub mod parts {
+    pub use super::REDUCTION_BOUND;
+
+    /// `64 / pi` (four times the f64 nearest `16 / pi`, exactly).
+    pub const SIXTY_FOUR_OVER_PI: f64 = 4.0 * 5.092958178940651;
+    /// `pi / 64 = P1 + P2 + P3 + P4` (to about 2^-148): the four parts of `pi / 16` (written
+    /// below) divided by 4, which is exact; the first three have 30 significant bits, so that
+    /// `k P1`, `k P2` and `k P3` are exact for `|k| < 2^23` (which `|x| <= REDUCTION_BOUND`
+    /// keeps). Three parts are not enough: near a zero of `sin` or `cos` at `|x|` about 10^6 the
+    /// rounding of `k P3` was 10 ulp of the result (with pi/16 steps).
+    pub const P1: f64 = 0.19634954095818102 / 4.0;
+    /// See [`P1`].
+    pub const P2: f64 = -1.0881894615000914e-10 / 4.0;
+    /// See [`P1`].
+    pub const P3: f64 = -4.3792929961935226e-20 / 4.0;
+    /// See [`P1`].
+    pub const P4: f64 = -1.4188898259402752e-29 / 4.0;
+    /// `1.5 * 2^52`: adding it rounds a number of magnitude below 2^51 to an integer, held in
+    /// the low bits of the sum's significand (round to nearest even, no call to `round`).
+    pub const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    /// `sin r = r + r r^2 (((r^2 S7) + S5) r^2 + S3)`.
+    pub const S3: f64 = -1.0 / 6.0;
+    /// See [`S3`].
+    pub const S5: f64 = 1.0 / 120.0;
+    /// See [`S3`].
+    pub const S7: f64 = -1.0 / 5040.0;
+    /// `cos r - 1 = r^2 (((r^2 C6) + C4) r^2 + C2)`.
+    pub const C2: f64 = -0.5;
+    /// See [`C2`].
+    pub const C4: f64 = 1.0 / 24.0;
+    /// See [`C2`].
+    pub const C6: f64 = -1.0 / 720.0;
+
+    /// The table: row `j` is `[sin a, tail, cos a, tail]` at `a = j pi/64`; `sin_cos` reads
+    /// row `t.to_bits() & 127` for `t = x SIXTY_FOUR_OVER_PI + ROUNDER`.
+    pub fn table() -> &'static [[f64; 4]; 128] {
+        &super::TABLE
+    }
+}
+
 /// `sin r` and `cos r - 1` for `|r|` up to a little over pi/128 (Taylor, Horner in `r^2`).
 #[inline(always)]
 fn kernel<T: Real>(r: T) -> (T, T) {
+    use parts::{C2, C4, C6, S3, S5, S7};
     let r2 = r * r;
-    let s = r + r * r2 * (((r2 * (-1.0 / 5040.0)) + 1.0 / 120.0) * r2 + (-1.0 / 6.0));
-    let cm1 = r2 * (((r2 * (-1.0 / 720.0)) + 1.0 / 24.0) * r2 + (-0.5));
+    let s = r + r * r2 * (((r2 * S7) + S5) * r2 + S3);
+    let cm1 = r2 * (((r2 * C6) + C4) * r2 + C2);
     (s, cm1)
 }
 

@@ -25,6 +25,13 @@ use std::time::Instant;
 /// (`dynamics_api::AnySystem::MAX_ACTIVE`), each count one more copy of this thin wrapper.
 pub const MAX_ACTIVE: usize = 8;
 
+/// The tapes compiled: those before [`Which::Mh`]. The linearization's two tapes (the
+/// largest: the Jacobian's repeats the first block) and the drawing's are interpreted, which
+/// keeps the compile time at load to what the simulations run: `linearize` is called a few
+/// times per run (the design of the catch, the basin's horizon) and the points once a frame
+/// of a figure.
+const COMPILED: usize = Which::Mh as usize;
+
 /// The tapes' indices in [`Compiled::code`], in the order compiled.
 #[derive(Debug, Clone, Copy)]
 enum Which {
@@ -54,6 +61,9 @@ enum Engine {
 struct Compiled {
     tapes: Tapes,
     engine: Engine,
+    /// [`terms_slots`] for the model's `N` when the `terms` tape has as many outputs (the
+    /// code writes a [`Terms`] in place), else `None`.
+    terms_slots: Option<Vec<u32>>,
     /// Registers plus outputs of the largest tape, for the interpreter's scratch.
     scratch: usize,
     control: Option<crate::model::ControlDef>,
@@ -82,8 +92,10 @@ impl Compiled {
     fn run(&self, w: Which, base: &[f64], state: &[f64], out: &mut [f64]) {
         match &self.engine {
             #[cfg(feature = "jit")]
-            Engine::Compiled(code) => code.call(w as usize, base, state, out),
-            Engine::Interpreted(_) => SCRATCH.with(|s| {
+            Engine::Compiled(code) if (w as usize) < COMPILED => {
+                code.call(w as usize, base, state, out)
+            }
+            _ => SCRATCH.with(|s| {
                 let mut s = s.borrow_mut();
                 if s.len() < self.scratch {
                     s.resize(self.scratch, 0.0);
@@ -92,6 +104,78 @@ impl Compiled {
             }),
         }
     }
+
+    /// Runs the `terms` tape into `out`, output `k` to `out[slots[k]]`.
+    ///
+    /// # Safety
+    /// `out` is valid for writes of `slots.len()` values, `slots` is the one the code was
+    /// compiled with (`self.terms_slots`) and is a permutation of `0..slots.len()`.
+    unsafe fn run_terms(&self, slots: &[u32], base: &[f64], state: &[f64], out: *mut f64) {
+        match &self.engine {
+            #[cfg(feature = "jit")]
+            // SAFETY: the caller's contract is `call_ptr`'s.
+            Engine::Compiled(code) => unsafe {
+                code.call_ptr(Which::Terms as usize, base, state, out)
+            },
+            _ => SCRATCH.with(|s| {
+                let mut s = s.borrow_mut();
+                if s.len() < self.scratch {
+                    s.resize(self.scratch, 0.0);
+                }
+                self.tapes.terms.run_with(base, state, &mut s, |k, v| {
+                    // SAFETY: `k` is below the tape's outputs, `slots.len()`; the caller
+                    // guarantees `out` holds `slots.len()` values.
+                    unsafe { *out.add(slots[k] as usize) = v };
+                });
+            }),
+        }
+    }
+}
+
+/// Where each output of the `terms` tape (`m11` row-major, `m12`, `m22`, `h1`, `h2`,
+/// `potential`, `energy`, `b` row-major, `a`) lies in a [`Terms<N>`], in `f64`s from its
+/// start, found from the addresses of a value's fields; `None` unless the fields fill the
+/// struct exactly, each output a different `f64`.
+fn terms_slots<const N: usize>() -> Option<Vec<u32>> {
+    let t = Terms::<N> {
+        m11: Matrix::<N>::zeros(),
+        m12: Vector::<N>::zeros(),
+        m22: 0.0,
+        h1: Vector::<N>::zeros(),
+        h2: 0.0,
+        b: Matrix::<N>::zeros(),
+        a: Vector::<N>::zeros(),
+        potential: 0.0,
+        energy: 0.0,
+    };
+    let start = &t as *const Terms<N> as usize;
+    let at = |x: &f64| (x as *const f64 as usize - start) / std::mem::size_of::<f64>();
+    let mut v = Vec::with_capacity(2 * N * N + 3 * N + 4);
+    let matrix = |v: &mut Vec<usize>, m: &Matrix<N>| {
+        for i in 0..N {
+            for j in 0..N {
+                v.push(at(&m[(i, j)]));
+            }
+        }
+    };
+    matrix(&mut v, &t.m11);
+    v.extend(t.m12.iter().map(at));
+    v.push(at(&t.m22));
+    v.extend(t.h1.iter().map(at));
+    v.push(at(&t.h2));
+    v.push(at(&t.potential));
+    v.push(at(&t.energy));
+    matrix(&mut v, &t.b);
+    v.extend(t.a.iter().map(at));
+    let n = v.len();
+    let mut seen = vec![false; n];
+    for &k in &v {
+        if k >= n || std::mem::replace(&mut seen[k], true) {
+            return None;
+        }
+    }
+    (std::mem::size_of::<Terms<N>>() == n * std::mem::size_of::<f64>())
+        .then(|| v.into_iter().map(|k| k as u32).collect())
 }
 
 /// A description's model behind [`System`], compiled or interpreted (see the module docs).
@@ -206,21 +290,23 @@ impl<const N: usize> Interpreted<N> {
             }));
             d
         });
+        let terms_slots = terms_slots::<N>().filter(|v| v.len() == tapes.terms.outputs().len());
         let engine = match mode {
             Mode::Interpret => Engine::Interpreted(None),
-            Mode::Compile => compile(&tapes),
+            Mode::Compile => compile(&tapes, terms_slots.as_deref()),
         };
         let build_seconds = t0.elapsed().as_secs_f64();
         let scratch = tapes
             .all()
             .iter()
-            .map(|(_, t)| t.n_regs() + t.outputs().len())
+            .map(|(_, t)| t.scratch_len())
             .max()
             .unwrap_or(0);
         let compiled = Compiled {
             ops: tapes.terms.arithmetic(),
             tapes,
             engine,
+            terms_slots,
             scratch,
             control: model.control.clone(),
             info,
@@ -297,22 +383,15 @@ impl<const N: usize> Interpreted<N> {
     }
 }
 
-/// The tapes compiled, or interpreted with the reason.
-fn compile(tapes: &Tapes) -> Engine {
+/// The tapes compiled (the `terms` tape's outputs stored at `slots`, when given), or
+/// interpreted with the reason.
+fn compile(tapes: &Tapes, slots: Option<&[u32]>) -> Engine {
     #[cfg(feature = "jit")]
     {
-        let all: Vec<&Tape> = [
-            Some(&tapes.terms),
-            Some(&tapes.potential),
-            Some(&tapes.mh),
-            Some(&tapes.jac),
-            tapes.points.as_ref(),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
+        let all: [(&Tape, Option<&[u32]>); COMPILED] =
+            [(&tapes.terms, slots), (&tapes.potential, None)];
         // A failure is a note, never a crash: Cranelift's own panics included.
-        match std::panic::catch_unwind(|| crate::jit::compile(&all)) {
+        match std::panic::catch_unwind(|| crate::jit::compile_with(&all)) {
             Ok(Ok(code)) => Engine::Compiled(Box::new(code)),
             Ok(Err(e)) => Engine::Interpreted(Some(e.to_string())),
             Err(_) => Engine::Interpreted(Some("Cranelift panicked".into())),
@@ -320,7 +399,7 @@ fn compile(tapes: &Tapes) -> Engine {
     }
     #[cfg(not(feature = "jit"))]
     {
-        let _ = tapes;
+        let _ = (tapes, slots);
         Engine::Interpreted(Some("built without the `jit` feature".into()))
     }
 }
@@ -331,9 +410,20 @@ impl<const N: usize> System<N> for Interpreted<N> {
     }
 
     fn terms(&self, q1: &Vector<N>, q2: f64, q1dot: &Vector<N>, q2dot: f64) -> Terms<N> {
+        let st = Self::state(q1, q2, q1dot, q2dot);
+        if let Some(slots) = &self.c.terms_slots {
+            let mut t = std::mem::MaybeUninit::<Terms<N>>::uninit();
+            // SAFETY: `terms_slots` checked that the slots are a permutation of the `f64`s
+            // that make up a `Terms<N>` exactly, as many as the tape's outputs; the run
+            // writes every output, so every field is initialized.
+            unsafe {
+                self.c
+                    .run_terms(slots, &self.base, &st, t.as_mut_ptr().cast::<f64>());
+                return t.assume_init();
+            }
+        }
         // At most 2 N^2 + 3 N + 4 outputs.
         let mut x = [0.0; 2 * MAX_ACTIVE * MAX_ACTIVE + 3 * MAX_ACTIVE + 4];
-        let st = Self::state(q1, q2, q1dot, q2dot);
         self.c.run(Which::Terms, &self.base, &st, &mut x);
         let mut at = 0;
         let mut take = |k: usize| {

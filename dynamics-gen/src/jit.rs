@@ -17,9 +17,10 @@
 //! compiled tape gives its interpreter's values bit for bit.
 
 use crate::tape::{elem, Fun, Op, Tape};
+use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{
-    types, AbiParam, FuncRef, InstBuilder, MemFlags, StackSlotData, StackSlotKind, UserFuncName,
-    Value,
+    types, AbiParam, BlockArg, FuncRef, InstBuilder, MemFlags, StackSlot, StackSlotData,
+    StackSlotKind, UserFuncName, Value,
 };
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
@@ -104,6 +105,21 @@ impl Code {
         unsafe { (e.f)(base.as_ptr(), state.as_ptr(), out.as_mut_ptr()) }
     }
 
+    /// [`Code::call`] into a raw `out`, for a caller writing a struct in place.
+    ///
+    /// # Safety
+    /// `out` is valid for writes of as many `f64`s as the tape's outputs (or one past the
+    /// largest slot it was compiled with, see [`compile_with`]).
+    pub unsafe fn call_ptr(&self, i: usize, base: &[f64], state: &[f64], out: *mut f64) {
+        let e = self.entries[i];
+        assert!(
+            base.len() >= e.n_base && state.len() >= e.n_state,
+            "compiled tape: frames too short"
+        );
+        // SAFETY: the frames were checked above, `out` is the caller's.
+        unsafe { (e.f)(base.as_ptr(), state.as_ptr(), out) }
+    }
+
     /// Bytes of machine code.
     pub fn bytes(&self) -> usize {
         self.bytes
@@ -112,8 +128,23 @@ impl Code {
 
 /// Compiles every tape of `tapes` into one module.
 pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
-    if let Some(t) = tapes.iter().find(|t| t.instrs().len() > MAX_INSTRS) {
+    let list: Vec<(&Tape, Option<&[u32]>)> = tapes.iter().map(|&t| (t, None)).collect();
+    compile_with(&list)
+}
+
+/// [`compile`], each tape with the slots of `out` its outputs are stored to (`None`: output
+/// `k` to `out[k]`).
+pub fn compile_with(tapes: &[(&Tape, Option<&[u32]>)]) -> Result<Code, JitError> {
+    if let Some((t, _)) = tapes.iter().find(|(t, _)| t.instrs().len() > MAX_INSTRS) {
         return Err(JitError::TooLong(t.instrs().len()));
+    }
+    if tapes
+        .iter()
+        .any(|(t, s)| s.is_some_and(|s| s.len() != t.outputs().len()))
+    {
+        return Err(JitError::Codegen(
+            "output slots of another length than the outputs".into(),
+        ));
     }
     let mut flags = settings::builder();
     flags.set("opt_level", "speed").map_err(cg)?;
@@ -168,7 +199,7 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
     let mut fctx = FunctionBuilderContext::new();
     let mut ids = Vec::with_capacity(tapes.len());
     let mut bytes = 0;
-    for (k, tape) in tapes.iter().enumerate() {
+    for (k, &(tape, slots)) in tapes.iter().enumerate() {
         let id = module
             .declare_function(&format!("tape{k}"), Linkage::Local, &sig)
             .map_err(cg)?;
@@ -236,6 +267,14 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
                         let call = b.ins().call(f, &[r(x), e]);
                         b.inst_results(call)[0]
                     }
+                    Op::Call(Fun::Sin, x) => {
+                        let f = fref(&mut b, "ua_sin_cos");
+                        sin_cos(&mut b, r(x), f, slot, ptr).0
+                    }
+                    Op::Call(Fun::Cos, x) => {
+                        let f = fref(&mut b, "ua_sin_cos");
+                        sin_cos(&mut b, r(x), f, slot, ptr).1
+                    }
                     Op::Call(fun, x) => {
                         let f = fref(&mut b, fun.symbol());
                         let call = b.ins().call(f, &[r(x)]);
@@ -243,10 +282,7 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
                     }
                     Op::SinCos(x, c) => {
                         let f = fref(&mut b, "ua_sin_cos");
-                        let addr = b.ins().stack_addr(ptr, slot, 0);
-                        b.ins().call(f, &[r(x), addr]);
-                        let s = b.ins().stack_load(types::F64, slot, 0);
-                        let co = b.ins().stack_load(types::F64, slot, 8);
+                        let (s, co) = sin_cos(&mut b, r(x), f, slot, ptr);
                         reg[c as usize] = Some(co);
                         s
                     }
@@ -255,7 +291,8 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
             }
             for (i, &o) in tape.outputs().iter().enumerate() {
                 let v = reg[o as usize].expect("an output register is written");
-                b.ins().store(flags, v, out, 8 * i as i32);
+                let at = slots.map_or(i, |s| s[i] as usize);
+                b.ins().store(flags, v, out, 8 * at as i32);
             }
             b.ins().return_(&[]);
             b.seal_all_blocks();
@@ -272,7 +309,7 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
     let entries = ids
         .iter()
         .zip(tapes)
-        .map(|(&id, t)| Entry {
+        .map(|(&id, &(t, slots))| Entry {
             // SAFETY: the function was defined with the signature `RawFn` (three pointers,
             // no result) in the platform's C calling convention.
             f: unsafe {
@@ -280,7 +317,9 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
             },
             n_base: t.n_base(),
             n_state: t.n_state(),
-            n_out: t.outputs().len(),
+            n_out: slots
+                .and_then(|s| s.iter().max())
+                .map_or(t.outputs().len(), |&m| m as usize + 1),
         })
         .collect();
     Ok(Code {
@@ -288,6 +327,99 @@ pub fn compile(tapes: &[&Tape]) -> Result<Code, JitError> {
         entries,
         bytes,
     })
+}
+
+/// `dynamics_api::trig::sin_cos(x)` inlined: its reduction, table read and polynomials in
+/// its order (from `dynamics_api::trig::parts`), with the call of `ua_sin_cos` (through
+/// `slot`) in a cold block for `|x|` past the reduction's bound, as `sin_cos` itself does.
+fn sin_cos(
+    b: &mut FunctionBuilder,
+    x: Value,
+    libm: FuncRef,
+    slot: StackSlot,
+    ptr: types::Type,
+) -> (Value, Value) {
+    use dynamics_api::trig::parts::*;
+    let fast = b.create_block();
+    let cold = b.create_block();
+    let join = b.create_block();
+    b.append_block_param(join, types::F64);
+    b.append_block_param(join, types::F64);
+    b.set_cold_block(cold);
+    let ax = b.ins().fabs(x);
+    let bound = b.ins().f64const(REDUCTION_BOUND);
+    let big = b.ins().fcmp(FloatCC::GreaterThan, ax, bound);
+    b.ins().brif(big, cold, &[], fast, &[]);
+
+    b.switch_to_block(fast);
+    let k = |b: &mut FunctionBuilder, c: f64| b.ins().f64const(c);
+    // t = x 64/pi + ROUNDER, k = t - ROUNDER, r = (((x - k P1) - k P2) - k P3) - k P4.
+    let c = k(b, SIXTY_FOUR_OVER_PI);
+    let xs = b.ins().fmul(x, c);
+    let rounder = k(b, ROUNDER);
+    let t = b.ins().fadd(xs, rounder);
+    let kk = b.ins().fsub(t, rounder);
+    let mut r = x;
+    for p in [P1, P2, P3, P4] {
+        let p = k(b, p);
+        let kp = b.ins().fmul(kk, p);
+        r = b.ins().fsub(r, kp);
+    }
+    // The row `t.to_bits() & 127` of the table, 32 bytes a row.
+    let bits = b.ins().bitcast(types::I64, MemFlags::new(), t);
+    let j = b.ins().band_imm(bits, 127);
+    let off = b.ins().ishl_imm(j, 5);
+    let off = if ptr == types::I64 {
+        off
+    } else {
+        b.ins().ireduce(ptr, off)
+    };
+    let table = b.ins().iconst(ptr, table().as_ptr() as i64);
+    let row = b.ins().iadd(table, off);
+    let flags = MemFlags::trusted().with_readonly();
+    let [sh, sl, ch, cl] = [0, 8, 16, 24].map(|o| b.ins().load(types::F64, flags, row, o));
+    // The kernel: s = r + r r2 (((r2 S7) + S5) r2 + S3), cm1 = r2 (((r2 C6) + C4) r2 + C2).
+    let r2 = b.ins().fmul(r, r);
+    let horner = |b: &mut FunctionBuilder, c: [f64; 3]| {
+        let c0 = k(b, c[0]);
+        let v = b.ins().fmul(r2, c0);
+        let c1 = k(b, c[1]);
+        let v = b.ins().fadd(v, c1);
+        let v = b.ins().fmul(v, r2);
+        let c2 = k(b, c[2]);
+        b.ins().fadd(v, c2)
+    };
+    let ps = horner(b, [S7, S5, S3]);
+    let rr2 = b.ins().fmul(r, r2);
+    let sr = b.ins().fmul(rr2, ps);
+    let s = b.ins().fadd(r, sr);
+    let pc = horner(b, [C6, C4, C2]);
+    let cm1 = b.ins().fmul(r2, pc);
+    // sin = sh + (sl + (sh cm1 + ch s)), cos = ch + (cl + (ch cm1 - sh s)).
+    let a = b.ins().fmul(sh, cm1);
+    let bb = b.ins().fmul(ch, s);
+    let v = b.ins().fadd(a, bb);
+    let v = b.ins().fadd(sl, v);
+    let sin = b.ins().fadd(sh, v);
+    let a = b.ins().fmul(ch, cm1);
+    let bb = b.ins().fmul(sh, s);
+    let v = b.ins().fsub(a, bb);
+    let v = b.ins().fadd(cl, v);
+    let cos = b.ins().fadd(ch, v);
+    b.ins()
+        .jump(join, &[BlockArg::Value(sin), BlockArg::Value(cos)]);
+
+    b.switch_to_block(cold);
+    let addr = b.ins().stack_addr(ptr, slot, 0);
+    b.ins().call(libm, &[x, addr]);
+    let s = b.ins().stack_load(types::F64, slot, 0);
+    let c = b.ins().stack_load(types::F64, slot, 8);
+    b.ins()
+        .jump(join, &[BlockArg::Value(s), BlockArg::Value(c)]);
+
+    b.switch_to_block(join);
+    let p = b.block_params(join);
+    (p[0], p[1])
 }
 
 #[cfg(test)]
@@ -338,7 +470,7 @@ mod tests {
         };
         let n = tape.outputs().len();
         let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-        let mut regs = vec![0.0; tape.n_regs()];
+        let mut regs = vec![0.0; tape.scratch_len()];
         // Small and large arguments (past the trigonometric reduction's bound too), of both
         // signs (NaN from `sqrt` and `ln` of negatives), and the edges.
         let mut cases: Vec<[f64; 2]> = (0..3000)

@@ -248,6 +248,232 @@ pub struct Tape {
     n_regs: usize,
     n_base: usize,
     n_state: usize,
+    prog: Program,
+}
+
+/// What an interpreter step computes into `file[dst]` (the operands are `file[a]`, `file[b]`,
+/// `file[c]`). The fused steps round as the two operations they replace do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+enum Kind {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Neg,
+    Sqrt,
+    /// `a * a`, which is `a.powi(2)`.
+    Square,
+    /// `powi(a, b as i32)`.
+    Powi,
+    /// `a.powf(file[b])`.
+    Powf,
+    Sin,
+    Cos,
+    StdSin,
+    StdCos,
+    Tan,
+    Exp,
+    Ln,
+    /// `sin a` to `dst`, `cos a` to `file[b]`.
+    SinCos,
+    /// `(a * b) + c`.
+    MulAdd,
+    /// `(a * b) - c`.
+    MulSub,
+    /// `c - (a * b)`.
+    SubMul,
+    /// `(a * b) * c`.
+    MulMul,
+}
+
+/// One step of the interpreter (16 bytes: the operation and four indices of the file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Step {
+    kind: Kind,
+    dst: u32,
+    a: u32,
+    b: u32,
+    c: u32,
+}
+
+/// The interpreter's form of a tape, built with it: every operand is an index of one file
+/// `[constants | base frame | state frame | registers]`, so constants and loads are copied in
+/// once per run instead of being steps, and a multiplication whose product only the next
+/// operation reads is fused into it. Every index is below `len` by construction.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Program {
+    steps: Vec<Step>,
+    consts: Vec<f64>,
+    /// The file index of each output.
+    out: Vec<u32>,
+    /// The file's length.
+    len: usize,
+}
+
+impl Program {
+    /// The program of the allocated `instrs` (registers below `n_regs`, loads within
+    /// `n_base` and `n_state`).
+    fn new(
+        instrs: &[Instr],
+        outputs: &[Reg],
+        n_regs: usize,
+        n_base: usize,
+        n_state: usize,
+    ) -> Program {
+        let mut consts: Vec<f64> = Vec::new();
+        let mut const_at: HashMap<u64, u32> = HashMap::new();
+        for ins in instrs {
+            let c = match ins.op {
+                Op::Const(c) | Op::Powf(_, c) => c,
+                _ => continue,
+            };
+            const_at.entry(c.to_bits()).or_insert_with(|| {
+                consts.push(c);
+                (consts.len() - 1) as u32
+            });
+        }
+        let base0 = consts.len();
+        let state0 = base0 + n_base;
+        let reg0 = state0 + n_state;
+        let len = reg0 + n_regs;
+        // Where each register's current value is in the file.
+        let mut loc: Vec<u32> = (0..n_regs).map(|r| (reg0 + r) as u32).collect();
+        let mut steps: Vec<Step> = Vec::with_capacity(instrs.len());
+        for ins in instrs {
+            let d = ins.dst as usize;
+            let at = |r: Reg| loc[r as usize];
+            let step = |kind, a, b| Step {
+                kind,
+                dst: (reg0 + d) as u32,
+                a,
+                b,
+                c: 0,
+            };
+            let st = match ins.op {
+                Op::Const(c) => {
+                    loc[d] = const_at[&c.to_bits()];
+                    continue;
+                }
+                Op::Base(i) => {
+                    loc[d] = (base0 + i as usize) as u32;
+                    continue;
+                }
+                Op::State(i) => {
+                    loc[d] = (state0 + i as usize) as u32;
+                    continue;
+                }
+                Op::Add(a, b) => step(Kind::Add, at(a), at(b)),
+                Op::Sub(a, b) => step(Kind::Sub, at(a), at(b)),
+                Op::Mul(a, b) => step(Kind::Mul, at(a), at(b)),
+                Op::Div(a, b) => step(Kind::Div, at(a), at(b)),
+                Op::Neg(a) => step(Kind::Neg, at(a), 0),
+                Op::Sqrt(a) => step(Kind::Sqrt, at(a), 0),
+                Op::Powi(a, 2) => step(Kind::Square, at(a), 0),
+                Op::Powi(a, n) => step(Kind::Powi, at(a), n as u32),
+                Op::Powf(a, e) => step(Kind::Powf, at(a), const_at[&e.to_bits()]),
+                Op::Call(f, a) => {
+                    let kind = match f {
+                        Fun::Sin => Kind::Sin,
+                        Fun::Cos => Kind::Cos,
+                        Fun::StdSin => Kind::StdSin,
+                        Fun::StdCos => Kind::StdCos,
+                        Fun::Tan => Kind::Tan,
+                        Fun::Exp => Kind::Exp,
+                        Fun::Ln => Kind::Ln,
+                    };
+                    step(kind, at(a), 0)
+                }
+                Op::SinCos(a, c) => step(Kind::SinCos, at(a), (reg0 + c as usize) as u32),
+            };
+            if let Op::SinCos(_, c) = ins.op {
+                loc[c as usize] = (reg0 + c as usize) as u32;
+            }
+            loc[d] = (reg0 + d) as u32;
+            steps.push(st);
+        }
+        let out: Vec<u32> = outputs.iter().map(|&o| loc[o as usize]).collect();
+        let steps = fuse(steps, &out, len);
+        Program {
+            steps,
+            consts,
+            out,
+            len,
+        }
+    }
+}
+
+/// The file indices a step reads (at most three).
+fn step_reads(s: &Step) -> ([u32; 3], usize) {
+    match s.kind {
+        Kind::Add | Kind::Sub | Kind::Mul | Kind::Div | Kind::Powf => ([s.a, s.b, 0], 2),
+        Kind::MulAdd | Kind::MulSub | Kind::SubMul | Kind::MulMul => ([s.a, s.b, s.c], 3),
+        _ => ([s.a, 0, 0], 1),
+    }
+}
+
+/// Fuses each multiplication whose product only the next step reads (once) into that step,
+/// where it is an `Add`, a `Sub` or a `Mul`: the same two roundings, one dispatch fewer.
+fn fuse(steps: Vec<Step>, out: &[u32], len: usize) -> Vec<Step> {
+    let n = steps.len();
+    // dead[i]: step i's result is not read after step i + 1 (nor an output).
+    let mut dead = vec![false; n];
+    let mut live = vec![false; len];
+    for &o in out {
+        live[o as usize] = true;
+    }
+    for j in (0..n).rev() {
+        if j > 0 {
+            let d = steps[j - 1].dst;
+            dead[j - 1] = steps[j].dst == d || !live[d as usize];
+        }
+        let s = &steps[j];
+        live[s.dst as usize] = false;
+        if s.kind == Kind::SinCos {
+            live[s.b as usize] = false;
+        }
+        let (r, k) = step_reads(s);
+        for &x in &r[..k] {
+            live[x as usize] = true;
+        }
+    }
+    let mut fused = Vec::with_capacity(n);
+    let mut i = 0;
+    while i < n {
+        let s = steps[i];
+        if s.kind == Kind::Mul && dead[i] && i + 1 < n {
+            let t = steps[i + 1];
+            let m = s.dst;
+            let two = matches!(t.kind, Kind::Add | Kind::Sub | Kind::Mul);
+            // The other operand of the next step, and whether the product is its left one.
+            let other = match (t.a == m, t.b == m) {
+                (true, false) => Some((t.b, true)),
+                (false, true) => Some((t.a, false)),
+                _ => None,
+            };
+            if let (true, Some((c, left))) = (two, other) {
+                // Addition and multiplication commute bit for bit; subtraction does not.
+                let kind = match (t.kind, left) {
+                    (Kind::Add, _) => Kind::MulAdd,
+                    (Kind::Mul, _) => Kind::MulMul,
+                    (Kind::Sub, true) => Kind::MulSub,
+                    _ => Kind::SubMul,
+                };
+                fused.push(Step {
+                    kind,
+                    dst: t.dst,
+                    a: s.a,
+                    b: s.b,
+                    c,
+                });
+                i += 2;
+                continue;
+            }
+        }
+        fused.push(s);
+        i += 1;
+    }
+    fused
 }
 
 /// A tape in SSA form: every value its own virtual register, loads and constants shared.
@@ -423,12 +649,16 @@ impl Builder {
             reach_base <= n_base && reach_state <= n_state,
             "a load outside its frame"
         );
+        let outputs: Vec<Reg> = outputs.iter().map(|&o| phys[o as usize]).collect();
+        let n_regs = n_regs as usize;
+        let prog = Program::new(&instrs, &outputs, n_regs, reach_base, reach_state);
         Tape {
             instrs,
-            outputs: outputs.iter().map(|&o| phys[o as usize]).collect(),
-            n_regs: n_regs as usize,
+            outputs,
+            n_regs,
             n_base: reach_base,
             n_state: reach_state,
+            prog,
         }
     }
 }
@@ -464,55 +694,91 @@ impl Tape {
         self.instrs.iter().filter(|i| i.op.is_arithmetic()).count()
     }
 
-    /// Runs the tape: `regs` is scratch of at least [`Tape::n_regs`] values, `out` receives
+    /// Scratch values [`Tape::run`] needs: the interpreter's file of constants, frames and
+    /// registers.
+    pub fn scratch_len(&self) -> usize {
+        self.prog.len
+    }
+
+    /// Interpreter steps per run (the arithmetic operations, some pairs fused into one).
+    pub fn steps(&self) -> usize {
+        self.prog.steps.len()
+    }
+
+    /// Runs the tape: `scratch` holds at least [`Tape::scratch_len`] values, `out` receives
     /// the outputs. Panics if a frame or a buffer is too short.
-    pub fn run(&self, base: &[f64], state: &[f64], regs: &mut [f64], out: &mut [f64]) {
+    pub fn run(&self, base: &[f64], state: &[f64], scratch: &mut [f64], out: &mut [f64]) {
+        assert!(out.len() >= self.outputs.len(), "tape output too short");
+        self.run_with(base, state, scratch, |k, v| out[k] = v);
+    }
+
+    /// [`Tape::run`], handing output `k` to `store(k, value)` (each once, in order).
+    #[inline]
+    pub fn run_with(
+        &self,
+        base: &[f64],
+        state: &[f64],
+        scratch: &mut [f64],
+        mut store: impl FnMut(usize, f64),
+    ) {
+        let p = &self.prog;
         assert!(
-            base.len() >= self.n_base
-                && state.len() >= self.n_state
-                && regs.len() >= self.n_regs
-                && out.len() >= self.outputs.len(),
+            base.len() >= self.n_base && state.len() >= self.n_state && scratch.len() >= p.len,
             "tape frames too short"
         );
-        let regs = &mut regs[..self.n_regs];
-        let regs = regs.as_mut_ptr();
-        // SAFETY: `Builder::finish` allocated every register below `n_regs` and checked every
-        // load against `n_base` and `n_state`; the frames and `regs` were checked above.
+        let (nc, nb, ns) = (p.consts.len(), self.n_base, self.n_state);
+        scratch[..nc].copy_from_slice(&p.consts);
+        scratch[nc..nc + nb].copy_from_slice(&base[..nb]);
+        scratch[nc + nb..nc + nb + ns].copy_from_slice(&state[..ns]);
+        let f = scratch.as_mut_ptr();
+        // SAFETY: `Program::new` built every index of every step and output below `p.len`,
+        // and `scratch` was checked to hold `p.len` values.
         unsafe {
-            let r = |x: Reg| *regs.add(x as usize);
-            for ins in &self.instrs {
-                let v = match ins.op {
-                    Op::Const(c) => c,
-                    Op::Base(i) => *base.get_unchecked(i as usize),
-                    Op::State(i) => *state.get_unchecked(i as usize),
-                    Op::Add(a, b) => r(a) + r(b),
-                    Op::Sub(a, b) => r(a) - r(b),
-                    Op::Mul(a, b) => r(a) * r(b),
-                    Op::Div(a, b) => r(a) / r(b),
-                    Op::Neg(a) => -r(a),
-                    Op::Sqrt(a) => r(a).sqrt(),
-                    Op::Powi(a, n) => powi(r(a), n),
-                    Op::Powf(a, e) => elem::powf(r(a), e),
-                    Op::Call(f, a) => (f.function())(r(a)),
-                    Op::SinCos(a, c) => {
-                        let (s, co) = dynamics_api::trig::sin_cos(r(a));
-                        *regs.add(c as usize) = co;
-                        s
+            let r = |x: u32| *f.add(x as usize);
+            for s in &p.steps {
+                let v = match s.kind {
+                    Kind::Add => r(s.a) + r(s.b),
+                    Kind::Sub => r(s.a) - r(s.b),
+                    Kind::Mul => r(s.a) * r(s.b),
+                    Kind::Div => r(s.a) / r(s.b),
+                    Kind::MulAdd => r(s.a) * r(s.b) + r(s.c),
+                    Kind::MulSub => r(s.a) * r(s.b) - r(s.c),
+                    Kind::SubMul => r(s.c) - r(s.a) * r(s.b),
+                    Kind::MulMul => r(s.a) * r(s.b) * r(s.c),
+                    Kind::Neg => -r(s.a),
+                    Kind::Sqrt => r(s.a).sqrt(),
+                    Kind::Square => {
+                        let a = r(s.a);
+                        a * a
+                    }
+                    Kind::Powi => powi(r(s.a), s.b as i32),
+                    Kind::Powf => elem::powf(r(s.a), r(s.b)),
+                    Kind::Sin => dynamics_api::trig::sin(r(s.a)),
+                    Kind::Cos => dynamics_api::trig::cos(r(s.a)),
+                    Kind::StdSin => r(s.a).sin(),
+                    Kind::StdCos => r(s.a).cos(),
+                    Kind::Tan => r(s.a).tan(),
+                    Kind::Exp => r(s.a).exp(),
+                    Kind::Ln => r(s.a).ln(),
+                    Kind::SinCos => {
+                        let (sn, co) = dynamics_api::trig::sin_cos(r(s.a));
+                        *f.add(s.b as usize) = co;
+                        sn
                     }
                 };
-                *regs.add(ins.dst as usize) = v;
+                *f.add(s.dst as usize) = v;
             }
-            for (o, &x) in out.iter_mut().zip(&self.outputs) {
-                *o = r(x);
+            for (k, &x) in p.out.iter().enumerate() {
+                store(k, r(x));
             }
         }
     }
 
     /// Runs the tape into a new vector, with scratch of its own.
     pub fn eval(&self, base: &[f64], state: &[f64]) -> Vec<f64> {
-        let mut regs = vec![0.0; self.n_regs];
+        let mut scratch = vec![0.0; self.prog.len];
         let mut out = vec![0.0; self.outputs.len()];
-        self.run(base, state, &mut regs, &mut out);
+        self.run(base, state, &mut scratch, &mut out);
         out
     }
 
