@@ -30,6 +30,8 @@ use crate::Error;
 use dynamics_api::{System, Vector};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// How densely and how long the basin is checked.
@@ -126,6 +128,44 @@ fn erf(x: f64) -> f64 {
             * t
             * (-x * x).exp();
     y.copysign(x)
+}
+
+/// `check(k)` for the samples `order[0], order[1], ..` on the pool's threads, each thread
+/// taking the next sample in the order, until one fails: every sample's value when all pass
+/// (indexed by sample), else the samples that failed (the first, and any others running at
+/// the time).
+fn in_order(
+    order: &[usize],
+    check: impl Fn(usize) -> Option<f64> + Sync,
+) -> Result<Vec<f64>, Vec<usize>> {
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let values = Mutex::new(vec![f64::NAN; order.len()]);
+    let failed = Mutex::new(Vec::new());
+    rayon::scope(|s| {
+        for _ in 0..rayon::current_num_threads().min(order.len()) {
+            s.spawn(|_| {
+                while !stop.load(Ordering::Relaxed) {
+                    let Some(&k) = order.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                        break;
+                    };
+                    match check(k) {
+                        Some(v) => values.lock().expect("not poisoned")[k] = v,
+                        None => {
+                            stop.store(true, Ordering::Relaxed);
+                            failed.lock().expect("not poisoned").push(k);
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let failed = failed.into_inner().expect("not poisoned");
+    if failed.is_empty() {
+        Ok(values.into_inner().expect("not poisoned"))
+    } else {
+        Err(failed)
+    }
 }
 
 /// The horizon of the estimate's simulations: the given one, else three time constants of
@@ -251,7 +291,12 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
         }
         State::from_slice(&v).expect("length 2N + 2")
     };
-    let simulations = std::sync::atomic::AtomicUsize::new(0);
+    let simulations = AtomicUsize::new(0);
+    // The order the samples are tried in: a level passes only if every sample does, so the
+    // order changes how soon a failing level is found, never whether it passes. The samples
+    // that failed the last failing level come first, then the others by how near their run
+    // ended to `rho / 20` at the last passing level (nearest first), then by index.
+    let order = Mutex::new((0..dirs.len()).collect::<Vec<usize>>());
     // Every sample's run is caught and held (boundary and interior).
     let held = |rho: f64| -> bool {
         let basin = unit.with_rho(rho);
@@ -261,16 +306,31 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
                 .with_basin(basin.clone(), f64::INFINITY);
         }
         c.lost_ratio = opts.lost_ratio;
-        dirs.par_iter().all(|d| {
-            simulations.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            match simulate(system, &point(d, rho), &c, None) {
-                Ok(run) => {
-                    run.end == crate::record::End::Completed
-                        && basin.cost(&run.stats.last.x) <= rho / 20.0
-                }
-                Err(_) => false,
+        // The final cost over `rho / 20` of sample `k`'s run (passed below 1), or `None`
+        // when it failed.
+        let check = |k: usize| -> Option<f64> {
+            simulations.fetch_add(1, Ordering::Relaxed);
+            let run = simulate(system, &point(&dirs[k], rho), &c, None).ok()?;
+            let ratio = basin.cost(&run.stats.last.x) / (rho / 20.0);
+            (run.end == crate::record::End::Completed && ratio <= 1.0).then_some(ratio)
+        };
+        let trial = order.lock().expect("not poisoned").clone();
+        let result = in_order(&trial, check);
+        let mut order = order.lock().expect("not poisoned");
+        match result {
+            Ok(ratios) => {
+                order.sort_by(|&a, &b| ratios[b].total_cmp(&ratios[a]).then(a.cmp(&b)));
+                true
             }
-        })
+            Err(failed) => {
+                order.retain(|k| !failed.contains(k));
+                let mut front = failed;
+                front.sort_unstable();
+                front.append(&mut order);
+                *order = front;
+                false
+            }
+        }
     };
     // The cost falls at every sample.
     let decreasing = |rho: f64| -> bool {
@@ -340,4 +400,67 @@ pub fn estimate<const N: usize, S: System<N> + Sync>(
         seconds: started.elapsed().as_secs_f64(),
         limited_by,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_order_runs_every_sample_once_when_all_pass() {
+        let order: Vec<usize> = (0..200).rev().collect();
+        let calls: Vec<AtomicUsize> = (0..200).map(|_| AtomicUsize::new(0)).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let values = pool
+            .install(|| {
+                in_order(&order, |k| {
+                    calls[k].fetch_add(1, Ordering::Relaxed);
+                    Some(k as f64 * 0.5)
+                })
+            })
+            .unwrap();
+        for (k, v) in values.iter().enumerate() {
+            assert_eq!(*v, k as f64 * 0.5);
+            assert_eq!(calls[k].load(Ordering::Relaxed), 1, "sample {k}");
+        }
+    }
+
+    #[test]
+    fn in_order_stops_at_a_failure_and_names_only_failing_samples() {
+        // Samples 150 and 170 fail; tried in index order, the first failure stops the rest
+        // (a thread may finish the sample it had started).
+        let order: Vec<usize> = (0..400).collect();
+        let calls = AtomicUsize::new(0);
+        let failed = in_order(&order, |k| {
+            calls.fetch_add(1, Ordering::Relaxed);
+            (k != 150 && k != 170).then_some(0.0)
+        })
+        .unwrap_err();
+        assert!(!failed.is_empty());
+        assert!(failed.iter().all(|k| *k == 150 || *k == 170), "{failed:?}");
+        let n = calls.load(Ordering::Relaxed);
+        assert!(
+            n <= 171 + rayon::current_num_threads(),
+            "{n} checks after a failure at 150"
+        );
+        // The failing sample first: one check.
+        let front: Vec<usize> = std::iter::once(170).chain(0..170).collect();
+        calls.store(0, Ordering::Relaxed);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let failed = pool
+            .install(|| {
+                in_order(&front, |k| {
+                    calls.fetch_add(1, Ordering::Relaxed);
+                    (k != 150 && k != 170).then_some(0.0)
+                })
+            })
+            .unwrap_err();
+        assert_eq!((failed, calls.load(Ordering::Relaxed)), (vec![170], 1));
+    }
 }

@@ -4,9 +4,10 @@
 //!
 //! The model's [`Tapes`] are the generated code's own statements lowered into tapes
 //! ([`crate::emit::tapes`]), so every term equals the generated code's bit for bit. With the
-//! `jit` feature they are compiled to machine code when the file is loaded ([`crate::jit`]);
-//! without it, or when compilation fails, the tapes are interpreted, and
-//! [`System::evaluation`] says which, with the cost per evaluation measured at load.
+//! `jit` feature the `terms` and `potential` tapes are compiled to machine code when the file
+//! is loaded ([`crate::jit`]; the linearization's and the drawing's, called a few times a
+//! run, are interpreted); without it, or when compilation fails, the tapes are interpreted,
+//! and [`System::evaluation`] says which, with the cost per evaluation measured at load.
 
 use crate::emit::{TapeError, Tapes};
 use crate::expr::Sym;

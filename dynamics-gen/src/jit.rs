@@ -11,10 +11,14 @@
 //!
 //! Each [`Tape`] becomes one function `fn(base, state, out)`: a load per frame slot, the
 //! tape's operations in its order (Cranelift does not reassociate or contract floating-point
-//! arithmetic, and `sqrt` is the correctly rounded instruction), a store per output. The
-//! elementary functions are calls to the Rust functions of [`crate::tape::elem`] registered
-//! as symbols, and `powi` is unrolled into the products [`crate::tape::powi`] computes, so a
-//! compiled tape gives its interpreter's values bit for bit.
+//! arithmetic, and `sqrt` is the correctly rounded instruction), a store per output (to the
+//! slots given, so that the caller's struct is written in place). `dynamics_api::trig`'s
+//! `sin_cos` (and its halves `sin`, `cos`) is inlined: its reduction, table read and
+//! polynomials in its order, its call of the C library past the reduction's bound in a cold
+//! block; the other elementary functions are calls to the Rust functions of
+//! [`crate::tape::elem`] registered as symbols, and `powi` is unrolled into the products
+//! [`crate::tape::powi`] computes, so a compiled tape gives its interpreter's values bit for
+//! bit.
 
 use crate::tape::{elem, Fun, Op, Tape};
 use cranelift_codegen::ir::condcodes::FloatCC;
@@ -150,6 +154,9 @@ pub fn compile_with(tapes: &[(&Tape, Option<&[u32]>)]) -> Result<Code, JitError>
     flags.set("opt_level", "speed").map_err(cg)?;
     flags.set("use_colocated_libcalls", "false").map_err(cg)?;
     flags.set("is_pic", "false").map_err(cg)?;
+    // The IR is built by this module alone and checked by its tests; verifying it at every
+    // compilation took a large share of the compile time.
+    flags.set("enable_verifier", "false").map_err(cg)?;
     let isa = cranelift_native::builder()
         .map_err(cg)?
         .finish(settings::Flags::new(flags))

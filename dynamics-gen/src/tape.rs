@@ -18,8 +18,13 @@
 //!   every `Mul` a fold from 1): what [`crate::expr::Graph::eval_many`] runs for the checks
 //!   at generation time and `eval`.
 //!
-//! The `jit` feature compiles a tape to machine code ([`crate::jit`]); [`Op`] is all either
-//! has to implement, and the elementary functions are the Rust functions of [`elem`] in both.
+//! [`Tape::run`] interprets the tape's program, built with it: one file of constants, base
+//! frame, state frame and registers, every operand an index checked when it is built (so a
+//! run indexes without checks), the loads and constants copied in once per run instead of
+//! being steps, and a product that only the next step reads fused into it (the same two
+//! roundings). The `jit` feature compiles a tape to machine code ([`crate::jit`]); [`Op`] is
+//! all either has to implement, and the elementary functions are the Rust functions of
+//! [`elem`] (or, for `dynamics_api::trig`, its own code) in both.
 
 use crate::desc::Func;
 use crate::expr::{Graph, Id, Node};
