@@ -160,6 +160,7 @@ fn check_sampled(
         .collect();
     let mut roots: Vec<Id> = srcs.iter().map(|s| s.0).collect();
     roots.extend(derived.iter().map(|d| d.0));
+    let tape = crate::tape::Tape::from_graph(g, &roots);
     for sample in 0..SAMPLES {
         let q: Vec<f64> = (0..n)
             .map(|_| {
@@ -172,7 +173,7 @@ fn check_sampled(
             .collect();
         let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
         model.set_state(&mut v, &q, &qd);
-        let vals = g.eval_many(&roots, &v);
+        let vals = crate::eval::eval_tape(&tape, &v);
         let state = || {
             model
                 .coords()

@@ -452,10 +452,19 @@ impl Model {
 
     /// Evaluates the full mass matrix numerically.
     pub fn eval_m(&self, v: &[f64]) -> DMatrix<f64> {
-        let n = self.m.len();
+        self.eval_m_with(&self.m_tape(), v)
+    }
+
+    /// The tape of the mass matrix's entries (row-major), for [`Model::eval_m_with`].
+    fn m_tape(&self) -> crate::tape::Tape {
         let flat: Vec<Id> = self.m.iter().flatten().copied().collect();
-        let vals = self.graph.eval_many(&flat, v);
-        DMatrix::from_row_slice(n, n, &vals)
+        crate::tape::Tape::from_graph(&self.graph, &flat)
+    }
+
+    /// [`Model::eval_m`] with the tape of [`Model::m_tape`].
+    fn eval_m_with(&self, tape: &crate::tape::Tape, v: &[f64]) -> DMatrix<f64> {
+        let n = self.m.len();
+        DMatrix::from_row_slice(n, n, &crate::eval::eval_tape(tape, v))
     }
 
     fn random_state(&self, rng: &mut Rng, values: &mut [f64]) -> Vec<f64> {
@@ -505,9 +514,10 @@ impl Model {
     fn check_positive_definite(&self, spans: &[Vec<Span>]) -> Result<(), DescError> {
         let mut rng = Rng::new(0x5EED);
         let mut v = self.default_values();
+        let tape = self.m_tape();
         for _ in 0..SAMPLES {
             let q = self.random_state(&mut rng, &mut v);
-            let m = self.eval_m(&v);
+            let m = self.eval_m_with(&tape, &v);
             if m.iter().all(|x| x.is_finite()) && m.clone().cholesky().is_some() {
                 continue;
             }
@@ -545,13 +555,18 @@ impl Model {
             }
         }
         exprs.extend_from_slice(f);
+        // Every expression's value at a state and a turn later, the tape lowered once.
+        let roots: Vec<Id> = exprs.iter().map(|e| e.0).collect();
+        let tape = crate::tape::Tape::from_graph(&self.graph, &roots);
         for _ in 0..SAMPLES / 4 {
             self.random_state(&mut rng, &mut v);
-            for &(id, span) in &exprs {
-                let a = self.graph.eval(id, &v);
-                v[q2] += 2.0 * std::f64::consts::PI;
-                let b = self.graph.eval(id, &v);
-                v[q2] -= 2.0 * std::f64::consts::PI;
+            let x = v[q2];
+            let at = crate::eval::eval_tape(&tape, &v);
+            v[q2] = x + 2.0 * std::f64::consts::PI;
+            let turned = crate::eval::eval_tape(&tape, &v);
+            v[q2] = x;
+            for (k, &(_, span)) in exprs.iter().enumerate() {
+                let (a, b) = (at[k], turned[k]);
                 if (a - b).abs() > 1e-9 * (1.0 + a.abs()) || a.is_finite() != b.is_finite() {
                     return Err(DescError::new(
                         ErrorKind::NotPeriodic,
