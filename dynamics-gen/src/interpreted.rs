@@ -91,19 +91,19 @@ impl Compiled {
 
     /// Runs tape `w` into `out`.
     fn run(&self, w: Which, base: &[f64], state: &[f64], out: &mut [f64]) {
-        match &self.engine {
-            #[cfg(feature = "jit")]
-            Engine::Compiled(code) if (w as usize) < COMPILED => {
-                code.call(w as usize, base, state, out)
+        #[cfg(feature = "jit")]
+        if let Engine::Compiled(code) = &self.engine {
+            if (w as usize) < COMPILED {
+                return code.call(w as usize, base, state, out);
             }
-            _ => SCRATCH.with(|s| {
-                let mut s = s.borrow_mut();
-                if s.len() < self.scratch {
-                    s.resize(self.scratch, 0.0);
-                }
-                self.tape(w).run(base, state, &mut s, out);
-            }),
         }
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            if s.len() < self.scratch {
+                s.resize(self.scratch, 0.0);
+            }
+            self.tape(w).run(base, state, &mut s, out);
+        })
     }
 
     /// Runs the `terms` tape into `out`, output `k` to `out[slots[k]]`.
@@ -112,24 +112,22 @@ impl Compiled {
     /// `out` is valid for writes of `slots.len()` values, `slots` is the one the code was
     /// compiled with (`self.terms_slots`) and is a permutation of `0..slots.len()`.
     unsafe fn run_terms(&self, slots: &[u32], base: &[f64], state: &[f64], out: *mut f64) {
-        match &self.engine {
-            #[cfg(feature = "jit")]
+        #[cfg(feature = "jit")]
+        if let Engine::Compiled(code) = &self.engine {
             // SAFETY: the caller's contract is `call_ptr`'s.
-            Engine::Compiled(code) => unsafe {
-                code.call_ptr(Which::Terms as usize, base, state, out)
-            },
-            _ => SCRATCH.with(|s| {
-                let mut s = s.borrow_mut();
-                if s.len() < self.scratch {
-                    s.resize(self.scratch, 0.0);
-                }
-                self.tapes.terms.run_with(base, state, &mut s, |k, v| {
-                    // SAFETY: `k` is below the tape's outputs, `slots.len()`; the caller
-                    // guarantees `out` holds `slots.len()` values.
-                    unsafe { *out.add(slots[k] as usize) = v };
-                });
-            }),
+            return unsafe { code.call_ptr(Which::Terms as usize, base, state, out) };
         }
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            if s.len() < self.scratch {
+                s.resize(self.scratch, 0.0);
+            }
+            self.tapes.terms.run_with(base, state, &mut s, |k, v| {
+                // SAFETY: `k` is below the tape's outputs, `slots.len()`; the caller
+                // guarantees `out` holds `slots.len()` values.
+                unsafe { *out.add(slots[k] as usize) = v };
+            });
+        })
     }
 }
 

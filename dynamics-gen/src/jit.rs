@@ -154,8 +154,8 @@ pub fn compile_with(tapes: &[(&Tape, Option<&[u32]>)]) -> Result<Code, JitError>
     flags.set("opt_level", "speed").map_err(cg)?;
     flags.set("use_colocated_libcalls", "false").map_err(cg)?;
     flags.set("is_pic", "false").map_err(cg)?;
-    // The IR is built by this module alone and checked by its tests; verifying it at every
-    // compilation took a large share of the compile time.
+    // The IR is built by this module alone, and its tests compare the code compiled from it
+    // with the interpreter bit for bit: the verifier is not run at every load.
     flags.set("enable_verifier", "false").map_err(cg)?;
     let isa = cranelift_native::builder()
         .map_err(cg)?
