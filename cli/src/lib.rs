@@ -16,6 +16,7 @@ use std::sync::OnceLock;
 
 mod cache;
 mod cmd;
+pub mod embed;
 mod options;
 mod ranges;
 mod report;

@@ -38,6 +38,7 @@ use dynamics_api::System;
 use rayon::prelude::*;
 use spec::{Axis, Target};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Errors of a sweep: a bad specification, files, or a plan that cannot be built.
@@ -57,6 +58,17 @@ pub enum Error {
     /// A sweep directory that does not fit what was asked (resume, merge).
     #[error("{0}")]
     Files(String),
+    /// Stopped by the caller ([`run_cancellable`]) after `done` runs, every one of them
+    /// written: `--resume` continues it.
+    #[error(
+        "stopped after {done} of {total} runs (the rows so far are written; resume continues)"
+    )]
+    Cancelled {
+        /// Runs in the directory.
+        done: usize,
+        /// Runs of this shard.
+        total: usize,
+    },
 }
 
 /// Runs of one sweep (starts times laws), the cap of the command line and of a `sweep.json`
@@ -265,6 +277,20 @@ pub fn run<const N: usize, S: System<N> + Sync>(
     dir: &Path,
     opts: &RunOptions,
 ) -> Result<usize, Error> {
+    run_cancellable(plan, model, manifest, dir, opts, &AtomicBool::new(false))
+}
+
+/// [`run`], stopped cleanly when `cancel` is set: the chunk under way finishes and is
+/// written, and the call returns [`Error::Cancelled`] (the files are as after an
+/// interrupted sweep, which `resume` continues).
+pub fn run_cancellable<const N: usize, S: System<N> + Sync>(
+    plan: &Plan<N>,
+    model: &S,
+    manifest: &serde_json::Value,
+    dir: &Path,
+    opts: &RunOptions,
+    cancel: &AtomicBool,
+) -> Result<usize, Error> {
     let (k, n) = opts.shard;
     let mine: Vec<usize> = (0..plan.total()).filter(|i| i % n == k).collect();
     let mut files = store::Files::open(dir, manifest, &plan.header(), opts.resume)?;
@@ -295,6 +321,12 @@ pub fn run<const N: usize, S: System<N> + Sync>(
     let mut count = done.len();
     (opts.progress)(count, mine.len());
     for chunk in todo.chunks(opts.chunk.max(1)) {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled {
+                done: count,
+                total: mine.len(),
+            });
+        }
         let rows: Vec<(String, f64)> = pool.install(|| {
             chunk
                 .par_iter()

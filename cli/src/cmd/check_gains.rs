@@ -71,7 +71,7 @@ impl Visitor for CheckV {
                 controller::certify::bound_condition_i(s, &lip, &st.ls.gains, 0.0, 8, 400_000)
             });
         if a.json {
-            println!("{}", report_json(s, &st, &rep, &cert, failure.as_ref()));
+            crate::embed::emit_json(report_json(s, &st, &rep, &cert, failure.as_ref()));
             return Ok(());
         }
         println!(
@@ -221,4 +221,9 @@ fn report_json<const N: usize, S: System<N>>(
 pub fn run(a: Args) -> Result<()> {
     let name = a.sim.system.clone();
     super::visit(&name, CheckV(a.sim, a.grid))?
+}
+
+/// `check-gains` on a system already resolved (the embedding layer's).
+pub fn run_on(system: &dynamics_api::AnySystem, a: Args) -> Result<()> {
+    system.visit(CheckV(a.sim, a.grid))
 }

@@ -45,15 +45,23 @@ pub fn visit<V: Visitor>(name: &str, visitor: V) -> anyhow::Result<V::Output> {
     if !name.ends_with(".toml") {
         return Ok(built(name)?.visit(visitor));
     }
+    Ok(resolve(name)?.visit(Announce(visitor)))
+}
+
+/// The system `name` as [`visit`] finds it: a built-in one, or a description file (a name
+/// ending in `.toml`) loaded into the interpreted model.
+pub fn resolve(name: &str) -> anyhow::Result<AnySystem> {
+    if !name.ends_with(".toml") {
+        return built(name);
+    }
     let model = dynamics_gen::load_file(std::path::Path::new(name))?;
     let system = dynamics_gen::interpreted::visit(&model, Erase).map_err(anyhow::Error::msg)?;
-    let system = system.ok_or_else(|| {
+    system.ok_or_else(|| {
         anyhow::anyhow!(
             "{name}: more than {} active coordinates",
             AnySystem::MAX_ACTIVE
         )
-    })?;
-    Ok(system.visit(Announce(visitor)))
+    })
 }
 
 /// Erases a system's type.

@@ -73,7 +73,7 @@ fn not_caught_note<const N: usize, S: System<N>>(
 
 /// Points per axis of the Theorem 2 grid in the HTML report: 41 as `check-gains` for up to
 /// two active coordinates, fewer beyond (the grid has `m^(N+1)` points).
-fn report_grid(n: usize) -> usize {
+pub(crate) fn report_grid(n: usize) -> usize {
     if n <= 2 {
         41
     } else {

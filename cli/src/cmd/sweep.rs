@@ -202,7 +202,13 @@ impl Visitor for SweepV {
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        let progress = |done: usize, _: usize| bar.set_position(done as u64);
+        let (cancel, hook) = crate::embed::hooks();
+        let progress = |done: usize, all: usize| {
+            bar.set_position(done as u64);
+            if let Some(h) = &hook {
+                h(done, all);
+            }
+        };
         let opts = RunOptions {
             threads: a.threads,
             shard,
@@ -211,14 +217,16 @@ impl Visitor for SweepV {
             progress: &progress,
         };
         let t0 = std::time::Instant::now();
-        let n = sweep::run(&plan, s, &manifest, &out, &opts)?;
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let cancel = cancel.as_deref().unwrap_or(&never);
+        let n = sweep::run_cancellable(&plan, s, &manifest, &out, &opts, cancel)?;
         bar.finish_and_clear();
         let wall = t0.elapsed().as_secs_f64();
         if shard.1 == 1 {
             report::sweep::write_figures(&out)?;
         }
-        println!(
-            "{}: {n} runs in {wall:.1} s ({:.0} runs/s); {} in {}",
+        crate::embed::say(&format!(
+            "{}: {n} runs in {wall:.1} s ({:.0} runs/s); {} in {}\n",
             info.name,
             n as f64 / wall.max(1e-9),
             if shard.1 == 1 {
@@ -227,9 +235,9 @@ impl Visitor for SweepV {
                 "runs.csv (merge the shards)"
             },
             out.display()
-        );
+        ));
         if shard.1 == 1 {
-            print!("{}", report::sweep::summary_text(&out)?);
+            crate::embed::say(&report::sweep::summary_text(&out)?);
         }
         Ok(())
     }
@@ -239,6 +247,12 @@ impl Visitor for SweepV {
 pub fn run(a: Args) -> Result<()> {
     let name = a.sim.system.clone();
     super::visit(&name, SweepV(a))?
+}
+
+/// `sweep` on a system already resolved (the embedding layer's: its cancel flag and
+/// progress callback, no output but the files).
+pub fn run_on(system: &dynamics_api::AnySystem, a: Args) -> Result<()> {
+    system.visit(SweepV(a))
 }
 
 /// Options of `merge`.

@@ -532,7 +532,7 @@ impl Visitor for TuneV {
                 horizon,
             };
             search_json(m, name, &st, &w, &run, &snippet, &notes);
-            println!("{}", Value::Object(m.clone()));
+            crate::embed::emit_json(Value::Object(m.clone()));
         } else {
             let mut o = String::new();
             let _ = writeln!(
@@ -963,4 +963,10 @@ pub fn run(a: Args) -> Result<()> {
     a.validate()?;
     let name = a.system.clone();
     super::visit(&name, TuneV(a))?
+}
+
+/// `tune` on a system already resolved (the embedding layer's).
+pub fn run_on(system: &dynamics_api::AnySystem, a: Args) -> Result<()> {
+    a.validate()?;
+    system.visit(TuneV(a))
 }

@@ -29,10 +29,12 @@
 //!   the catch. The controller then latches a safe [`Command`] (zero torque, a real brake
 //!   engaged) and says why ([`Controller::fault`]).
 
+pub mod dynamic;
 pub mod estimator;
 pub mod law;
 pub mod rig;
 
+pub use dynamic::{DynController, DynPlant, EmbedError, Plant, Update};
 pub use estimator::Estimator;
 pub use law::{saturate, Law};
 pub use rig::{Rig, RigError, Velocity};

@@ -168,7 +168,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
             horizon,
         };
         search_json(m, name, &st, &w, &run, &snippet, &notes);
-        println!("{}", Value::Object(m.clone()));
+        crate::embed::emit_json(Value::Object(m.clone()));
     } else {
         let mut o = String::new();
         let _ = writeln!(
