@@ -11,6 +11,38 @@ fn system(name: &str) -> dynamics_api::AnySystem {
     embed::resolve(&systems::REGISTRY, name).unwrap()
 }
 
+/// Equal JSON, numbers within `1e-12` relative (the last bit of a few eigenvalue-derived
+/// numbers differs between the test's process and the binary's; see the Python package's
+/// notes in docs/guide/python.md).
+fn assert_close(a: &Value, b: &Value, at: &str) {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(1e-300),
+                "{at}: {x} != {y}"
+            );
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                assert_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}"
+            );
+            for (k, v) in x {
+                assert_close(v, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
 fn cli_stdout(args: &[&str]) -> String {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_underactuated"))
         .args(args)
@@ -64,7 +96,7 @@ fn a_description_file_and_a_rig_are_the_command_lines_too() {
     let mut args = vec!["simulate", file, "--json"];
     args.extend_from_slice(&words);
     let cli: Value = serde_json::from_str(&cli_stdout(&args)).unwrap();
-    assert_eq!(run.summary(), &cli);
+    assert_close(run.summary(), &cli, "summary");
 }
 
 #[test]
@@ -100,7 +132,7 @@ fn errors_are_the_command_lines_messages() {
             .err()
             .unwrap()
     );
-    assert!(e.contains("bad.toml") && e.contains("line 3"), "{e}");
+    assert!(e.contains("bad.toml:3:12") && e.contains("invalid table header"), "{e}");
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -111,7 +143,7 @@ fn check_gains_is_the_command_lines_json() {
     let mut args = vec!["check-gains", "rotary-pendulum", "--json"];
     args.extend_from_slice(&words);
     let cli: Value = serde_json::from_str(&cli_stdout(&args)).unwrap();
-    assert_eq!(js, cli);
+    assert_close(&js, &cli, "check-gains");
 }
 
 #[test]

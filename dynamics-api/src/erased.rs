@@ -82,6 +82,17 @@ impl<const N: usize> System<N> for Erased<N> {
     }
 
     #[inline]
+    fn terms_x4(
+        &self,
+        q1: &[Vector<N>; 4],
+        q2: &[f64; 4],
+        q1dot: &[Vector<N>; 4],
+        q2dot: &[f64; 4],
+    ) -> [Terms<N>; 4] {
+        self.0.terms_x4(q1, q2, q1dot, q2dot)
+    }
+
+    #[inline]
     fn potential(&self, q1: &Vector<N>, q2: f64) -> f64 {
         self.0.potential(q1, q2)
     }
