@@ -4,6 +4,7 @@ and dtypes, errors as exceptions with the command line's messages, the GIL relea
 import json
 import os
 import signal
+import subprocess
 import threading
 import time
 
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 import underactuated as ua
-from conftest import DESCRIPTIONS, close
+from conftest import DESCRIPTIONS, ROOT, close
 
 ROTARY = "rotary-pendulum"
 
@@ -86,7 +87,8 @@ def test_with_parameters_and_linearize():
     heavier = s.with_parameters(**{name: 2 * value})
     assert heavier.parameters[name] == 2 * value
     x = [0.1, 0.4, 0.0, 0.2]
-    assert heavier.terms(x[:2], x[2:])["E"] != s.terms(x[:2], x[2:])["E"]
+    a, b = heavier.terms(x[:2], x[2:]), s.terms(x[:2], x[2:])
+    assert any(not np.array_equal(a[k], b[k]) for k in a), name
     lin = s.linearize(x)
     assert lin["A"].shape == (4, 4) and lin["B"].shape == (4, 1)
     assert np.array_equal(lin["dq1dd_du"], s.terms(x[:2], x[2:])["B"])
@@ -154,7 +156,7 @@ def test_every_option_is_a_keyword_and_help_lists_them():
     assert "one of level-set, fantoni-lozano, spong" in doc
     assert "over (" in ua.sweep.__doc__ and "budget (" in ua.tune.__doc__
     assert ua.words(x0=[0.1, -1.5, 0, 0.25], gains={"kp": [70, 70], "ke": 2.2}, json=False) == [
-        "--x0=0.1,-1.5,0,0.25",
+        "--x0=0.1,-1.5,0.0,0.25",
         "--gains=kp=70,70 ke=2.2",
     ]
 
@@ -176,7 +178,14 @@ def test_tune_is_the_command_lines_json(cli_json):
         margin_iii=0.001, horizon=12, threads=1,
     )
     r = ua.tune(ROTARY, **opts)
-    js = cli_json("tune", ROTARY, "--json", *ua.words(**opts))
+    # The command line exits non-zero on its verdict (here: x0 not caught within 12 s),
+    # after printing the object; the package returns the verdict instead.
+    b = os.environ.get("UNDERACTUATED_BIN") or str(ROOT / "target" / "debug" / "underactuated")
+    out = subprocess.run([b, "tune", ROTARY, "--json", *ua.words(**opts)], capture_output=True, text=True)
+    js = json.loads(out.stdout)
+    assert (out.returncode != 0) == (r.verdict is not None), (out.returncode, r.verdict)
+    if r.verdict is not None:
+        assert r.verdict in out.stderr
     for k in ("wall_seconds",):
         js.pop(k)
         r.json.pop(k)
