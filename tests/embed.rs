@@ -132,7 +132,10 @@ fn errors_are_the_command_lines_messages() {
             .err()
             .unwrap()
     );
-    assert!(e.contains("bad.toml:3:12") && e.contains("invalid table header"), "{e}");
+    assert!(
+        e.contains("bad.toml:3:12") && e.contains("invalid table header"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
