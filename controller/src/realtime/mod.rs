@@ -29,12 +29,14 @@
 //!   the catch. The controller then latches a safe [`Command`] (zero torque, a real brake
 //!   engaged) and says why ([`Controller::fault`]).
 
+pub mod dynamic;
 pub mod estimator;
 pub mod law;
 /// The rig's plain data and its parser live upstream, in `dynamics_api::rig`, so that a
 /// description's `[rig]` table is checked where the description is.
 pub use dynamics_api::rig;
 
+pub use dynamic::{DynController, DynPlant, EmbedError, Plant, Update};
 pub use estimator::Estimator;
 pub use law::{saturate, Law};
 pub use rig::{Rig, RigError, Velocity};
