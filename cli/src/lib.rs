@@ -19,6 +19,7 @@ mod cmd;
 mod options;
 mod ranges;
 mod report;
+mod riglog;
 mod setup;
 
 /// The command line's definitions (for the reference in docs/reference/cli.md).
@@ -64,6 +65,9 @@ enum Command {
     Merge(cmd::sweep::MergeArgs),
     /// Draw the tiptoebot trade-off figure from scripts/tradeoff/tiptoebot.sh's CSV.
     PlotTradeoff(cmd::plot_tradeoff::Args),
+    /// Feed a rig's log (`simulate --rig-log`, or a rig's own) to a fresh controller of the
+    /// same options and report where its commands differ from the logged ones.
+    Replay(cmd::replay::Args),
 }
 
 /// The systems the binary links, set once by [`main`].
@@ -103,6 +107,7 @@ pub fn main(systems: &'static Registry) {
         Some(Command::Merge(args)) => cmd::merge::run(args),
         Some(Command::Tune(args)) => cmd::tune::run(args),
         Some(Command::PlotTradeoff(args)) => cmd::plot_tradeoff::run(args),
+        Some(Command::Replay(args)) => cmd::replay::run(args),
         None => cmd::simulate::default_run(cli.update_assets),
     };
     if let Err(e) = result {

@@ -150,6 +150,23 @@ pub fn out_file(option: &str, path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// True when `a` and `b` name one existing file (the same device and inode on Unix, else the
+/// same canonical path): an output that would replace an input.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+        false
+    }
+    #[cfg(not(unix))]
+    {
+        matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     /// A description holds no gain `--gains` refuses: the two ranges are one.

@@ -153,6 +153,18 @@ pub struct Stats<const N: usize> {
     pub max_angle_caught: f64,
 }
 
+/// One controller update of a sampled-data run: the sample's time, what the controller read
+/// and what it commanded (before the rig's delay), as a rig logs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigSample<const N: usize> {
+    /// The sample's time (s).
+    pub t: f64,
+    /// The reading the controller was given.
+    pub reading: crate::realtime::Reading<N>,
+    /// The command it returned.
+    pub command: crate::realtime::Command<N>,
+}
+
 /// Result of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run<const N: usize> {
@@ -177,6 +189,9 @@ pub struct Run<const N: usize> {
     pub end: End,
     /// The fault the rig's controller latched, when the run ended on one.
     pub fault: Option<crate::realtime::Fault>,
+    /// Every controller update of a sampled-data run, in order (empty unless
+    /// [`crate::Config::record`]; at most one per recorded sample instant).
+    pub updates: Vec<RigSample<N>>,
 }
 
 /// Numbers that summarize a run.
@@ -252,6 +267,7 @@ impl<const N: usize> Run<N> {
             },
             end: End::Completed,
             fault: None,
+            updates: Vec::new(),
         }
     }
 

@@ -592,20 +592,7 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             return Reading::exact(&y);
         };
         let seed = rig.seed ^ self.cfg.noise.map_or(0, |n| n.seed);
-        let read = |q: f64, j: usize| {
-            let step = rig.quantum(j);
-            let unit = if step > 0.0 { step } else { 2.0 * PI / 2048.0 };
-            let noisy = if rig.noise > 0.0 {
-                q + rig.noise * unit * normal_draw(seed ^ 0x7269_6700, self.instant, j as u64)
-            } else {
-                q
-            };
-            if step > 0.0 {
-                (noisy / step).round() * step
-            } else {
-                noisy
-            }
-        };
+        let read = |q: f64, j: usize| rig.read_angle(seed, self.instant, j, q);
         let q1 = Vector::<N>::from_fn(|j, _| read(y.q1[j], j));
         let q2 = read(y.q2, N);
         let qdot = match rig.velocity {
@@ -623,6 +610,13 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
             return Ok(x);
         };
         let cmd = ctl.update(t, &reading);
+        if self.cfg.record {
+            self.run.updates.push(crate::record::RigSample {
+                t,
+                reading,
+                command: cmd,
+            });
+        }
         if let Some(f) = ctl.fault().copied() {
             if self.cfg.rig.is_none() {
                 // Today's sampled controller: the model's failures are the run's errors.

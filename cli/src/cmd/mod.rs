@@ -7,6 +7,7 @@ pub mod generate;
 pub mod import;
 pub mod merge;
 pub mod plot_tradeoff;
+pub mod replay;
 pub mod simulate;
 pub mod sweep;
 pub mod systems;

@@ -23,6 +23,11 @@ pub struct Args {
     /// Exit non-zero (after writing every output) when the run is not caught and held.
     #[arg(long)]
     pub require_catch: bool,
+    /// Write the rig's log to this file (CSV, docs/guide/deploy.md): at every sample the time,
+    /// the angles the controller read, the torques it commanded, the mode; what `replay`
+    /// reads. Needs --rig (or --rate).
+    #[arg(long, value_name = "FILE")]
+    pub rig_log: Option<PathBuf>,
 }
 
 /// Whether `x` is at rest at an equilibrium (the generalized gravity torques vanish there,
@@ -71,6 +76,24 @@ fn not_caught_note<const N: usize, S: System<N>>(
     )
 }
 
+/// This process's command line, its words quoted where a shell would need it (for a log's
+/// header).
+fn command_line() -> String {
+    std::env::args()
+        .map(|w| {
+            let plain = !w.is_empty()
+                && w.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+".contains(c));
+            if plain {
+                w
+            } else {
+                format!("'{}'", w.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Points per axis of the Theorem 2 grid in the HTML report: 41 as `check-gains` for up to
 /// two active coordinates, fewer beyond (the grid has `m^(N+1)` points).
 fn report_grid(n: usize) -> usize {
@@ -113,9 +136,24 @@ impl Visitor for SimulateV {
         if let Some(dir) = &a.out {
             crate::ranges::out_dir(dir)?;
         }
-        for (option, path) in [("--html", &args.html), ("--gif", &args.gif)] {
+        for (option, path) in [
+            ("--html", &args.html),
+            ("--gif", &args.gif),
+            ("--rig-log", &args.rig_log),
+        ] {
             if let Some(p) = path {
                 crate::ranges::out_file(option, p)?;
+            }
+        }
+        if let Some(p) = &args.rig_log {
+            if st.cfg.rate.is_none() {
+                anyhow::bail!("--rig-log needs a sampled controller: pass --rig (or --rate)");
+            }
+            if crate::ranges::same_file(p, Path::new(&a.system)) {
+                anyhow::bail!(
+                    "--rig-log {}: is the system's description; refusing to write over an input",
+                    p.display()
+                );
             }
         }
         let run = run_with_progress(s, &st, s.info().name)?;
@@ -154,6 +192,17 @@ impl Visitor for SimulateV {
             let bytes = report::html::write_html(path, s, &st, &run, &js, theorem.as_ref())?;
             if !a.json {
                 println!("wrote {} ({:.2} MB)", path.display(), bytes as f64 / 1e6);
+            }
+        }
+        if let Some(path) = &args.rig_log {
+            let mut meta = vec![("system", s.info().name.to_string())];
+            if let Some(r) = &a.rig {
+                meta.push(("rig", r.clone()));
+            }
+            meta.push(("command", command_line()));
+            crate::riglog::write(path, &meta, &run.updates)?;
+            if !a.json {
+                println!("wrote {} ({} samples)", path.display(), run.updates.len());
             }
         }
         if let Some(path) = &args.gif {
@@ -225,6 +274,7 @@ pub fn default_run(update_assets: bool) -> Result<()> {
         html: None,
         gif: None,
         require_catch: false,
+        rig_log: None,
     };
     let paper = super::built("tiptoebot")?.visit(SimulateV(paper, Job::Main { verbose: true }))?;
     let sim = best_tiptoebot();
@@ -234,6 +284,7 @@ pub fn default_run(update_assets: bool) -> Result<()> {
         html: None,
         gif: gif.clone(),
         require_catch: false,
+        rig_log: None,
     };
     let best = super::built("tiptoebot")?.visit(SimulateV(best, Job::Main { verbose: false }))?;
     if update_assets {

@@ -123,7 +123,8 @@ fn short(x: f64) -> f64 {
     }
 }
 
-fn escape(s: &str) -> String {
+/// `s` as HTML text.
+pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -223,6 +223,21 @@ pub fn figure(dir: &Path, stem: &str, title: &str, cols: usize, panels: &[Panel]
     Ok(())
 }
 
+/// The panels of [`figure`] as one SVG document, for a page that inlines its figures.
+pub fn svg(title: &str, cols: usize, panels: &[Panel]) -> Result<String> {
+    font();
+    let rows = panels.len().div_ceil(cols) as u32;
+    let size = (520 * cols as u32, 40 + 330 * rows);
+    let mut out = String::new();
+    draw_grid(
+        SVGBackend::with_string(&mut out, size).into_drawing_area(),
+        title,
+        cols,
+        panels,
+    )?;
+    Ok(out)
+}
+
 /// Series of a run over `[t0, t1]`, thinned.
 pub fn series<const N: usize>(
     run: &Run<N>,

@@ -32,6 +32,7 @@
 pub mod estimator;
 pub mod law;
 pub mod rig;
+pub mod sensor;
 
 pub use estimator::Estimator;
 pub use law::{saturate, Law};
