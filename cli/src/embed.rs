@@ -118,6 +118,15 @@ pub fn resolve(registry: &'static Registry, name: &str) -> Result<AnySystem> {
     cmd::resolve(name)
 }
 
+/// The words of an options string, split as a POSIX shell splits them (quotes group, a
+/// backslash escapes): `--rig "rate=1000 encoder=2048"` is two words. An unclosed quote is
+/// an error.
+pub fn split_options(text: &str) -> Result<Vec<String>> {
+    shlex::split(text).ok_or_else(|| {
+        anyhow!("`{text}`: an unclosed quote or a trailing backslash (the words are split as a shell splits them)")
+    })
+}
+
 /// The names of the registry's systems.
 pub fn names(registry: &'static Registry) -> &'static [&'static str] {
     registry.names
@@ -350,7 +359,7 @@ impl<const N: usize, S: System<N> + Send + Sync> DynRun for RunOf<N, S> {
 /// `underactuated simulate SYSTEM WORDS --json` (its [`DynRun::summary`] is the object that
 /// prints, bit for bit); `--out`, `--html` and `--gif` are written as the command writes them.
 pub fn simulate(system: &AnySystem, words: &[&str]) -> Result<Box<dyn DynRun>> {
-    struct V(cmd::simulate::Args);
+    struct V(cmd::simulate::Args, String);
     impl Visitor for V {
         type Output = Result<Box<dyn DynRun>>;
         fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(
@@ -368,7 +377,12 @@ pub fn simulate(system: &AnySystem, words: &[&str]) -> Result<Box<dyn DynRun>> {
                     crate::ranges::out_file(option, p)?;
                 }
             }
+            cmd::simulate::check_rig_log(&args, &st)?;
             let run = run_with_progress(s, &st, s.info().name)?;
+            if let Some(p) = &args.rig_log {
+                let words = format!("underactuated simulate {} {}", s.info().name, self.1);
+                cmd::simulate::write_rig_log(s.info().name, a, p, &run, words)?;
+            }
             let sum = run.summary(Some(&st.rule));
             let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
             let out = RunOf {
@@ -397,11 +411,17 @@ pub fn simulate(system: &AnySystem, words: &[&str]) -> Result<Box<dyn DynRun>> {
             Ok(Box::new(out))
         }
     }
-    system.visit(V(parse::<cmd::simulate::Args>(
-        "underactuated simulate",
-        label(system),
-        words,
-    )?))
+    let args = parse::<cmd::simulate::Args>("underactuated simulate", label(system), words)?;
+    system.visit(V(args, quoted(words)))
+}
+
+/// `words` as one shell line (each quoted where a shell would need it), for a log's header.
+fn quoted(words: &[&str]) -> String {
+    words
+        .iter()
+        .map(|w| cmd::simulate::shell_word(w))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// `check-gains SYSTEM WORDS --json`: the object it prints.

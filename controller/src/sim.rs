@@ -584,22 +584,8 @@ impl<const N: usize, S: System<N>> Sim<'_, N, S> {
     /// quantized to its counts, with white noise in counts) and no velocities when they are
     /// estimated.
     fn read(&self, x: &State<N>) -> Reading<N> {
-        let y = match &self.cfg.noise {
-            Some(n) => x.add_scaled(1.0, &n.at(self.instant)),
-            None => *x,
-        };
-        let Some(rig) = self.cfg.rig else {
-            return Reading::exact(&y);
-        };
-        let seed = rig.seed ^ self.cfg.noise.map_or(0, |n| n.seed);
-        let read = |q: f64, j: usize| rig.read_angle(seed, self.instant, j, q);
-        let q1 = Vector::<N>::from_fn(|j, _| read(y.q1[j], j));
-        let q2 = read(y.q2, N);
-        let qdot = match rig.velocity {
-            crate::realtime::Velocity::Exact => Some((y.q1dot, y.q2dot)),
-            _ => None,
-        };
-        Reading { q1, q2, qdot }
+        let (noise, rig) = (self.cfg.noise.as_ref(), self.cfg.rig.as_ref());
+        crate::realtime::sensor::read(x, noise, rig, self.instant).0
     }
 
     /// A sample instant: the sensors read the plant, the controller updates, and the plant

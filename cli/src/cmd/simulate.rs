@@ -3,7 +3,7 @@
 
 use crate::options::{SimArgs, SwitchArg};
 use crate::report;
-use crate::setup::{run_with_progress, setup};
+use crate::setup::{run_with_progress, setup, Setup};
 use anyhow::{Context, Result};
 use controller::conditions;
 use dynamics_api::{System, Visitor};
@@ -76,22 +76,53 @@ fn not_caught_note<const N: usize, S: System<N>>(
     )
 }
 
-/// This process's command line, its words quoted where a shell would need it (for a log's
-/// header).
-fn command_line() -> String {
-    std::env::args()
-        .map(|w| {
-            let plain = !w.is_empty()
-                && w.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+".contains(c));
-            if plain {
-                w
-            } else {
-                format!("'{}'", w.replace('\'', "'\\''"))
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
+/// `w` as a shell word: as it is when it is plain, else single-quoted.
+pub(crate) fn shell_word(w: &str) -> String {
+    let plain = !w.is_empty()
+        && w.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+".contains(c));
+    if plain {
+        w.to_string()
+    } else {
+        format!("'{}'", w.replace('\'', "'\\''"))
+    }
+}
+
+/// Checks `--rig-log`'s destination before the run: a sampled controller to log, a path that
+/// can be written and is not the system's description.
+pub(crate) fn check_rig_log<const N: usize>(args: &Args, st: &Setup<N>) -> Result<()> {
+    let Some(p) = &args.rig_log else {
+        return Ok(());
+    };
+    crate::ranges::out_file("--rig-log", p)?;
+    if st.cfg.rate.is_none() {
+        anyhow::bail!("--rig-log needs a sampled controller: pass --rig (or --rate)");
+    }
+    if crate::ranges::same_file(p, Path::new(&args.sim.system)) {
+        anyhow::bail!(
+            "--rig-log {}: is the system's description; refusing to write over an input",
+            p.display()
+        );
+    }
+    Ok(())
+}
+
+/// Writes the rig's log of `run` (crate::riglog) to `path`, its header naming the system,
+/// the rig and the `command` that ran it.
+pub(crate) fn write_rig_log<const N: usize>(
+    system: &str,
+    a: &SimArgs,
+    path: &Path,
+    run: &controller::Run<N>,
+    command: String,
+) -> Result<()> {
+    let mut meta = vec![("system", system.to_string())];
+    if let Some(r) = &a.rig {
+        meta.push(("rig", r.clone()));
+    }
+    meta.push(("command", command));
+    crate::riglog::write(path, &meta, &run.updates)?;
+    Ok(())
 }
 
 /// Points per axis of the Theorem 2 grid in the HTML report: 41 as `check-gains` for up to
@@ -136,26 +167,12 @@ impl Visitor for SimulateV {
         if let Some(dir) = &a.out {
             crate::ranges::out_dir(dir)?;
         }
-        for (option, path) in [
-            ("--html", &args.html),
-            ("--gif", &args.gif),
-            ("--rig-log", &args.rig_log),
-        ] {
+        for (option, path) in [("--html", &args.html), ("--gif", &args.gif)] {
             if let Some(p) = path {
                 crate::ranges::out_file(option, p)?;
             }
         }
-        if let Some(p) = &args.rig_log {
-            if st.cfg.rate.is_none() {
-                anyhow::bail!("--rig-log needs a sampled controller: pass --rig (or --rate)");
-            }
-            if crate::ranges::same_file(p, Path::new(&a.system)) {
-                anyhow::bail!(
-                    "--rig-log {}: is the system's description; refusing to write over an input",
-                    p.display()
-                );
-            }
-        }
+        check_rig_log(&args, &st)?;
         let run = run_with_progress(s, &st, s.info().name)?;
         let sum = run.summary(Some(&st.rule));
         let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
@@ -195,12 +212,8 @@ impl Visitor for SimulateV {
             }
         }
         if let Some(path) = &args.rig_log {
-            let mut meta = vec![("system", s.info().name.to_string())];
-            if let Some(r) = &a.rig {
-                meta.push(("rig", r.clone()));
-            }
-            meta.push(("command", command_line()));
-            crate::riglog::write(path, &meta, &run.updates)?;
+            let line = std::env::args().map(|w| shell_word(&w)).collect::<Vec<_>>();
+            write_rig_log(s.info().name, a, path, &run, line.join(" "))?;
             if !a.json {
                 println!("wrote {} ({} samples)", path.display(), run.updates.len());
             }

@@ -242,6 +242,11 @@ fn write_state<const N: usize>(x: &State<N>, out: &mut [f64]) {
 /// friction (when the run has them on), integrated by the simulator's Dormand-Prince
 /// stepper at the run's tolerances. The passive angle is left unwrapped, as a rig's encoder
 /// counts it.
+///
+/// Read as the run's rig reads it ([`super::sensor::read`]: the encoders' counts, the noise),
+/// and clocked as the simulator's samples are: after `k` steps of one `dt` from time 0 its
+/// time is `k dt` (not `dt` added `k` times), so that a loop of steps of the rig's period
+/// integrates the very segments `simulate --rig` integrates between its samples.
 #[derive(Debug, Clone)]
 pub struct Plant<const N: usize, S> {
     system: S,
@@ -251,6 +256,12 @@ pub struct Plant<const N: usize, S> {
     t: f64,
     x: State<N>,
     braking: bool,
+    rig: Option<super::Rig>,
+    noise: Option<crate::sim::Noise<N>>,
+    /// `(dt, k)`: `k` steps of `dt` taken from time 0, while every step has had that `dt`.
+    grid: Option<(f64, u64)>,
+    /// Steps taken (the sample instant of the next reading).
+    steps: u64,
 }
 
 impl<const N: usize, S: System<N>> Plant<N, S> {
@@ -273,7 +284,17 @@ impl<const N: usize, S: System<N>> Plant<N, S> {
             t: 0.0,
             x: x0,
             braking: false,
+            rig: cfg.rig,
+            noise: cfg.noise,
+            grid: None,
+            steps: 0,
         })
+    }
+
+    /// What the rig's sensors read now (the reading, and the state with the measurement
+    /// noise).
+    pub fn read(&self) -> (Reading<N>, State<N>) {
+        super::sensor::read(&self.x, self.noise.as_ref(), self.rig.as_ref(), self.steps)
     }
 
     /// The current state.
@@ -313,14 +334,21 @@ impl<const N: usize, S: System<N>> Plant<N, S> {
                 why: "every torque must be finite",
             });
         }
+        let grid = match self.grid {
+            None if self.t == 0.0 && self.steps == 0 => Some((dt, 1)),
+            Some((h, k)) if h == dt => Some((h, k + 1)),
+            _ => None,
+        };
+        let t_end = grid.map_or(self.t + dt, |(h, k)| k as f64 * h);
         let mut f = |_t: f64, x: &State<N>| Ok(self.rhs(x, u));
         let mut stepper = Dopri5::new(self.t, self.x, self.solver, &mut f)?;
-        let t_end = self.t + dt;
         while stepper.t < t_end {
             stepper.step(t_end, &mut f)?;
         }
         self.t = t_end;
         self.x = stepper.y;
+        self.grid = grid;
+        self.steps += 1;
         Ok(())
     }
 }
@@ -336,11 +364,17 @@ pub trait DynPlant: Send {
     /// Writes the state (`2N + 2` values, the order of (18)).
     fn state(&self, x: &mut [f64]) -> Result<(), EmbedError>;
 
+    /// Writes the reading now: the angles as the run's rig reads them (its encoders' counts,
+    /// its noise) to `q`, the velocities (with the run's measurement noise) to `qdot`
+    /// (`N + 1` each).
+    fn read(&self, q: &mut [f64], qdot: &mut [f64]) -> Result<(), EmbedError>;
+
     /// Sets the state (`2N + 2` finite values) and the time.
     fn set_state(&mut self, t: f64, x: &[f64]) -> Result<(), EmbedError>;
 
-    /// Integrates `dt` seconds under the motor torques `u` (`N`), then writes the angles
-    /// to `q` and the velocities to `qdot` (`N + 1` each).
+    /// Integrates `dt` seconds under the motor torques `u` (`N`), then writes the reading:
+    /// the angles as the run's rig reads them to `q`, the velocities to `qdot` (`N + 1`
+    /// each).
     fn step(
         &mut self,
         dt: f64,
@@ -383,6 +417,18 @@ impl<const N: usize, S: System<N> + Send> DynPlant for Plant<N, S> {
         }
         self.x = State::from_slice(x).expect("length checked");
         self.t = t;
+        self.grid = None;
+        Ok(())
+    }
+
+    fn read(&self, q: &mut [f64], qdot: &mut [f64]) -> Result<(), EmbedError> {
+        check_len("q", q.len(), N + 1, READING)?;
+        check_len("qdot", qdot.len(), N + 1, READING)?;
+        let (r, y) = Plant::read(self);
+        q[..N].copy_from_slice(r.q1.as_slice());
+        q[N] = r.q2;
+        qdot[..N].copy_from_slice(y.q1dot.as_slice());
+        qdot[N] = y.q2dot;
         Ok(())
     }
 
@@ -397,11 +443,7 @@ impl<const N: usize, S: System<N> + Send> DynPlant for Plant<N, S> {
         check_len("q", q.len(), N + 1, READING)?;
         check_len("qdot", qdot.len(), N + 1, READING)?;
         self.advance(dt, &Vector::<N>::from_column_slice(u))?;
-        q[..N].copy_from_slice(self.x.q1.as_slice());
-        q[N] = self.x.q2;
-        qdot[..N].copy_from_slice(self.x.q1dot.as_slice());
-        qdot[N] = self.x.q2dot;
-        Ok(())
+        DynPlant::read(self, q, qdot)
     }
 
     fn set_brake(&mut self, on: bool) {

@@ -1,8 +1,10 @@
-//! What a rig's encoders read of a joint: the simulator's sensors, and the embedded plant's
-//! (one function, so that a loop run through the C ABI reads what `simulate --rig` reads).
+//! What a rig's sensors read of the plant: the simulator's, and the embedded plant's (one
+//! function, so that a loop run through the C ABI reads what `simulate --rig` reads).
 
-use super::Rig;
-use crate::sim::normal_draw;
+use super::{Reading, Rig, Velocity};
+use crate::sim::{normal_draw, Noise};
+use crate::state::State;
+use dynamics_api::Vector;
 use std::f64::consts::PI;
 
 impl Rig {
@@ -24,4 +26,32 @@ impl Rig {
             noisy
         }
     }
+}
+
+/// What the sensors read of the state `x` at sample instant `instant`, and the state with the
+/// measurement noise (`noise`, on the whole state) added: without a rig that noisy state
+/// itself; with one, each angle through [`Rig::read_angle`] and the velocities only when the
+/// rig measures them ([`Velocity::Exact`]).
+pub fn read<const N: usize>(
+    x: &State<N>,
+    noise: Option<&Noise<N>>,
+    rig: Option<&Rig>,
+    instant: u64,
+) -> (Reading<N>, State<N>) {
+    let y = match noise {
+        Some(n) => x.add_scaled(1.0, &n.at(instant)),
+        None => *x,
+    };
+    let Some(rig) = rig else {
+        return (Reading::exact(&y), y);
+    };
+    let seed = rig.seed ^ noise.map_or(0, |n| n.seed);
+    let angle = |q: f64, j: usize| rig.read_angle(seed, instant, j, q);
+    let q1 = Vector::<N>::from_fn(|j, _| angle(y.q1[j], j));
+    let q2 = angle(y.q2, N);
+    let qdot = match rig.velocity {
+        Velocity::Exact => Some((y.q1dot, y.q2dot)),
+        _ => None,
+    };
+    (Reading { q1, q2, qdot }, y)
 }
