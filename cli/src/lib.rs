@@ -20,6 +20,7 @@ pub mod embed;
 mod options;
 mod ranges;
 mod report;
+mod riglog;
 mod robust;
 mod setup;
 
@@ -66,6 +67,9 @@ enum Command {
     Merge(cmd::sweep::MergeArgs),
     /// Draw the tiptoebot trade-off figure from scripts/tradeoff/tiptoebot.sh's CSV.
     PlotTradeoff(cmd::plot_tradeoff::Args),
+    /// Feed a rig's log (`simulate --rig-log`, or a rig's own) to a fresh controller of the
+    /// same options and report where its commands differ from the logged ones.
+    Replay(cmd::replay::Args),
 }
 
 /// The systems the binary links, set once by [`main`].
@@ -105,6 +109,7 @@ pub fn main(systems: &'static Registry) {
         Some(Command::Merge(args)) => cmd::merge::run(args),
         Some(Command::Tune(args)) => cmd::tune::run(args),
         Some(Command::PlotTradeoff(args)) => cmd::plot_tradeoff::run(args),
+        Some(Command::Replay(args)) => cmd::replay::run(args),
         None => cmd::simulate::default_run(cli.update_assets),
     };
     if let Err(e) = result {

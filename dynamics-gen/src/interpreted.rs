@@ -31,6 +31,7 @@ pub const MAX_ACTIVE: usize = 8;
 /// keeps the compile time at load to what the simulations run: `linearize` is called a few
 /// times per run (the design of the catch, the basin's horizon) and the points once a frame
 /// of a figure.
+#[cfg_attr(not(feature = "jit"), allow(dead_code))]
 const COMPILED: usize = Which::Mh as usize;
 
 /// The tapes' indices in [`Compiled::code`], in the order compiled.

@@ -15,6 +15,12 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use underactuated_cli::embed;
 
+/// A named array: `(name, flat values, shape)`.
+type Named = (&'static str, Vec<f64>, Vec<usize>);
+
+/// Two arrays, as a tuple to Python.
+type Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 create_exception!(
     _native,
     UnderactuatedError,
@@ -473,7 +479,7 @@ impl PySystem {
         &self,
         x: PyReadonlyArray1<'_, f64>,
         u: PyReadonlyArray1<'_, f64>,
-    ) -> PyResult<Vec<(&'static str, Vec<f64>, Vec<usize>)>> {
+    ) -> PyResult<Vec<Named>> {
         let n = self.sys.n_active();
         let xs = x
             .as_slice()
@@ -874,7 +880,7 @@ impl PyPlant {
         py: Python<'py>,
         dt: f64,
         u: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<Pair<'py>> {
         let q = new_array(py, self.n + 1);
         let qd = new_array(py, self.n + 1);
         {

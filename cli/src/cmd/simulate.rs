@@ -3,7 +3,7 @@
 
 use crate::options::{SimArgs, SwitchArg};
 use crate::report;
-use crate::setup::{run_with_progress, setup};
+use crate::setup::{run_with_progress, setup, Setup};
 use anyhow::{Context, Result};
 use controller::conditions;
 use dynamics_api::{System, Visitor};
@@ -23,6 +23,11 @@ pub struct Args {
     /// Exit non-zero (after writing every output) when the run is not caught and held.
     #[arg(long)]
     pub require_catch: bool,
+    /// Write the rig's log to this file (CSV, docs/guide/deploy.md): at every sample the time,
+    /// the angles the controller read, the torques it commanded, the mode; what `replay`
+    /// reads. Needs --rig (or --rate).
+    #[arg(long, value_name = "FILE")]
+    pub rig_log: Option<PathBuf>,
 }
 
 /// Whether `x` is at rest at an equilibrium (the generalized gravity torques vanish there,
@@ -69,6 +74,55 @@ fn not_caught_note<const N: usize, S: System<N>>(
     format!(
         "{name}: not caught: {how}; try a longer --t-end, other gains (`underactuated tune {name}`), or a larger --torque-limit"
     )
+}
+
+/// `w` as a shell word: as it is when it is plain, else single-quoted.
+pub(crate) fn shell_word(w: &str) -> String {
+    let plain = !w.is_empty()
+        && w.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+".contains(c));
+    if plain {
+        w.to_string()
+    } else {
+        format!("'{}'", w.replace('\'', "'\\''"))
+    }
+}
+
+/// Checks `--rig-log`'s destination before the run: a sampled controller to log, a path that
+/// can be written and is not the system's description.
+pub(crate) fn check_rig_log<const N: usize>(args: &Args, st: &Setup<N>) -> Result<()> {
+    let Some(p) = &args.rig_log else {
+        return Ok(());
+    };
+    crate::ranges::out_file("--rig-log", p)?;
+    if st.cfg.rate.is_none() {
+        anyhow::bail!("--rig-log needs a sampled controller: pass --rig (or --rate)");
+    }
+    if crate::ranges::same_file(p, Path::new(&args.sim.system)) {
+        anyhow::bail!(
+            "--rig-log {}: is the system's description; refusing to write over an input",
+            p.display()
+        );
+    }
+    Ok(())
+}
+
+/// Writes the rig's log of `run` (crate::riglog) to `path`, its header naming the system,
+/// the rig and the `command` that ran it.
+pub(crate) fn write_rig_log<const N: usize>(
+    system: &str,
+    a: &SimArgs,
+    path: &Path,
+    run: &controller::Run<N>,
+    command: String,
+) -> Result<()> {
+    let mut meta = vec![("system", system.to_string())];
+    if let Some(r) = &a.rig {
+        meta.push(("rig", r.clone()));
+    }
+    meta.push(("command", command));
+    crate::riglog::write(path, &meta, &run.updates)?;
+    Ok(())
 }
 
 /// Points per axis of the Theorem 2 grid in the HTML report: 41 as `check-gains` for up to
@@ -118,6 +172,7 @@ impl Visitor for SimulateV {
                 crate::ranges::out_file(option, p)?;
             }
         }
+        check_rig_log(&args, &st)?;
         let run = run_with_progress(s, &st, s.info().name)?;
         let sum = run.summary(Some(&st.rule));
         let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
@@ -154,6 +209,13 @@ impl Visitor for SimulateV {
             let bytes = report::html::write_html(path, s, &st, &run, &js, theorem.as_ref())?;
             if !a.json {
                 println!("wrote {} ({:.2} MB)", path.display(), bytes as f64 / 1e6);
+            }
+        }
+        if let Some(path) = &args.rig_log {
+            let line = std::env::args().map(|w| shell_word(&w)).collect::<Vec<_>>();
+            write_rig_log(s.info().name, a, path, &run, line.join(" "))?;
+            if !a.json {
+                println!("wrote {} ({} samples)", path.display(), run.updates.len());
             }
         }
         if let Some(path) = &args.gif {
@@ -225,6 +287,7 @@ pub fn default_run(update_assets: bool) -> Result<()> {
         html: None,
         gif: None,
         require_catch: false,
+        rig_log: None,
     };
     let paper = super::built("tiptoebot")?.visit(SimulateV(paper, Job::Main { verbose: true }))?;
     let sim = best_tiptoebot();
@@ -234,6 +297,7 @@ pub fn default_run(update_assets: bool) -> Result<()> {
         html: None,
         gif: gif.clone(),
         require_catch: false,
+        rig_log: None,
     };
     let best = super::built("tiptoebot")?.visit(SimulateV(best, Job::Main { verbose: false }))?;
     if update_assets {

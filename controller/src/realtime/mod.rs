@@ -35,6 +35,7 @@ pub mod law;
 /// The rig's plain data and its parser live upstream, in `dynamics_api::rig`, so that a
 /// description's `[rig]` table is checked where the description is.
 pub use dynamics_api::rig;
+pub mod sensor;
 
 pub use dynamic::{DynController, DynPlant, EmbedError, Plant, Update};
 pub use estimator::Estimator;
