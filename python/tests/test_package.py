@@ -207,7 +207,9 @@ def test_sweep_is_the_command_lines_files(tmp_path, cli):
 
 
 def test_an_interrupted_sweep_stops_cleanly_and_resumes(tmp_path):
-    opts = dict(over="theta=-2.8:-0.4:6 theta_dot=-2:2:4", t_end=20, threads=1, chunk=1)
+    # 400 runs: enough that a release build cannot finish them between two of the binding's
+    # 100 ms polls for the interrupt (24 could).
+    opts = dict(over="theta=-2.8:-0.4:20 theta_dot=-2:2:20", t_end=20, threads=1, chunk=1)
     out = tmp_path / "s"
 
     def interrupt(done, total):
@@ -217,9 +219,9 @@ def test_an_interrupted_sweep_stops_cleanly_and_resumes(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         ua.sweep(ROTARY, out=out, progress=interrupt, **opts)
     rows = (out / "runs.csv").read_text().count("\n") - 1
-    assert 2 <= rows < 24, rows
+    assert 2 <= rows < 400, rows
     r = ua.sweep(ROTARY, out=out, progress=False, resume=True, **opts)
-    assert len(r.runs) == 24
+    assert len(r.runs) == 400
 
 
 def test_the_controller_and_the_plant_catch_the_rotary_pendulum_from_rest():
