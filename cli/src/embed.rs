@@ -5,10 +5,10 @@
 //! definitions as `underactuated simulate` (so every option is there, with its checks and
 //! defaults), and returns what the command would print or write, without printing:
 //!
-//! - [`controller`]: the real-time controller object, erased ([`DynController`]);
+//! - [`controller()`]: the real-time controller object, erased ([`DynController`]);
 //! - [`plant`]: the simulator's plant, stepped by the caller ([`DynPlant`]);
 //! - [`simulate`]: a run, whose [`DynRun::summary`] is the object `simulate --json` prints;
-//! - [`sweep`], [`tune`], [`check_gains`]: those commands' results (`--json` objects, the
+//! - [`sweep()`], [`tune`], [`check_gains`]: those commands' results (`--json` objects, the
 //!   sweep's files), with a progress callback and a cancel flag for the sweep.
 //!
 //! Errors are the command line's messages (an [`anyhow::Error`]; `{:#}` prints its chain,
