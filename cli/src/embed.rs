@@ -369,15 +369,7 @@ pub fn simulate(system: &AnySystem, words: &[&str]) -> Result<Box<dyn DynRun>> {
             let args = self.0;
             let a = &args.sim;
             let st = setup(s, a)?;
-            if let Some(dir) = &a.out {
-                crate::ranges::out_dir(dir)?;
-            }
-            for (option, path) in [("--html", &args.html), ("--gif", &args.gif)] {
-                if let Some(p) = path {
-                    crate::ranges::out_file(option, p)?;
-                }
-            }
-            cmd::simulate::check_rig_log(&args, &st)?;
+            cmd::simulate::check_outputs(&args, &st)?;
             let run = run_with_progress(s, &st, s.info().name)?;
             if let Some(p) = &args.rig_log {
                 let words = format!("underactuated simulate {} {}", s.info().name, self.1);

@@ -88,6 +88,20 @@ pub(crate) fn shell_word(w: &str) -> String {
     }
 }
 
+/// The outputs a run will write (`--out`, `--html`, `--gif`, `--rig-log`), checked before it
+/// runs: the command line's and the embedded `simulate`'s one check.
+pub(crate) fn check_outputs<const N: usize>(args: &Args, st: &Setup<N>) -> Result<()> {
+    if let Some(dir) = &args.sim.out {
+        crate::ranges::out_dir(dir)?;
+    }
+    for (option, path) in [("--html", &args.html), ("--gif", &args.gif)] {
+        if let Some(p) = path {
+            crate::ranges::out_file(option, p)?;
+        }
+    }
+    check_rig_log(args, st)
+}
+
 /// Checks `--rig-log`'s destination before the run: a sampled controller to log, a path that
 /// can be written and is not the system's description.
 pub(crate) fn check_rig_log<const N: usize>(args: &Args, st: &Setup<N>) -> Result<()> {
@@ -164,15 +178,7 @@ impl Visitor for SimulateV {
         let verbose = job != (Job::Main { verbose: false });
         let a = &args.sim;
         let st = setup(s, a)?;
-        if let Some(dir) = &a.out {
-            crate::ranges::out_dir(dir)?;
-        }
-        for (option, path) in [("--html", &args.html), ("--gif", &args.gif)] {
-            if let Some(p) = path {
-                crate::ranges::out_file(option, p)?;
-            }
-        }
-        check_rig_log(&args, &st)?;
+        check_outputs(&args, &st)?;
         let run = run_with_progress(s, &st, s.info().name)?;
         let sum = run.summary(Some(&st.rule));
         let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
