@@ -27,7 +27,7 @@
 use crate::cmd;
 use crate::options::SimArgs;
 use crate::report;
-use crate::setup::{run_with_progress, setup, Setup};
+use crate::setup::{setup, Setup};
 use anyhow::{anyhow, Result};
 use controller::realtime::Model;
 use controller::{Controller, Run, State};
@@ -370,13 +370,14 @@ pub fn simulate(system: &AnySystem, words: &[&str]) -> Result<Box<dyn DynRun>> {
             let a = &args.sim;
             let st = setup(s, a)?;
             cmd::simulate::check_outputs(&args, &st)?;
-            let run = run_with_progress(s, &st, s.info().name)?;
+            let (run, plant) = cmd::simulate::run_of(s, &args, &st)?;
             if let Some(p) = &args.rig_log {
                 let words = format!("underactuated simulate {} {}", s.info().name, self.1);
                 cmd::simulate::write_rig_log(s.info().name, a, p, &run, words)?;
             }
             let sum = run.summary(Some(&st.rule));
             let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
+            let js = cmd::simulate::with_plant(js, plant);
             let out = RunOf {
                 s: s.clone(),
                 st,

@@ -480,6 +480,17 @@ pub fn run_with_progress<const N: usize, S: System<N>>(
     st: &Setup<N>,
     label: &str,
 ) -> Result<Run<N>> {
+    run_on_with_progress(s, s, st, label)
+}
+
+/// [`run_with_progress`] with the controller's model `s` on the plant `plant` (its parameters
+/// unlike the model's: `simulate --mismatch`).
+pub fn run_on_with_progress<const N: usize, S: System<N>>(
+    plant: &S,
+    s: &S,
+    st: &Setup<N>,
+    label: &str,
+) -> Result<Run<N>> {
     let bar = ProgressBar::new(1000);
     bar.set_style(
         ProgressStyle::with_template("{spinner} {prefix} [{elapsed_precise}] {msg}")
@@ -494,7 +505,7 @@ pub fn run_with_progress<const N: usize, S: System<N>>(
             bar.tick();
         }
     };
-    let r = simulate(s, &st.x0, &st.cfg, Some(&mut cb));
+    let r = simulate_plant(plant, s, &st.x0, &st.cfg, Some(&mut cb));
     bar.finish_and_clear();
     Ok(r?)
 }

@@ -197,6 +197,9 @@ pub struct Run<const N: usize> {
     pub end: End,
     /// The fault the rig's controller latched, when the run ended on one.
     pub fault: Option<crate::realtime::Fault>,
+    /// The energy target the rig's outer loop ended on and the swings it measured (rig key
+    /// `adapt`; `None` without it).
+    pub energy_target: Option<(f64, u32)>,
     /// Every controller update of a sampled-data run, in order (empty unless
     /// [`crate::Config::record`]; at most one per recorded sample instant).
     pub updates: Vec<RigSample<N>>,
@@ -262,6 +265,7 @@ impl<const N: usize> Run<N> {
             rhs_evals: 0,
             steps: 0,
             rollouts: 0,
+            energy_target: None,
             stats: Stats {
                 last,
                 brakings: 0,

@@ -236,6 +236,8 @@ fn rig_keys_are_parsed_with_located_errors() {
     assert_eq!(r.delay, 2);
     assert_eq!(r.velocity, Velocity::Observer { bandwidth: 15.0 });
     assert_eq!(r.travel[0], (-2.0, 2.0));
+    assert_eq!(r.adapt, 0.0);
+    assert_eq!(Rig::parse("adapt=0.5", 1).unwrap().adapt, 0.5);
     assert!((r.quantum(0) - 2.0 * PI / 2048.0).abs() < 1e-15);
     assert_eq!(
         Rig::parse("encoder=2048", 1).unwrap().velocity,
@@ -259,10 +261,51 @@ fn rig_keys_are_parsed_with_located_errors() {
         ("velocity=kalman", 1, "not a velocity estimator"),
         ("rate", 1, "not key=value"),
         ("noise=NaN", 1, "not a finite number"),
+        ("rate=1000 adapt=1.5", 11, "out of range"),
     ] {
         let e = Rig::parse(text, 1).expect_err(text);
         assert_eq!(e.column, column, "{text}: {e}");
         assert!(e.to_string().contains(why), "{text}: {e}");
         assert!(e.to_string().starts_with("--rig, column"), "{e}");
     }
+}
+
+/// The smallest distance of the plant's passive angle to the upright after `after` s.
+fn closest_to_upright(run: &Run<1>, after: f64) -> f64 {
+    run.samples
+        .iter()
+        .filter(|s| s.t >= after)
+        .map(|s| wrap_angle(s.x.q2 - 0.5 * PI).abs())
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn on_a_plant_unlike_its_model_the_energy_target_s_loop_brings_the_apex_to_the_upright() {
+    let model = common::rotary();
+    let mut g = model.0.g;
+    g[3] *= 1.1;
+    let plant = common::Fixture(common::Rotary { g });
+    let run = |text: &str| {
+        let mut cfg = config(&model);
+        let r = rig(text);
+        cfg.rig = Some(r);
+        cfg.rate = Some(r.rate);
+        cfg.t_end = 60.0;
+        simulate_plant(&plant, &model, &hanging(), &cfg, None).unwrap()
+    };
+    // The paper's fixed target: the law settles with the plant's apex far short of the top.
+    let fixed = run("rate=1000 encoder=2048 delay=1");
+    assert!(fixed.energy_target.is_none());
+    let short = closest_to_upright(&fixed, 40.0);
+    assert!(short > 0.3, "{short}");
+    // The loop: the apex at the upright within a few hundredths of a radian, the target moved
+    // within its cap.
+    let adapted = run("rate=1000 encoder=2048 delay=1 adapt=0.5");
+    let near = closest_to_upright(&adapted, 40.0);
+    let (target, swings) = adapted.energy_target.expect("the loop's target");
+    let nominal = config(&model).swing.level_set().e_des;
+    assert!(near < 0.05, "{near} (target {target}, {swings} swings)");
+    assert!(swings >= 3, "{swings}");
+    let cap = controller::realtime::adapt::CAP_FRACTION * 2.0 * g[3] / 1.1;
+    assert!((target - nominal).abs() <= cap + 1e-12 && target != nominal);
 }

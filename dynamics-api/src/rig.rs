@@ -31,6 +31,7 @@ pub const KEYS: &[&str] = &[
     "rollout",
     "late",
     "seed",
+    "adapt",
 ];
 
 /// The velocity estimate the controller works with.
@@ -93,6 +94,11 @@ pub struct Rig {
     pub late: f64,
     /// Seed of the angle noise's draws (a run is a pure function of it).
     pub seed: u64,
+    /// Gain of the energy target's outer loop (`controller::realtime::adapt`): after each
+    /// swing through the upper half, the target moves by this times the model energy the
+    /// swing lacked to reach the upright (or had in excess there); `0` keeps the paper's
+    /// fixed target.
+    pub adapt: f64,
 }
 
 impl Default for Rig {
@@ -110,6 +116,7 @@ impl Default for Rig {
             rollout: false,
             late: 1.5,
             seed: 0,
+            adapt: 0.0,
         }
     }
 }
@@ -277,6 +284,9 @@ impl Rig {
                 }
                 "late" => self.late = num(value, 1.0, 1e3, "periods before a sample is late")?,
                 "excite" => self.excite = flag(value)?,
+                "adapt" => {
+                    self.adapt = num(value, 0.0, 1.0, "the energy target's adaptation gain")?
+                }
                 "seed" => {
                     self.seed = value
                         .parse()

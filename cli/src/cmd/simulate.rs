@@ -3,7 +3,7 @@
 
 use crate::options::{SimArgs, SwitchArg};
 use crate::report;
-use crate::setup::{run_with_progress, setup, Setup};
+use crate::setup::{run_on_with_progress, run_with_progress, setup, Setup};
 use anyhow::{Context, Result};
 use controller::conditions;
 use dynamics_api::{System, Visitor};
@@ -28,6 +28,73 @@ pub struct Args {
     /// reads. Needs --rig (or --rate).
     #[arg(long, value_name = "FILE")]
     pub rig_log: Option<PathBuf>,
+    /// Run the controller's model on a plant whose parameters differ from it, e.g.
+    /// "gamma4=+10% m1=0.21" (relative or absolute, as `sweep --mismatch`): the run a rig
+    /// with a wrong model makes. The summary lists the plant's parameters.
+    #[arg(long, value_name = "PARAMS", allow_hyphen_values = true)]
+    pub mismatch: Option<String>,
+}
+
+/// The plant of `--mismatch`: `s` with the stated parameters, or `None` without the option.
+pub(crate) fn mismatched_plant<const N: usize, S: System<N>>(
+    s: &S,
+    text: Option<&str>,
+) -> Result<Option<(S, Vec<(usize, f64)>)>> {
+    let Some(text) = text else { return Ok(None) };
+    let items = sweep::spec::parse_mismatch(s.info(), text)?;
+    if items.is_empty() {
+        anyhow::bail!("--mismatch: no parameter given (e.g. \"m1=+10%\")");
+    }
+    let mut p = s.parameters();
+    for &(k, v) in &items {
+        if !v.is_finite() {
+            anyhow::bail!(
+                "--mismatch: {} = {v} is not finite",
+                s.info().params[k].name
+            );
+        }
+        p[k] = v;
+    }
+    let plant = s.with_parameters(&p).with_context(|| {
+        format!(
+            "--mismatch: {} cannot be rebuilt with other parameters",
+            s.info().name
+        )
+    })?;
+    Ok(Some((plant, items)))
+}
+
+/// The run of `args` on `s` (on its `--mismatch` plant when given), with a progress line, and
+/// the plant's parameters that differ from the model's, `{name: {"plant", "model"}}`.
+pub(crate) fn run_of<const N: usize, S: System<N>>(
+    s: &S,
+    args: &Args,
+    st: &Setup<N>,
+) -> Result<(controller::Run<N>, Option<serde_json::Value>)> {
+    match mismatched_plant(s, args.mismatch.as_deref())? {
+        Some((plant, items)) => {
+            let run = run_on_with_progress(&plant, s, st, s.info().name)?;
+            let model = s.parameters();
+            let mut diff = serde_json::Map::new();
+            for (k, v) in items {
+                let name = s.info().params[k].name.to_string();
+                diff.insert(name, serde_json::json!({"plant": v, "model": model[k]}));
+            }
+            Ok((run, Some(serde_json::Value::Object(diff))))
+        }
+        None => Ok((run_with_progress(s, st, s.info().name)?, None)),
+    }
+}
+
+/// Puts the `--mismatch` plant's parameters into the summary `js` (key `plant_parameters`).
+pub(crate) fn with_plant(
+    mut js: serde_json::Value,
+    plant: Option<serde_json::Value>,
+) -> serde_json::Value {
+    if let (Some(p), Some(o)) = (plant, js.as_object_mut()) {
+        o.insert("plant_parameters".into(), p);
+    }
+    js
 }
 
 /// Whether `x` is at rest at an equilibrium (the generalized gravity torques vanish there,
@@ -179,13 +246,24 @@ impl Visitor for SimulateV {
         let a = &args.sim;
         let st = setup(s, a)?;
         check_outputs(&args, &st)?;
-        let run = run_with_progress(s, &st, s.info().name)?;
+        let (run, plant) = run_of(s, &args, &st)?;
         let sum = run.summary(Some(&st.rule));
         let js = report::json::summary_json(s, s.info().name, &st, &run, &sum);
+        let js = with_plant(js, plant.clone());
         if a.json {
             println!("{js}");
         } else if verbose {
             print!("{}", report::text::summary_text(s, &st, &run, &sum));
+            if let Some(serde_json::Value::Object(p)) = &plant {
+                let items: Vec<String> = p
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {} (model {})", v["plant"], v["model"]))
+                    .collect();
+                println!(
+                    "  plant unlike the model (--mismatch): {}",
+                    items.join(", ")
+                );
+            }
         }
         let html = args.html.clone().or_else(|| {
             default_run
@@ -294,6 +372,7 @@ pub fn default_run(update_assets: bool) -> Result<()> {
         gif: None,
         require_catch: false,
         rig_log: None,
+        mismatch: None,
     };
     let paper = super::built("tiptoebot")?.visit(SimulateV(paper, Job::Main { verbose: true }))?;
     let sim = best_tiptoebot();
@@ -304,6 +383,7 @@ pub fn default_run(update_assets: bool) -> Result<()> {
         gif: gif.clone(),
         require_catch: false,
         rig_log: None,
+        mismatch: None,
     };
     let best = super::built("tiptoebot")?.visit(SimulateV(best, Job::Main { verbose: false }))?;
     if update_assets {

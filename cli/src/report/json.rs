@@ -36,7 +36,7 @@ pub fn summary_json<const N: usize, S: System<N>>(
                 .collect()
         })
         .unwrap_or_default();
-    json!({
+    let mut js = json!({
         "system": name,
         "t_near_level_set": opt(out.t_level_set),
         "t_caught": opt(out.t_caught),
@@ -73,7 +73,14 @@ pub fn summary_json<const N: usize, S: System<N>>(
         "braking_dE": sum.braking_de,
         "rhs_evals": run.rhs_evals,
         "steps": run.steps,
-    })
+    });
+    if let (Some((e, swings)), Some(o)) = (run.energy_target, js.as_object_mut()) {
+        o.insert(
+            "energy_target".into(),
+            json!({"nominal": st.cfg.swing.level_set().e_des, "final": e, "swings": swings}),
+        );
+    }
+    js
 }
 
 /// The basin estimate of a set-up, or null.

@@ -29,6 +29,7 @@
 //!   the catch. The controller then latches a safe [`Command`] (zero torque, a real brake
 //!   engaged) and says why ([`Controller::fault`]).
 
+pub mod adapt;
 pub mod dynamic;
 pub mod estimator;
 pub mod law;
@@ -280,6 +281,8 @@ pub struct Controller<'m, const N: usize, S> {
     cfg: Config<N>,
     rig: Option<Rig>,
     excitation: Option<Excitation>,
+    /// The energy target's outer loop (rig key `adapt`).
+    adapt: Option<adapt::Adapt>,
     /// Active velocity estimates at most this do not brake.
     deadband: f64,
     /// Largest speed a reading may imply (joint unit per s).
@@ -331,11 +334,15 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
                 (ex, 1.5 * res, largest_speed(model.get(), cfg))
             }
         };
+        let adapt = rig
+            .filter(|r| r.adapt > 0.0)
+            .and_then(|r| design_adapt(model.get(), cfg, r.adapt));
         Ok(Self {
             model,
             cfg: cfg.clone(),
             rig,
             excitation,
+            adapt,
             deadband,
             max_speed,
             mode: Mode::Swing,
@@ -375,6 +382,10 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
     /// velocities): the swing mode, no fault, a fresh estimator.
     pub fn reset(&mut self, t0: f64, first: &Reading<N>) {
         self.mode = Mode::Swing;
+        if let Some(a) = &mut self.adapt {
+            a.reset();
+            self.cfg.swing.level_set_mut().e_des = a.target();
+        }
         self.exciting = None;
         self.excite_spent = false;
         self.pending_brake = None;
@@ -400,6 +411,13 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
     /// When the controller switched to the linear law.
     pub fn t_switch(&self) -> Option<f64> {
         self.t_switch
+    }
+
+    /// The energy target now (the level set's `E_des`, moved by the outer loop of the rig's
+    /// `adapt`), and the swings the loop has measured.
+    pub fn energy_target(&self) -> (f64, u32) {
+        let e = self.cfg.swing.level_set().e_des;
+        (e, self.adapt.map_or(0, |a| a.updates()))
     }
 
     /// Rollout checks run so far.
@@ -522,6 +540,11 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             self.switch_now(t);
         }
         let mut impulse = false;
+        if let Some(a) = self.adapt.as_mut().filter(|_| self.exciting.is_none()) {
+            if self.mode != Mode::Caught {
+                self.cfg.swing.level_set_mut().e_des = a.observe(&terms, &y);
+            }
+        }
         let v = self.law().ls().v(&terms, &y);
         match self.mode {
             Mode::Swing => {
@@ -952,6 +975,21 @@ fn design_excitation<const N: usize, S: System<N>>(
         margin: 0.1,
         max_time: 30.0,
     }
+}
+
+/// The energy target's outer loop of gain `gain` on the run's level set: the model's
+/// potential at hanging and at the upright (the active joints at the upright's).
+fn design_adapt<const N: usize, S: System<N>>(
+    model: &S,
+    cfg: &Config<N>,
+    gain: f64,
+) -> Option<adapt::Adapt> {
+    let ls = cfg.swing.level_set();
+    let up_q2 = cfg.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
+    let hang = crate::conventions::hanging_q2(up_q2);
+    let f_hang = model.potential(&ls.q1_up, hang);
+    let f_up = model.potential(&ls.q1_up, up_q2);
+    adapt::Adapt::new(gain, ls.e_des, f_hang, f_up, up_q2)
 }
 
 /// The largest speed a reading may imply: that of the run's energy bound spent as kinetic

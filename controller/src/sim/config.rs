@@ -34,6 +34,15 @@ impl<const N: usize> SwingLaw<N> {
         }
     }
 
+    /// The level-set data, to change (the controller's outer loop on `E_des`).
+    pub fn level_set_mut(&mut self) -> &mut LevelSet<N> {
+        match self {
+            SwingLaw::LevelSet(l) => l,
+            SwingLaw::FantoniLozano(f) => &mut f.level_set,
+            SwingLaw::Spong(s) => &mut s.level_set,
+        }
+    }
+
     /// The unsaturated input.
     pub fn input(&self, terms: &Terms<N>, x: &State<N>) -> Option<Vector<N>> {
         match self {
