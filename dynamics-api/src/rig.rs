@@ -94,8 +94,8 @@ pub struct Rig {
     pub late: f64,
     /// Seed of the angle noise's draws (a run is a pure function of it).
     pub seed: u64,
-    /// Gain of the energy target's outer loop (`controller::realtime::adapt`): after each
-    /// swing through the upper half, the target moves by this times the model energy the
+    /// Gain of the energy target's outer loop (`controller::realtime::adapt`, the paper's
+    /// law only): after each swing through the upper half, the target moves by this times the model energy the
     /// swing lacked to reach the upright (or had in excess there); `0` keeps the paper's
     /// fixed target.
     pub adapt: f64,

@@ -216,8 +216,14 @@ def test_an_interrupted_sweep_stops_cleanly_and_resumes(tmp_path):
         if done >= 2:
             os.kill(os.getpid(), signal.SIGINT)
 
-    with pytest.raises(KeyboardInterrupt):
-        ua.sweep(ROTARY, out=out, progress=interrupt, **opts)
+    # A process started in the background by a non-interactive shell inherits SIGINT ignored,
+    # and Python then installs no handler: restore the default one for this test.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            ua.sweep(ROTARY, out=out, progress=interrupt, **opts)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     rows = (out / "runs.csv").read_text().count("\n") - 1
     assert 2 <= rows < 400, rows
     r = ua.sweep(ROTARY, out=out, progress=False, resume=True, **opts)

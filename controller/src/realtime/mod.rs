@@ -47,7 +47,7 @@ use crate::brake::Brake;
 use crate::levelset::brake_jump;
 use crate::outcome::HELD_ANGLE;
 use crate::record::{End, Mode};
-use crate::sim::{simulate, Catch, Config};
+use crate::sim::{simulate, Catch, Config, SwingLaw};
 use crate::state::{wrap_angle, State};
 use crate::switch::SwitchRule;
 use crate::Error;
@@ -334,8 +334,10 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
                 (ex, 1.5 * res, largest_speed(model.get(), cfg))
             }
         };
+        // The paper's law only: on Spong's pump it was measured neutral to harmful
+        // (docs/guide/rig.md).
         let adapt = rig
-            .filter(|r| r.adapt > 0.0)
+            .filter(|r| r.adapt > 0.0 && matches!(cfg.swing, SwingLaw::LevelSet(_)))
             .and_then(|r| design_adapt(model.get(), cfg, r.adapt));
         Ok(Self {
             model,
