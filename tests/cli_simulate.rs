@@ -388,3 +388,63 @@ fn a_closed_stdout_ends_the_program_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert_ne!(out.status.code(), Some(101), "{err}");
 }
+
+/// `simulate --mismatch`: the rotary pendulum from rest on a rig, its plant's `gamma4` 10%
+/// above the model's. The paper's fixed target settles short of the upright; the rig's
+/// energy target loop (`adapt`) catches it, and the summary says which plant it ran on.
+#[test]
+fn cli_simulate_on_a_plant_unlike_its_model_is_caught_with_the_energy_target_s_loop() {
+    let run = |adapt: &str| -> Value {
+        let rig = format!("rate=1000 encoder=2048 delay=1 travel=-2:2 adapt={adapt}");
+        let args = [
+            "simulate",
+            "rotary-pendulum",
+            "--from-rest",
+            "--rig",
+            &rig,
+            "--mismatch",
+            "gamma4=+10%",
+            "--t-end",
+            "20",
+            "--json",
+        ];
+        let out = run_ok(&args);
+        serde_json::from_str(out.lines().next().unwrap()).unwrap()
+    };
+    let fixed = run("0");
+    let plant = &fixed["plant_parameters"]["gamma4"];
+    assert!(
+        (plant["plant"].as_f64().unwrap() - 0.1309).abs() < 1e-12,
+        "{plant}"
+    );
+    assert_eq!(plant["model"].as_f64(), Some(0.119));
+    assert_eq!(fixed["caught"], false, "{fixed}");
+    assert!(fixed.get("energy_target").is_none());
+    let adapted = run("0.5");
+    assert_eq!(adapted["caught"], true, "{adapted}");
+    let e = &adapted["energy_target"];
+    assert!(
+        e["final"].as_f64().unwrap() > 0.119 && e["swings"].as_u64().unwrap() >= 1,
+        "{e}"
+    );
+}
+
+#[test]
+fn cli_simulate_mismatch_names_what_is_wrong() {
+    for (words, why) in [
+        ("theta=1", "is a state component, not a parameter"),
+        ("gamma9=1", "gamma9"),
+        ("gamma4", "is not name=value"),
+        ("", "no parameter given"),
+    ] {
+        let err = run_err(&[
+            "simulate",
+            "rotary-pendulum",
+            "--t-end",
+            "1",
+            "--mismatch",
+            words,
+        ]);
+        assert!(err.contains(why), "{words}: {err}");
+    }
+}
