@@ -35,11 +35,14 @@ pub struct Args {
     pub mismatch: Option<String>,
 }
 
+/// The `--mismatch` plant and the parameters it changes, `(index, value)`.
+type Mismatched<S> = (S, Vec<(usize, f64)>);
+
 /// The plant of `--mismatch`: `s` with the stated parameters, or `None` without the option.
 pub(crate) fn mismatched_plant<const N: usize, S: System<N>>(
     s: &S,
     text: Option<&str>,
-) -> Result<Option<(S, Vec<(usize, f64)>)>> {
+) -> Result<Option<Mismatched<S>>> {
     let Some(text) = text else { return Ok(None) };
     let items = sweep::spec::parse_mismatch(s.info(), text)?;
     if items.is_empty() {
