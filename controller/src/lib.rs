@@ -18,27 +18,44 @@
 
 #![warn(missing_docs)]
 
-pub mod baseline;
-pub mod basin;
-pub mod brake;
-pub mod certify;
-pub mod conditions;
+/// The laws: the paper's level-set law and braking, the baselines, the catch's switch.
+pub mod laws {
+    pub mod baseline;
+    pub mod brake;
+    pub mod damped;
+    pub mod levelset;
+    pub mod spong;
+    pub mod switch;
+}
+
+/// The simulator: the hybrid integrator, its events and records, the outcome of a run.
+pub mod simulation {
+    pub mod dopri;
+    pub mod events;
+    pub mod outcome;
+    pub mod record;
+    pub mod sim;
+}
+
+/// What runs before the real-time path: LQR, basin estimate, Theorem 2's checks, tuning.
+pub mod design {
+    pub mod basin;
+    pub mod certify;
+    pub mod conditions;
+    pub mod lqr;
+    pub mod roa;
+    pub mod tune;
+}
+
 pub mod conventions;
-pub mod damped;
-pub mod dopri;
-pub mod events;
-pub mod levelset;
 pub mod linalg;
-pub mod lqr;
-pub mod outcome;
 pub mod realtime;
-pub mod record;
-pub mod roa;
-pub mod sim;
-pub mod spong;
 pub mod state;
-pub mod switch;
-pub mod tune;
+
+// Every module keeps its path at the crate's root (`controller::lqr`, `controller::sim`, ...).
+pub use design::{basin, certify, conditions, lqr, roa, tune};
+pub use laws::{baseline, brake, damped, levelset, spong, switch};
+pub use simulation::{dopri, events, outcome, record, sim};
 
 pub use baseline::FantoniLozano;
 pub use brake::Brake;

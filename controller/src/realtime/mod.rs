@@ -32,11 +32,14 @@
 pub mod adapt;
 pub mod dynamic;
 pub mod estimator;
+mod excitation;
 pub mod law;
 /// The rig's plain data and its parser live upstream, in `dynamics_api::rig`, so that a
 /// description's `[rig]` table is checked where the description is.
 pub use dynamics_api::rig;
 pub mod sensor;
+
+pub use excitation::{EXCITE_AMPLITUDE, EXCITE_ARM};
 
 pub use dynamic::{DynController, DynPlant, EmbedError, Plant, Update};
 pub use estimator::Estimator;
@@ -52,16 +55,9 @@ use crate::state::{wrap_angle, State};
 use crate::switch::SwitchRule;
 use crate::Error;
 use dynamics_api::{System, Terms, Vector};
+use excitation::{design_excitation, Excitation, Exciting};
 use std::f64::consts::PI;
 use std::fmt;
-
-/// The passive joint's amplitude about hanging (rad) below which the excitation drives it
-/// open loop at its own frequency.
-pub const EXCITE_AMPLITUDE: f64 = 0.05;
-
-/// The excitation's pump, as the active joints' amplitude it asks for (rad, or m): an
-/// acceleration of `EXCITE_ARM omega^2`.
-pub const EXCITE_ARM: f64 = 0.5;
 
 /// Work cap of one rollout check (integrator steps).
 const ROLLOUT_MAX_STEPS: usize = 200_000;
@@ -227,33 +223,6 @@ pub struct Command<const N: usize> {
     pub cost_ratio: Option<f64>,
     /// The state the controller worked with (the estimate).
     pub estimate: State<N>,
-}
-
-/// The excitation's design: the passive joint's frequency with the active joints held at
-/// hanging, and the pump's size.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Excitation {
-    /// The passive angle at hanging.
-    hang: f64,
-    /// Passive small-oscillation frequency at hanging (rad/s).
-    omega: f64,
-    /// The pump's acceleration per active joint (joint unit per s^2).
-    accel: [f64; rig::MAX_JOINTS],
-    /// Velocities at most this are "at rest" (rad/s).
-    v_tol: f64,
-    /// Accelerations under the law at most this are "an equilibrium" (rad/s^2).
-    a_tol: f64,
-    /// Hand over at `V <= (1 - margin) V(rest)`.
-    margin: f64,
-    /// Longest excitation (s); after it, the law alone.
-    max_time: f64,
-}
-
-/// The excitation in progress: `V` where it began, and when.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Exciting {
-    v_start: f64,
-    t_start: f64,
 }
 
 /// The controller's model of the plant: its own, or one the caller keeps (the simulator's).
@@ -923,59 +892,6 @@ impl<const N: usize> Config<N> {
         cfg.brake_delay = 0.0;
         cfg.solver.max_steps = cfg.solver.max_steps.min(ROLLOUT_MAX_STEPS);
         cfg
-    }
-}
-
-/// The excitation of `cfg` on `model`: the passive joint's frequency at hanging (the
-/// upright's `q1`, the passive angle half a turn from the upright), with the active joints
-/// held, from the potential's curvature and `M22`; a pump of [`EXCITE_ARM`] `omega^2`; rest below `2 resolution` (at least
-/// `1e-6`) and `0.5` rad/s^2; hand-over at 10% below `V(rest)` (a swing the estimate cannot
-/// fake: the active joints' own kinetic energy lowers `V` by less), after 30 s at most.
-fn design_excitation<const N: usize, S: System<N>>(
-    model: &S,
-    cfg: &Config<N>,
-    resolution: f64,
-) -> Excitation {
-    let ls = cfg.swing.level_set();
-    let up_q2 = cfg.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
-    let hang = crate::conventions::hanging_q2(up_q2);
-    let h = 1e-4;
-    let f = |q2: f64| model.potential(&ls.q1_up, q2);
-    let curvature = (f(hang + h) - 2.0 * f(hang) + f(hang - h)) / (h * h);
-    let at_hang = model.terms(&ls.q1_up, hang, &Vector::zeros(), 0.0);
-    let omega = (curvature / at_hang.m22).abs().sqrt();
-    let omega = if omega.is_finite() && omega > 1e-3 {
-        omega
-    } else {
-        2.0 * PI
-    };
-    // The force each joint's pump puts on the passive joint, `|M12_j| a_j`, is at least half
-    // the gravity torque `M22 omega^2 A` at the open-loop amplitude `A`, spread over the
-    // joints that couple (so a light reaction wheel spins fast), and the joint's amplitude
-    // at least `EXCITE_ARM`.
-    let coupled = (0..N)
-        .filter(|&j| at_hang.m12[j].abs() > 1e-9)
-        .count()
-        .max(1) as f64;
-    let mut accel = [0.0; rig::MAX_JOINTS];
-    for (j, a) in accel.iter_mut().enumerate().take(N) {
-        let m12 = at_hang.m12[j].abs();
-        if m12 > 1e-9 {
-            let want = 0.5 * at_hang.m22 * omega * omega * EXCITE_AMPLITUDE / (m12 * coupled);
-            *a = want.clamp(
-                EXCITE_ARM * omega * omega,
-                100.0 * EXCITE_ARM * omega * omega,
-            );
-        }
-    }
-    Excitation {
-        hang,
-        omega,
-        accel,
-        v_tol: (2.0 * resolution).max(1e-6),
-        a_tol: 0.5,
-        margin: 0.1,
-        max_time: 30.0,
     }
 }
 

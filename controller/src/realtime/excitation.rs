@@ -1,0 +1,95 @@
+//! The excitation that leaves a resting equilibrium (rig key `excite`): its design from the
+//! model at hanging, done once when the controller is built, off the real-time path.
+
+use super::rig;
+use crate::sim::Config;
+use dynamics_api::{System, Vector};
+use std::f64::consts::PI;
+
+/// The passive joint's amplitude about hanging (rad) below which the excitation drives it
+/// open loop at its own frequency.
+pub const EXCITE_AMPLITUDE: f64 = 0.05;
+
+/// The excitation's pump, as the active joints' amplitude it asks for (rad, or m): an
+/// acceleration of `EXCITE_ARM omega^2`.
+pub const EXCITE_ARM: f64 = 0.5;
+
+/// The excitation's design: the passive joint's frequency with the active joints held at
+/// hanging, and the pump's size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Excitation {
+    /// The passive angle at hanging.
+    pub(super) hang: f64,
+    /// Passive small-oscillation frequency at hanging (rad/s).
+    pub(super) omega: f64,
+    /// The pump's acceleration per active joint (joint unit per s^2).
+    pub(super) accel: [f64; rig::MAX_JOINTS],
+    /// Velocities at most this are "at rest" (rad/s).
+    pub(super) v_tol: f64,
+    /// Accelerations under the law at most this are "an equilibrium" (rad/s^2).
+    pub(super) a_tol: f64,
+    /// Hand over at `V <= (1 - margin) V(rest)`.
+    pub(super) margin: f64,
+    /// Longest excitation (s); after it, the law alone.
+    pub(super) max_time: f64,
+}
+
+/// The excitation in progress: `V` where it began, and when.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Exciting {
+    pub(super) v_start: f64,
+    pub(super) t_start: f64,
+}
+
+/// The excitation of `cfg` on `model`: the passive joint's frequency at hanging (the
+/// upright's `q1`, the passive angle half a turn from the upright), with the active joints
+/// held, from the potential's curvature and `M22`; a pump of [`EXCITE_ARM`] `omega^2`; rest below `2 resolution` (at least
+/// `1e-6`) and `0.5` rad/s^2; hand-over at 10% below `V(rest)` (a swing the estimate cannot
+/// fake: the active joints' own kinetic energy lowers `V` by less), after 30 s at most.
+pub(super) fn design_excitation<const N: usize, S: System<N>>(
+    model: &S,
+    cfg: &Config<N>,
+    resolution: f64,
+) -> Excitation {
+    let ls = cfg.swing.level_set();
+    let up_q2 = cfg.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
+    let hang = crate::conventions::hanging_q2(up_q2);
+    let h = 1e-4;
+    let f = |q2: f64| model.potential(&ls.q1_up, q2);
+    let curvature = (f(hang + h) - 2.0 * f(hang) + f(hang - h)) / (h * h);
+    let at_hang = model.terms(&ls.q1_up, hang, &Vector::zeros(), 0.0);
+    let omega = (curvature / at_hang.m22).abs().sqrt();
+    let omega = if omega.is_finite() && omega > 1e-3 {
+        omega
+    } else {
+        2.0 * PI
+    };
+    // The force each joint's pump puts on the passive joint, `|M12_j| a_j`, is at least half
+    // the gravity torque `M22 omega^2 A` at the open-loop amplitude `A`, spread over the
+    // joints that couple (so a light reaction wheel spins fast), and the joint's amplitude
+    // at least `EXCITE_ARM`.
+    let coupled = (0..N)
+        .filter(|&j| at_hang.m12[j].abs() > 1e-9)
+        .count()
+        .max(1) as f64;
+    let mut accel = [0.0; rig::MAX_JOINTS];
+    for (j, a) in accel.iter_mut().enumerate().take(N) {
+        let m12 = at_hang.m12[j].abs();
+        if m12 > 1e-9 {
+            let want = 0.5 * at_hang.m22 * omega * omega * EXCITE_AMPLITUDE / (m12 * coupled);
+            *a = want.clamp(
+                EXCITE_ARM * omega * omega,
+                100.0 * EXCITE_ARM * omega * omega,
+            );
+        }
+    }
+    Excitation {
+        hang,
+        omega,
+        accel,
+        v_tol: (2.0 * resolution).max(1e-6),
+        a_tol: 0.5,
+        margin: 0.1,
+        max_time: 30.0,
+    }
+}
