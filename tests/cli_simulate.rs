@@ -421,6 +421,21 @@ fn cli_simulate_on_a_plant_unlike_its_model_is_caught_with_the_energy_target_s_l
     assert_eq!(fixed["caught"], false, "{fixed}");
     assert!(fixed.get("energy_target").is_none());
     let adapted = run("0.5");
+    // The rig's default is the loop at 0.5.
+    let default = run_ok(&[
+        "simulate",
+        "rotary-pendulum",
+        "--from-rest",
+        "--rig",
+        "rate=1000 encoder=2048 delay=1 travel=-2:2",
+        "--mismatch",
+        "gamma4=+10%",
+        "--t-end",
+        "20",
+        "--json",
+    ]);
+    let default: Value = serde_json::from_str(default.lines().next().unwrap()).unwrap();
+    assert_eq!(default["energy_target"], adapted["energy_target"]);
     assert_eq!(adapted["caught"], true, "{adapted}");
     let e = &adapted["energy_target"];
     assert!(

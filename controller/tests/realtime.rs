@@ -236,8 +236,8 @@ fn rig_keys_are_parsed_with_located_errors() {
     assert_eq!(r.delay, 2);
     assert_eq!(r.velocity, Velocity::Observer { bandwidth: 15.0 });
     assert_eq!(r.travel[0], (-2.0, 2.0));
-    assert_eq!(r.adapt, 0.0);
-    assert_eq!(Rig::parse("adapt=0.5", 1).unwrap().adapt, 0.5);
+    assert_eq!(r.adapt, dynamics_api::rig::DEFAULT_ADAPT);
+    assert_eq!(Rig::parse("adapt=0", 1).unwrap().adapt, 0.0);
     assert!((r.quantum(0) - 2.0 * PI / 2048.0).abs() < 1e-15);
     assert_eq!(
         Rig::parse("encoder=2048", 1).unwrap().velocity,
@@ -294,13 +294,13 @@ fn on_a_plant_unlike_its_model_the_energy_target_s_loop_brings_the_apex_to_the_u
         simulate_plant(&plant, &model, &hanging(), &cfg, None).unwrap()
     };
     // The paper's fixed target: the law settles with the plant's apex far short of the top.
-    let fixed = run("rate=1000 encoder=2048 delay=1");
+    let fixed = run("rate=1000 encoder=2048 delay=1 adapt=0");
     assert!(fixed.energy_target.is_none());
     let short = closest_to_upright(&fixed, 40.0);
     assert!(short > 0.3, "{short}");
     // The loop: the apex at the upright within a few hundredths of a radian, the target moved
     // within its cap.
-    let adapted = run("rate=1000 encoder=2048 delay=1 adapt=0.5");
+    let adapted = run("rate=1000 encoder=2048 delay=1");
     let near = closest_to_upright(&adapted, 40.0);
     let (target, swings) = adapted.energy_target.expect("the loop's target");
     let nominal = config(&model).swing.level_set().e_des;

@@ -58,6 +58,10 @@ pub enum Velocity {
     },
 }
 
+/// The default gain of the energy target's outer loop ([`Rig::adapt`]): on, since a rig's
+/// model is never its plant (docs/guide/rig.md, "the energy target's outer loop").
+pub const DEFAULT_ADAPT: f64 = 0.5;
+
 /// The default cut-off of the filtered difference (Hz).
 pub const DEFAULT_CUTOFF: f64 = 50.0;
 
@@ -102,7 +106,8 @@ pub struct Rig {
 }
 
 impl Default for Rig {
-    /// 1 kHz, exact angles and velocities, no delay, noise or lag, no limits.
+    /// 1 kHz, exact angles and velocities, no delay, noise or lag, no limits; the excitation
+    /// and the energy target's loop on.
     fn default() -> Self {
         Self {
             rate: 1000.0,
@@ -116,7 +121,7 @@ impl Default for Rig {
             rollout: false,
             late: 1.5,
             seed: 0,
-            adapt: 0.0,
+            adapt: DEFAULT_ADAPT,
         }
     }
 }

@@ -385,10 +385,9 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
     }
 
     /// The energy target now (the level set's `E_des`, moved by the outer loop of the rig's
-    /// `adapt`), and the swings the loop has measured.
-    pub fn energy_target(&self) -> (f64, u32) {
-        let e = self.cfg.swing.level_set().e_des;
-        (e, self.adapt.map_or(0, |a| a.updates()))
+    /// `adapt`) and the swings the loop has measured; `None` without the loop.
+    pub fn energy_target(&self) -> Option<(f64, u32)> {
+        self.adapt.map(|a| (a.target(), a.updates()))
     }
 
     /// Rollout checks run so far.

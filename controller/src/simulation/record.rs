@@ -198,7 +198,7 @@ pub struct Run<const N: usize> {
     /// The fault the rig's controller latched, when the run ended on one.
     pub fault: Option<crate::realtime::Fault>,
     /// The energy target the rig's outer loop ended on and the swings it measured (rig key
-    /// `adapt`; `None` without it).
+    /// `adapt`; `None` without the loop: no rig, `adapt=0`, or a law other than the paper's).
     pub energy_target: Option<(f64, u32)>,
     /// Every controller update of a sampled-data run, in order (empty unless
     /// [`crate::Config::record`]; at most one per recorded sample instant).

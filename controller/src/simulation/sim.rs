@@ -951,9 +951,7 @@ pub fn simulate_plant<const N: usize, S: System<N>>(
     }
     if let Some(c) = &sim.ctl {
         sim.run.rollouts = c.rollouts();
-        if c.rig().is_some_and(|r| r.adapt > 0.0) {
-            sim.run.energy_target = Some(c.energy_target());
-        }
+        sim.run.energy_target = c.energy_target();
     }
     Ok(sim.run)
 }
