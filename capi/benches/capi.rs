@@ -87,7 +87,7 @@ impl Both {
         let (t, q) = self.data[k % self.data.len()];
         // SAFETY: a live controller and arrays of its sizes.
         unsafe {
-            if k % self.data.len() == 0 {
+            if k.is_multiple_of(self.data.len()) {
                 ua_controller_reset(self.abi, t, q.as_ptr());
             }
             black_box(ua_controller_update(
@@ -102,7 +102,7 @@ impl Both {
 
     fn rust(&mut self, k: usize, u: &mut [f64; 1]) {
         let (t, q) = self.data[k % self.data.len()];
-        if k % self.data.len() == 0 {
+        if k.is_multiple_of(self.data.len()) {
             self.rust.reset(t, &q, None).unwrap();
         }
         let _ = black_box(self.rust.update(t, &q, u));

@@ -58,6 +58,32 @@ pub struct ua_plant {
     error: Option<String>,
 }
 
+/// What the two opaque objects share: the length of `u`, and the text of the last refusal.
+trait Object {
+    /// Active joints of the object's system.
+    fn n_active(&self) -> usize;
+    /// The last refused call's (or caught panic's) text.
+    fn error(&mut self) -> &mut Option<String>;
+}
+
+impl Object for ua_controller {
+    fn n_active(&self) -> usize {
+        self.inner.n_active()
+    }
+    fn error(&mut self) -> &mut Option<String> {
+        &mut self.error
+    }
+}
+
+impl Object for ua_plant {
+    fn n_active(&self) -> usize {
+        self.inner.n_active()
+    }
+    fn error(&mut self) -> &mut Option<String> {
+        &mut self.error
+    }
+}
+
 /// Runs `f`, turning a panic into its message.
 fn guard<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
@@ -90,6 +116,16 @@ unsafe fn write_text(msg: &str, buf: *mut c_char, len: usize) {
     }
 }
 
+/// [`write_text`], returning the full text's length in bytes (as a `c_int`, saturated).
+///
+/// # Safety
+/// As [`write_text`].
+unsafe fn report(text: &str, buf: *mut c_char, len: usize) -> c_int {
+    // SAFETY: the caller's contract.
+    unsafe { write_text(text, buf, len) };
+    text.len().min(c_int::MAX as usize) as c_int
+}
+
 /// The Rust string of a C string argument.
 ///
 /// # Safety
@@ -119,16 +155,18 @@ unsafe fn resolve(
     Ok((sys, words))
 }
 
-/// Builds an object, writing the error into `err` on failure.
+/// A new object of `system` under `options` from the embedding layer's constructor `make`
+/// (boxed, with no error), or NULL with the message in `err`.
 ///
 /// # Safety
 /// The pointers as for [`ua_controller_new`].
-unsafe fn build<T>(
+unsafe fn build<T, B: ?Sized>(
     system: *const c_char,
     options: *const c_char,
     err: *mut c_char,
     err_len: usize,
-    make: impl FnOnce(&dynamics_api::AnySystem, &[&str]) -> anyhow::Result<T>,
+    make: fn(&dynamics_api::AnySystem, &[&str]) -> anyhow::Result<Box<B>>,
+    wrap: fn(Box<B>) -> T,
 ) -> *mut T {
     let made = guard(|| {
         // SAFETY: forwarded from the caller.
@@ -136,17 +174,59 @@ unsafe fn build<T>(
         let words: Vec<&str> = words.iter().map(String::as_str).collect();
         make(&sys, &words).map_err(|e| format!("{e:#}"))
     });
-    match made {
-        Ok(Ok(obj)) => {
-            // SAFETY: `err` as the caller gave it.
-            unsafe { write_text("", err, err_len) };
-            Box::into_raw(Box::new(obj))
+    let (obj, msg) = match made {
+        Ok(Ok(inner)) => (Box::into_raw(Box::new(wrap(inner))), String::new()),
+        Ok(Err(msg)) | Err(msg) => (std::ptr::null_mut(), msg),
+    };
+    // SAFETY: `err` as the caller gave it.
+    unsafe { write_text(&msg, err, err_len) };
+    obj
+}
+
+/// Frees an object made by [`build`] (NULL is ignored).
+///
+/// # Safety
+/// `p` is NULL or from [`build`], not used after this.
+unsafe fn free<T>(p: *mut T) {
+    if !p.is_null() {
+        // SAFETY: made by `Box::into_raw` in `build`, freed once (the caller's contract).
+        let _ = guard(|| drop(unsafe { Box::from_raw(p) }));
+    }
+}
+
+/// The active joints of an object, or [`UA_ERR_NULL`].
+///
+/// # Safety
+/// `p` is NULL or a live object.
+unsafe fn active<T: Object>(p: *const T) -> c_int {
+    // SAFETY: the caller's contract.
+    match unsafe { p.as_ref() } {
+        Some(o) => o.n_active() as c_int,
+        None => UA_ERR_NULL,
+    }
+}
+
+/// Records a refused call's text and returns `code`.
+fn refuse(o: &mut impl Object, code: c_int, msg: String) -> c_int {
+    *o.error() = Some(msg);
+    code
+}
+
+/// The return code of a guarded call's outcome `r` of the function `what`: `ok` of its
+/// value (the refusal forgotten), or the refusal recorded.
+fn outcome<T, E: std::fmt::Display>(
+    o: &mut impl Object,
+    what: &str,
+    r: Result<Result<T, E>, String>,
+    ok: impl FnOnce(T) -> c_int,
+) -> c_int {
+    match r {
+        Ok(Ok(v)) => {
+            *o.error() = None;
+            ok(v)
         }
-        Ok(Err(msg)) | Err(msg) => {
-            // SAFETY: `err` as the caller gave it.
-            unsafe { write_text(&msg, err, err_len) };
-            std::ptr::null_mut()
-        }
+        Ok(Err(e)) => refuse(o, UA_ERR_ARG, format!("{what}: {e}")),
+        Err(msg) => refuse(o, UA_ERR_INTERNAL, msg),
     }
 }
 
@@ -169,8 +249,8 @@ pub unsafe extern "C" fn ua_controller_new(
 ) -> *mut ua_controller {
     // SAFETY: forwarded from the caller.
     unsafe {
-        build(system, options, err, err_len, |s, w| {
-            embed::controller(s, w).map(|inner| ua_controller { inner, error: None })
+        build(system, options, err, err_len, embed::controller, |inner| {
+            ua_controller { inner, error: None }
         })
     }
 }
@@ -181,10 +261,8 @@ pub unsafe extern "C" fn ua_controller_new(
 /// `c` is NULL or a controller from [`ua_controller_new`], not used after this.
 #[no_mangle]
 pub unsafe extern "C" fn ua_controller_free(c: *mut ua_controller) {
-    if !c.is_null() {
-        // SAFETY: made by `Box::into_raw` in `build`, freed once (the caller's contract).
-        let _ = guard(|| drop(unsafe { Box::from_raw(c) }));
-    }
+    // SAFETY: the caller's contract.
+    unsafe { free(c) }
 }
 
 /// Active joints of the controller's system (the length of `u`), or [`UA_ERR_NULL`].
@@ -194,10 +272,7 @@ pub unsafe extern "C" fn ua_controller_free(c: *mut ua_controller) {
 #[no_mangle]
 pub unsafe extern "C" fn ua_controller_active(c: *const ua_controller) -> c_int {
     // SAFETY: the caller's contract.
-    match unsafe { c.as_ref() } {
-        Some(c) => c.inner.n_active() as c_int,
-        None => UA_ERR_NULL,
-    }
+    unsafe { active(c) }
 }
 
 /// Joints of the controller's system (the length of `q`: the active ones, then the passive
@@ -208,9 +283,9 @@ pub unsafe extern "C" fn ua_controller_active(c: *const ua_controller) -> c_int 
 #[no_mangle]
 pub unsafe extern "C" fn ua_controller_joints(c: *const ua_controller) -> c_int {
     // SAFETY: the caller's contract.
-    match unsafe { c.as_ref() } {
-        Some(c) => c.inner.n_active() as c_int + 1,
-        None => UA_ERR_NULL,
+    match unsafe { active(c) } {
+        n if n >= 0 => n + 1,
+        e => e,
     }
 }
 
@@ -224,12 +299,6 @@ pub unsafe extern "C" fn ua_controller_period(c: *const ua_controller) -> f64 {
     unsafe { c.as_ref() }
         .and_then(|c| c.inner.period())
         .unwrap_or(0.0)
-}
-
-/// Records a refused call's text and returns `code`.
-fn refuse(c: &mut ua_controller, code: c_int, msg: String) -> c_int {
-    c.error = Some(msg);
-    code
 }
 
 /// Starts over at `t0` from the reading `q` (the encoder angles, [`ua_controller_joints`]
@@ -252,17 +321,11 @@ pub unsafe extern "C" fn ua_controller_reset(
     if q.is_null() {
         return refuse(c, UA_ERR_NULL, "ua_controller_reset: q is NULL".into());
     }
-    let n = c.inner.n_active() + 1;
+    let n = c.inner.n_joints();
     // SAFETY: `q` points to `n` doubles (the caller's contract).
     let q = unsafe { std::slice::from_raw_parts(q, n) };
-    match guard(|| c.inner.reset(t0, q, None)) {
-        Ok(Ok(())) => {
-            c.error = None;
-            UA_OK
-        }
-        Ok(Err(e)) => refuse(c, UA_ERR_ARG, format!("ua_controller_reset: {e}")),
-        Err(msg) => refuse(c, UA_ERR_INTERNAL, msg),
-    }
+    let r = guard(|| c.inner.reset(t0, q, None));
+    outcome(c, "ua_controller_reset", r, |()| UA_OK)
 }
 
 /// One sample: the encoder angles `q` at time `t` (s) in; the torques written to `u` (one per
@@ -285,7 +348,7 @@ pub unsafe extern "C" fn ua_controller_update(
     mode: *mut c_int,
 ) -> c_int {
     // SAFETY: forwarded from the caller.
-    unsafe { update(c, t, q, std::ptr::null(), u, mode) }
+    unsafe { update("ua_controller_update", c, t, q, None, u, mode) }
 }
 
 /// [`ua_controller_update`] with the measured velocities `qdot` (`ua_controller_joints(c)`
@@ -302,30 +365,20 @@ pub unsafe extern "C" fn ua_controller_update_exact(
     u: *mut f64,
     mode: *mut c_int,
 ) -> c_int {
-    if qdot.is_null() {
-        // SAFETY: the caller's contract.
-        return match unsafe { c.as_mut() } {
-            Some(c) => refuse(
-                c,
-                UA_ERR_NULL,
-                "ua_controller_update_exact: qdot is NULL".into(),
-            ),
-            None => UA_ERR_NULL,
-        };
-    }
     // SAFETY: forwarded from the caller.
-    unsafe { update(c, t, q, qdot, u, mode) }
+    unsafe { update("ua_controller_update_exact", c, t, q, Some(qdot), u, mode) }
 }
 
-/// The update behind both entry points (`qdot` NULL: estimated).
+/// The update behind both entry points (`qdot` None: estimated; Some: measured, not NULL).
 ///
 /// # Safety
-/// As [`ua_controller_update_exact`], `qdot` possibly NULL.
+/// As [`ua_controller_update_exact`].
 unsafe fn update(
+    what: &str,
     c: *mut ua_controller,
     t: f64,
     q: *const f64,
-    qdot: *const f64,
+    qdot: Option<*const f64>,
     u: *mut f64,
     mode: *mut c_int,
 ) -> c_int {
@@ -333,13 +386,12 @@ unsafe fn update(
     let Some(c) = (unsafe { c.as_mut() }) else {
         return UA_ERR_NULL;
     };
-    if q.is_null() || u.is_null() {
-        let which = if q.is_null() { "q" } else { "u" };
-        return refuse(
-            c,
-            UA_ERR_NULL,
-            format!("ua_controller_update: {which} is NULL"),
-        );
+    let null = [("q", q.is_null()), ("u", u.is_null())]
+        .into_iter()
+        .chain(qdot.map(|v| ("qdot", v.is_null())))
+        .find(|w| w.1);
+    if let Some((which, _)) = null {
+        return refuse(c, UA_ERR_NULL, format!("{what}: {which} is NULL"));
     }
     let n = c.inner.n_active();
     // SAFETY: `q` (and `qdot`) point to `n + 1` doubles, `u` to `n` writable ones, and none
@@ -347,27 +399,24 @@ unsafe fn update(
     let (q, qdot, u) = unsafe {
         (
             std::slice::from_raw_parts(q, n + 1),
-            (!qdot.is_null()).then(|| std::slice::from_raw_parts(qdot, n + 1)),
+            qdot.map(|v| std::slice::from_raw_parts(v, n + 1)),
             std::slice::from_raw_parts_mut(u, n),
         )
     };
-    match guard(|| c.inner.step(t, q, qdot, u, None)) {
-        Ok(Ok(up)) => {
-            if !mode.is_null() {
-                // SAFETY: writable (the caller's contract).
-                unsafe { *mode = up.mode.code() };
-            }
-            if up.mode == controller::ControlMode::Fault {
-                UA_FAULT
-            } else if up.brake || up.impulse {
-                UA_BRAKE
-            } else {
-                UA_OK
-            }
+    let r = guard(|| c.inner.step(t, q, qdot, u, None));
+    outcome(c, what, r, |up| {
+        if !mode.is_null() {
+            // SAFETY: writable (the caller's contract).
+            unsafe { *mode = up.mode.code() };
         }
-        Ok(Err(e)) => refuse(c, UA_ERR_ARG, format!("ua_controller_update: {e}")),
-        Err(msg) => refuse(c, UA_ERR_INTERNAL, msg),
-    }
+        if up.mode == controller::ControlMode::Fault {
+            UA_FAULT
+        } else if up.brake || up.impulse {
+            UA_BRAKE
+        } else {
+            UA_OK
+        }
+    })
 }
 
 /// Writes why the controller is faulted (or why its last call was refused) into `buf` (`len`
@@ -392,8 +441,7 @@ pub unsafe extern "C" fn ua_controller_fault(
         Err(msg) => msg,
     };
     // SAFETY: the caller's contract.
-    unsafe { write_text(&text, buf, len) };
-    text.len().min(c_int::MAX as usize) as c_int
+    unsafe { report(&text, buf, len) }
 }
 
 /// A new plant of `system` under `options` (as [`ua_controller_new`]): the simulator's model
@@ -412,8 +460,8 @@ pub unsafe extern "C" fn ua_plant_new(
 ) -> *mut ua_plant {
     // SAFETY: forwarded from the caller.
     unsafe {
-        build(system, options, err, err_len, |s, w| {
-            embed::plant(s, w).map(|inner| ua_plant { inner, error: None })
+        build(system, options, err, err_len, embed::plant, |inner| {
+            ua_plant { inner, error: None }
         })
     }
 }
@@ -424,10 +472,8 @@ pub unsafe extern "C" fn ua_plant_new(
 /// `p` is NULL or a plant from [`ua_plant_new`], not used after this.
 #[no_mangle]
 pub unsafe extern "C" fn ua_plant_free(p: *mut ua_plant) {
-    if !p.is_null() {
-        // SAFETY: made by `Box::into_raw` in `build`, freed once (the caller's contract).
-        let _ = guard(|| drop(unsafe { Box::from_raw(p) }));
-    }
+    // SAFETY: the caller's contract.
+    unsafe { free(p) }
 }
 
 /// Active joints of the plant's system, or [`UA_ERR_NULL`].
@@ -437,16 +483,7 @@ pub unsafe extern "C" fn ua_plant_free(p: *mut ua_plant) {
 #[no_mangle]
 pub unsafe extern "C" fn ua_plant_active(p: *const ua_plant) -> c_int {
     // SAFETY: the caller's contract.
-    match unsafe { p.as_ref() } {
-        Some(p) => p.inner.n_active() as c_int,
-        None => UA_ERR_NULL,
-    }
-}
-
-/// Records a refused plant call's text and returns `code`.
-fn refuse_plant(p: &mut ua_plant, code: c_int, msg: String) -> c_int {
-    p.error = Some(msg);
-    code
+    unsafe { active(p) }
 }
 
 /// Writes why the plant's last call was refused into `buf` (`len` bytes, NUL-terminated, cut
@@ -458,43 +495,10 @@ fn refuse_plant(p: &mut ua_plant, code: c_int, msg: String) -> c_int {
 #[no_mangle]
 pub unsafe extern "C" fn ua_plant_error(p: *const ua_plant, buf: *mut c_char, len: usize) -> c_int {
     // SAFETY: the caller's contract.
-    let Some(p) = (unsafe { p.as_ref() }) else {
-        return UA_ERR_NULL;
-    };
-    let text = p.error.clone().unwrap_or_default();
-    // SAFETY: the caller's contract.
-    unsafe { write_text(&text, buf, len) };
-    text.len().min(c_int::MAX as usize) as c_int
-}
-
-/// The plant's reading now: the encoder angles into `q` and the exact velocities into `qdot`
-/// (each `ua_plant_active(p) + 1` doubles; `qdot` may be NULL). Returns [`UA_OK`] or a
-/// negative code.
-///
-/// # Safety
-/// `p` is NULL or a live plant; `q` is NULL or points to `ua_plant_active(p) + 1` writable
-/// doubles, `qdot` likewise.
-#[no_mangle]
-pub unsafe extern "C" fn ua_plant_read(p: *mut ua_plant, q: *mut f64, qdot: *mut f64) -> c_int {
-    // SAFETY: the caller's contract.
-    let Some(p) = (unsafe { p.as_mut() }) else {
-        return UA_ERR_NULL;
-    };
-    if q.is_null() {
-        return refuse_plant(p, UA_ERR_NULL, "ua_plant_read: q is NULL".into());
-    }
-    let n = p.inner.n_active() + 1;
-    let mut qq = vec![0.0; n];
-    let mut vv = vec![0.0; n];
-    match guard(|| p.inner.read(&mut qq, &mut vv)) {
-        Ok(Ok(())) => {
-            // SAFETY: `q` (and `qdot`) point to `n` writable doubles (the caller's contract).
-            unsafe { copy_out(&qq, &vv, q, qdot) };
-            p.error = None;
-            UA_OK
-        }
-        Ok(Err(e)) => refuse_plant(p, UA_ERR_ARG, format!("ua_plant_read: {e}")),
-        Err(msg) => refuse_plant(p, UA_ERR_INTERNAL, msg),
+    match unsafe { p.as_ref() } {
+        // SAFETY: the caller's contract.
+        Some(p) => unsafe { report(p.error.as_deref().unwrap_or(""), buf, len) },
+        None => UA_ERR_NULL,
     }
 }
 
@@ -512,6 +516,32 @@ unsafe fn copy_out(qq: &[f64], vv: &[f64], q: *mut f64, qdot: *mut f64) {
     }
 }
 
+/// The plant's reading now: the encoder angles into `q` and the exact velocities into `qdot`
+/// (each `ua_plant_active(p) + 1` doubles; `qdot` may be NULL). Returns [`UA_OK`] or a
+/// negative code.
+///
+/// # Safety
+/// `p` is NULL or a live plant; `q` is NULL or points to `ua_plant_active(p) + 1` writable
+/// doubles, `qdot` likewise.
+#[no_mangle]
+pub unsafe extern "C" fn ua_plant_read(p: *mut ua_plant, q: *mut f64, qdot: *mut f64) -> c_int {
+    // SAFETY: the caller's contract.
+    let Some(p) = (unsafe { p.as_mut() }) else {
+        return UA_ERR_NULL;
+    };
+    if q.is_null() {
+        return refuse(p, UA_ERR_NULL, "ua_plant_read: q is NULL".into());
+    }
+    let n = p.inner.n_active() + 1;
+    let (mut qq, mut vv) = (vec![0.0; n], vec![0.0; n]);
+    let r = guard(|| p.inner.read(&mut qq, &mut vv));
+    outcome(p, "ua_plant_read", r, |()| {
+        // SAFETY: `q` (and `qdot`) point to `n` writable doubles (the caller's contract).
+        unsafe { copy_out(&qq, &vv, q, qdot) };
+        UA_OK
+    })
+}
+
 /// Engages (`on` non-zero) or releases the plant's brake: with the ideal brake, `on` applies
 /// its jump at once (the active joints stop); a real brake stays engaged until released.
 /// Returns [`UA_OK`] or a negative code.
@@ -524,10 +554,8 @@ pub unsafe extern "C" fn ua_plant_brake(p: *mut ua_plant, on: c_int) -> c_int {
     let Some(p) = (unsafe { p.as_mut() }) else {
         return UA_ERR_NULL;
     };
-    match guard(|| p.inner.set_brake(on != 0)) {
-        Ok(()) => UA_OK,
-        Err(msg) => refuse_plant(p, UA_ERR_INTERNAL, msg),
-    }
+    let r = guard(|| p.inner.set_brake(on != 0)).map(Ok::<(), String>);
+    outcome(p, "ua_plant_brake", r, |()| UA_OK)
 }
 
 /// Integrates the plant `dt` seconds under the motor torques `u` (one per active joint), then
@@ -552,21 +580,16 @@ pub unsafe extern "C" fn ua_plant_step(
     };
     if u.is_null() || q.is_null() {
         let which = if u.is_null() { "u" } else { "q" };
-        return refuse_plant(p, UA_ERR_NULL, format!("ua_plant_step: {which} is NULL"));
+        return refuse(p, UA_ERR_NULL, format!("ua_plant_step: {which} is NULL"));
     }
     let n = p.inner.n_active();
-    let mut qq = vec![0.0; n + 1];
-    let mut vv = vec![0.0; n + 1];
+    let (mut qq, mut vv) = (vec![0.0; n + 1], vec![0.0; n + 1]);
     // SAFETY: `u` points to `n` doubles (the caller's contract).
     let u = unsafe { std::slice::from_raw_parts(u, n) };
-    match guard(|| p.inner.step(dt, u, &mut qq, &mut vv)) {
-        Ok(Ok(())) => {
-            // SAFETY: `q` (and `qdot`) point to `n + 1` writable doubles (the caller's contract).
-            unsafe { copy_out(&qq, &vv, q, qdot) };
-            p.error = None;
-            UA_OK
-        }
-        Ok(Err(e)) => refuse_plant(p, UA_ERR_ARG, format!("ua_plant_step: {e}")),
-        Err(msg) => refuse_plant(p, UA_ERR_INTERNAL, msg),
-    }
+    let r = guard(|| p.inner.step(dt, u, &mut qq, &mut vv));
+    outcome(p, "ua_plant_step", r, |()| {
+        // SAFETY: `q` (and `qdot`) point to `n + 1` writable doubles (the caller's contract).
+        unsafe { copy_out(&qq, &vv, q, qdot) };
+        UA_OK
+    })
 }
