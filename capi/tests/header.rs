@@ -8,6 +8,7 @@ const FRESH: &str = include_str!(concat!(env!("OUT_DIR"), "/underactuated.h"));
 fn the_checked_in_header_is_current() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/include/underactuated.h");
     if std::env::var_os("UPDATE_HEADER").is_some() {
+        std::fs::create_dir_all(concat!(env!("CARGO_MANIFEST_DIR"), "/include")).unwrap();
         std::fs::write(path, FRESH).unwrap();
     }
     let checked_in = std::fs::read_to_string(path).unwrap_or_default();
