@@ -1,8 +1,16 @@
 //! The C ABI (capi/): the loop of capi/examples/loop.c, compiled with the system's C compiler
 //! against the checked-in header and the cdylib, and the same loop in Python's ctypes
 //! (capi/examples/ctypes_loop.py), each run on the rotary pendulum from hanging at rest at
-//! 1 kHz through the ABI's controller and plant, reproduce `simulate --rig ... --rig-log`
-//! of the same options bit for bit: the same time and torques at every sample, the same modes.
+//! 1 kHz through the ABI's controller and plant, reproduce `underactuated simulate --rig ...
+//! --rig-log` of the same options bit for bit: the same time and torques at every sample, the
+//! same modes. And a C program's bad calls, refused with their messages.
+//!
+//! Here rather than in capi/tests/ because it needs both the binary (`CARGO_BIN_EXE_*` is
+//! given to this package's tests only) and the cdylib: `underactuated-capi` is a
+//! dev-dependency of this package, so cargo builds `libunderactuated_capi.so` into this test's
+//! own `deps/` folder before the test runs (a path dependency's cdylib has no hash in its
+//! name). Nothing is skipped: a missing library, C compiler or `python3` fails the test with
+//! what is missing.
 
 mod common;
 
@@ -22,16 +30,37 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
-/// The folder of the capi cdylib this test was built with (the test binary's `deps/`).
+/// The folder of the capi cdylib that cargo built for this test (the test binary's `deps/`).
 fn lib_dir() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap().to_path_buf();
-    for d in [deps.clone(), deps.parent().unwrap().to_path_buf()] {
-        if d.join("libunderactuated_capi.so").is_file() {
-            return d;
-        }
-    }
-    panic!("no libunderactuated_capi.so beside {}", deps.display());
+    let so = deps.join("libunderactuated_capi.so");
+    assert!(
+        so.is_file(),
+        "{} is missing: cargo builds it for this test through the dev-dependency on \
+         underactuated-capi (Cargo.toml); was the test binary moved out of its target folder?",
+        so.display()
+    );
+    deps
+}
+
+/// Compiles the C file `src` into `exe` against the checked-in header and the cdylib in
+/// `lib` (found at run time through the rpath), with every warning an error.
+fn compile_c(src: &Path, exe: &Path, lib: &Path) {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let mut build = Command::new(&cc);
+    build
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror"])
+        .arg(src)
+        .arg("-I")
+        .arg(root().join("capi/include"))
+        .arg("-L")
+        .arg(lib)
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .arg("-lunderactuated_capi")
+        .arg("-o")
+        .arg(exe);
+    output(build);
 }
 
 /// `(t, torques, mode name)` per sample of a rig log.
@@ -98,8 +127,14 @@ fn simulated(d: &Path) -> Vec<(f64, Vec<f64>, String)> {
     log_rows(&std::fs::read_to_string(&log).unwrap())
 }
 
+/// The stdout of `cmd`, which must run (a missing program fails with its name) and succeed.
 fn output(mut cmd: Command) -> String {
-    let out = cmd.output().unwrap();
+    let out = cmd.output().unwrap_or_else(|e| {
+        panic!(
+            "{cmd:?} could not be run ({e}): this test needs a C compiler (`cc`, or $CC) and \
+             python3 on the PATH"
+        )
+    });
     assert!(
         out.status.success(),
         "{cmd:?}: {}",
@@ -116,22 +151,7 @@ fn the_c_loop_and_the_ctypes_loop_reproduce_the_simulated_rig_bit_for_bit() {
     let samples = log.len().to_string();
 
     let exe = d.join("loop");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let mut build = Command::new(cc);
-    build
-        .arg("-std=c99")
-        .arg("-Wall")
-        .arg("-Werror")
-        .arg(root().join("capi/examples/loop.c"))
-        .arg("-I")
-        .arg(root().join("capi/include"))
-        .arg("-L")
-        .arg(&lib)
-        .arg(format!("-Wl,-rpath,{}", lib.display()))
-        .arg("-lunderactuated_capi")
-        .arg("-o")
-        .arg(&exe);
-    output(build);
+    compile_c(&root().join("capi/examples/loop.c"), &exe, &lib);
     let mut run = Command::new(&exe);
     run.current_dir(root())
         .args(["rotary-pendulum", OPTIONS, &samples]);
@@ -214,21 +234,7 @@ int main(void) {
     )
     .unwrap();
     let exe = d.join("errors");
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let mut build = Command::new(cc);
-    build
-        .arg("-std=c99")
-        .arg("-Wall")
-        .arg(&src)
-        .arg("-I")
-        .arg(root().join("capi/include"))
-        .arg("-L")
-        .arg(&lib)
-        .arg(format!("-Wl,-rpath,{}", lib.display()))
-        .arg("-lunderactuated_capi")
-        .arg("-o")
-        .arg(&exe);
-    output(build);
+    compile_c(&src, &exe, &lib);
     let mut run = Command::new(&exe);
     run.current_dir(root());
     let text = output(run);

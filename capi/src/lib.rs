@@ -593,3 +593,28 @@ pub unsafe extern "C" fn ua_plant_step(
         UA_OK
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_is_caught_and_becomes_its_message() {
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let s: Result<(), _> = guard(|| panic!("the {} case", "formatted"));
+        let r: Result<(), _> = guard(|| panic!("a literal"));
+        let o: Result<(), _> = guard(|| std::panic::panic_any(7));
+        std::panic::set_hook(hook);
+        assert_eq!(
+            s,
+            Err("internal error (please report it): the formatted case".into())
+        );
+        assert_eq!(
+            r,
+            Err("internal error (please report it): a literal".into())
+        );
+        assert_eq!(o, Err("internal error (please report it): a panic".into()));
+        assert_eq!(guard(|| 3), Ok(3));
+    }
+}
