@@ -111,6 +111,14 @@ impl Default for Search {
     }
 }
 
+/// Shares `budget` evaluations between a scan that asks for `scan` of them and the search
+/// after it: `(the scan's, the search's)`, the scan getting at most `budget - 1` and the search
+/// the rest, at least one. The CLI's LQR weight scan and Spong's gain-box scan both use it.
+pub fn split_budget(budget: usize, scan: usize) -> (usize, usize) {
+    let scan = scan.min(budget.saturating_sub(1));
+    (scan, budget.saturating_sub(scan).max(1))
+}
+
 /// The start states: `x0` and `n` perturbations of it, each component moved by a normal draw
 /// of standard deviation `spread` (indexed by `seed`, start and component), kept inside the
 /// domain (22) by redrawing.
@@ -834,5 +842,19 @@ pub fn catch_of<const N: usize>(law: LinearLaw<N>, rule: SwitchRule<N>) -> Catch
     Catch {
         law,
         rule: rule.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_budget;
+
+    #[test]
+    fn the_scan_leaves_the_search_one_evaluation_at_least() {
+        assert_eq!(split_budget(400, 12), (12, 388));
+        assert_eq!(split_budget(3, usize::MAX), (2, 1));
+        assert_eq!(split_budget(1, 5), (0, 1));
+        assert_eq!(split_budget(0, 5), (0, 1));
+        assert_eq!(split_budget(10, 0), (0, 10));
     }
 }

@@ -5,7 +5,7 @@
 //! objective is [`super::Task::quantile`] of the times to a held catch, as for the paper's
 //! law. The sign of the pump's gains is kept from the starting gains.
 
-use super::{minimize, pool, quantile_of, run_start, Search, StartRun, Stop, Task};
+use super::{minimize, pool, quantile_of, run_start, split_budget, Search, StartRun, Stop, Task};
 use crate::levelset::LevelSet;
 use crate::sim::SwingLaw;
 use crate::spong::Spong;
@@ -152,7 +152,7 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
     ) -> Result<SpongTuned<N>, Error> {
         let init = self.evaluate(initial);
         let f = |x: &[f64]| self.evaluate(&self.law_of(x)).objective;
-        let scan = scan.min(search.budget.saturating_sub(1));
+        let (scan, rest) = split_budget(search.budget, scan);
         let points: Vec<Vec<f64>> = (0..scan as u64)
             .map(|k| {
                 (0..3 * N + 1)
@@ -176,7 +176,7 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
             }
         }
         let rest = Search {
-            budget: search.budget.saturating_sub(scan).max(1),
+            budget: rest,
             sigma: search.sigma,
             ..*search
         };

@@ -102,7 +102,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
     let (starts, horizon, notes, task, scanned) = prepare(s, &a, &mut st)?;
     let problem = SpongProblem::new(s, task, st.ls, &initial).context("setting up the tuner")?;
     // The weight scan's scalings were evaluations of --budget; the search has the rest.
-    let budget = (a.budget - scanned).max(1);
+    let budget = controller::tune::split_budget(a.budget, scanned).1;
     let search = Search {
         budget,
         seed: a.seed,
