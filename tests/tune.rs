@@ -211,3 +211,95 @@ fn the_budget_covers_the_weight_scan_and_the_level_set_column_is_the_swings() {
         .to_string()
         .contains("LQR weights kept as they are: --budget 1"));
 }
+
+/// The default starts (issue 27, item 4): x0 and Latin-hypercube points over the passive
+/// angle +-0.1 rad and its rate +-0.1 rad/s around x0, the very points `sweep --samples`
+/// draws over the region `tune` reports, for the same seed; `--perturbed` (or `--spread`) gives
+/// back the earlier x0 and 8 perturbations.
+#[test]
+fn tune_starts_by_default_where_a_sweep_of_the_region_around_x0_starts() {
+    let base = [
+        "tune",
+        "rotary-pendulum",
+        "--switch",
+        "box",
+        "--keep-weights",
+        "--budget",
+        "1",
+        "--horizon",
+        "12",
+        "--json",
+    ];
+    let js = run_tune_json(&[&base[..], &["--starts", "5", "--seed", "3"]].concat());
+    let starts: Vec<Vec<f64>> = js["starts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            s["x0"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        })
+        .collect();
+    assert_eq!(starts.len(), 6, "{js}");
+    let x0 = &starts[0];
+    for s in &starts[1..] {
+        // phi, theta, phi_dot, theta_dot: the arm's angle and rate stay at x0's.
+        assert_eq!((s[0], s[2]), (x0[0], x0[2]), "{s:?}");
+        assert!((s[1] - x0[1]).abs() <= 0.1 + 1e-12, "{s:?}");
+        assert!((s[3] - x0[3]).abs() <= 0.1 + 1e-12, "{s:?}");
+    }
+    let over = js["starts_design"]["over"].as_str().unwrap().to_string();
+    let dir = std::env::temp_dir().join(format!("tune-region-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_str().unwrap();
+    let sweep = std::process::Command::new(env!("CARGO_BIN_EXE_underactuated"))
+        .args([
+            "sweep",
+            "rotary-pendulum",
+            "--switch",
+            "box",
+            "--over",
+            &over,
+            "--samples",
+            "5",
+            "--seed",
+            "3",
+            "--t-end",
+            "0.01",
+            "--threads",
+            "1",
+            "--out",
+            out,
+        ])
+        .output()
+        .unwrap();
+    assert!(sweep.status.success(), "{sweep:?}");
+    let csv = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    let mut rows = csv.lines();
+    let head: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (a, r) = (col("theta"), col("theta_dot"));
+    let swept: Vec<(f64, f64)> = rows
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[a].parse().unwrap(), f[r].parse().unwrap())
+        })
+        .collect();
+    let tuned: Vec<(f64, f64)> = starts[1..].iter().map(|s| (s[1], s[3])).collect();
+    assert_eq!(tuned, swept, "tune's starts are not sweep's over {over}");
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let old = run_tune_json(&[&base[..], &["--perturbed"]].concat());
+    assert_eq!(old["starts"].as_array().unwrap().len(), 9, "{old}");
+    assert_eq!(old["starts_design"]["over"], Value::Null);
+    let spread = run_tune_json(&[&base[..], &["--spread", "0.01"]].concat());
+    assert_eq!(spread["starts"].as_array().unwrap().len(), 9);
+    assert!(spread["starts_design"]["text"]
+        .as_str()
+        .unwrap()
+        .contains("8 perturbations of 0.01"));
+}

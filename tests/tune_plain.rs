@@ -17,14 +17,25 @@ fn list(v: &Value) -> String {
         .join(",")
 }
 
+/// The starts of the tests that CI runs: the default design (Latin-hypercube points over the
+/// region around x0), 8 of them instead of the default 32, so that an evaluation costs the 9
+/// runs it cost before the default grew (CI time); the tiptoebot's test, run by hand, is
+/// plain.
+const CI_STARTS: &[&str] = &["--starts", "8"];
+
 fn plain(system: &str, limit: &str, goal: f64) {
     plain_with(system, limit, goal, &[]);
 }
 
 fn plain_with(system: &str, limit: &str, goal: f64, extra: &[&str]) {
+    plain_starts(system, limit, goal, extra, CI_STARTS);
+}
+
+fn plain_starts(system: &str, limit: &str, goal: f64, extra: &[&str], starts: &[&str]) {
     let args = [
         &["tune", system, "--torque-limit", limit, "--json"][..],
         extra,
+        starts,
     ]
     .concat();
     let js = run_json(&args);
@@ -145,6 +156,7 @@ fn plain_spong(system: &str, limit: &str, goal: f64, extra: &[&str]) {
     let args = [
         &["tune", system, "--torque-limit", limit, "--json"][..],
         extra,
+        CI_STARTS,
     ]
     .concat();
     let js = run_json(&args);

@@ -23,14 +23,17 @@
 //! `check-gains` runs), at `Kp` and at `Kp` times `1 - m` and `1 + m`, every spurious
 //! solution having `q1* = 0`; (iii) `V(x0) <= (1 - m3) min V*` at every start state (`m3`
 //! defaults to `m`; it is set apart because it is bounded by the start itself).
-//! A candidate that fails one is not simulated; it gets `PENALTY + violation`, above every
-//! feasible value, so the search is drawn back to the feasible set.
+//! A candidate that fails one is not simulated; it gets [`Task::penalty`] plus the violation,
+//! above every feasible value, so the search is drawn back to the feasible set.
 //!
-//! **Objective.** For each start (the given `x0` and `N` seeded perturbations of it), the
-//! switch time when the catch succeeded and held (the run went on `hold` seconds after the
-//! switch under the linear law and ended with the switching rule holding), else
-//! [`uncaught`] (`2 horizon` and more, graded by the final energy error); the objective is the `quantile` (default 0.9) of these times. Runs are
-//! summary-only (`record = false`) under the torque limit (saturation).
+//! **Objective.** For each start (the given `x0` and the further starts of [`Task::starts`]),
+//! the switch time when the catch succeeded and held (the run went on `hold` seconds after
+//! the switch under the linear law and ended with the switching rule holding), else
+//! [`uncaught`] (`2 horizon` and more, graded by the final energy error). The objective
+//! ([`objective_of`]) counts the starts not caught first and then the `quantile` (default
+//! 0.9) of these times, so a gain set that catches fewer starts never ranks better, whatever
+//! its quantile. Runs are summary-only (`record = false`) under the torque limit
+//! (saturation).
 //!
 //! **Stopping.** After `budget` evaluations, after `stall` generations without an improvement
 //! of the best objective, or when CMA-ES itself terminates (its step size collapsed).
@@ -51,7 +54,8 @@ use std::f64::consts::PI;
 /// The range of every gain the search visits (and the command line accepts).
 pub const GAIN_RANGE: (f64, f64) = (1e-9, 1e9);
 
-/// Objective of a candidate that fails a constraint: above every feasible value.
+/// The least objective of a candidate that fails a constraint ([`Task::penalty`] raises it
+/// for tasks whose feasible values could reach it).
 pub const PENALTY: f64 = 1e6;
 
 /// What the tuner is asked to do.
@@ -82,6 +86,15 @@ pub struct Task<const N: usize> {
     pub dissipation: bool,
     /// The swing law on the model's dissipation ([`Config::damped_law`]).
     pub damped_law: Option<crate::damped::DampedLaw>,
+}
+
+impl<const N: usize> Task<N> {
+    /// The objective of a candidate that fails a constraint (the violation is added to it):
+    /// [`PENALTY`], or more when a feasible value of this task can reach it (every start
+    /// missed at a long horizon), so that it stays above every feasible value.
+    pub fn penalty(&self) -> f64 {
+        PENALTY.max(2.0 * (self.starts.len() + 1) as f64 * miss_step(self.horizon))
+    }
 }
 
 /// How the search runs.
@@ -334,15 +347,16 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             q1_up: t.catch.law.x_eq.q1,
         };
         ev.runs = t.starts.iter().map(|x| self.run(&ls, x)).collect();
-        ev.objective = quantile_of(&ev.runs, t.horizon, t.quantile);
+        ev.objective = objective_of(&ev.runs, t.horizon, t.quantile);
         ev
     }
 
     /// Checks the constraints (i)-(iii) only: `feasible` when all hold with their margins
-    /// (the objective is then left at [`PENALTY`] and no start is simulated).
+    /// (the objective is then left at [`Task::penalty`] and no start is simulated).
     pub fn constraints(&self, gains: &Gains<N>) -> Evaluation<N> {
         let t = &self.task;
         let m = t.margin;
+        let penalty = t.penalty();
         let mut ev = Evaluation {
             gains: *gains,
             i: None,
@@ -351,7 +365,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             iii: vec![],
             feasible: false,
             runs: vec![],
-            objective: PENALTY,
+            objective: penalty,
         };
         // (i) first on a coarse grid of centres (cheap, catches most violations).
         let coarse = bound_condition_i(
@@ -363,7 +377,7 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             6usize.pow(N as u32 + 1),
         );
         if !coarse.certified && coarse.rho_seen > coarse.target {
-            ev.objective = PENALTY * 4.0 + (coarse.rho_seen - coarse.target).min(1e3);
+            ev.objective = penalty * 4.0 + (coarse.rho_seen - coarse.target).min(1e3);
             ev.i = Some(coarse);
             return ev;
         }
@@ -407,14 +421,14 @@ impl<'a, const N: usize, S: System<N> + Sync> Problem<'a, N, S> {
             } else {
                 0.0
             };
-            ev.objective = PENALTY * (1.0 + ii_fail) + off + iii_short.min(1e3);
+            ev.objective = penalty * (1.0 + ii_fail) + off + iii_short.min(1e3);
             return ev;
         }
         let i = bound_condition_i(self.system, &self.lip, gains, m, 8, 400_000);
         let certified = i.certified;
         ev.i = Some(i);
         if !certified {
-            ev.objective = PENALTY * 4.0;
+            ev.objective = penalty * 4.0;
             return ev;
         }
         ev.feasible = true;
@@ -464,6 +478,28 @@ pub(crate) fn run_start<const N: usize, S: System<N>>(
             error: Some(e.to_string()),
         },
     }
+}
+
+/// The objective of a candidate's runs: `missed x miss_step(horizon) + quantile`, with
+/// `missed` the starts not caught and `quantile` the `quantile` of the catch times (a run not
+/// caught counting as [`uncaught`]). [`miss_step`] is above every quantile, so the starts
+/// caught decide first and the quantile only among sets that catch as many.
+pub fn objective_of(runs: &[StartRun], horizon: f64, quantile: f64) -> f64 {
+    let missed = runs.iter().filter(|r| r.t_caught.is_none()).count();
+    missed as f64 * miss_step(horizon) + quantile_of(runs, horizon, quantile)
+}
+
+/// What one start not caught adds to [`objective_of`]: one more than the largest value
+/// [`uncaught`] gives, so above every quantile of the catch times.
+pub fn miss_step(horizon: f64) -> f64 {
+    uncaught(horizon, f64::INFINITY) + 1.0
+}
+
+/// An objective of [`objective_of`] split back into the starts missed and the quantile (s).
+pub fn split_objective(objective: f64, horizon: f64) -> (usize, f64) {
+    let step = miss_step(horizon);
+    let missed = (objective / step).floor().max(0.0);
+    (missed as usize, objective - missed * step)
 }
 
 /// The `quantile` of the runs' catch times, a run not caught counting as [`uncaught`].
@@ -847,7 +883,41 @@ pub fn catch_of<const N: usize>(law: LinearLaw<N>, rule: SwitchRule<N>) -> Catch
 
 #[cfg(test)]
 mod tests {
-    use super::split_budget;
+    use super::{miss_step, objective_of, split_budget, split_objective, StartRun};
+
+    fn run(t_caught: Option<f64>, energy_error: f64) -> StartRun {
+        StartRun {
+            t_level_set: None,
+            t_caught,
+            brakings: 0,
+            peak_torque: 0.0,
+            energy_error,
+            error: None,
+        }
+    }
+
+    #[test]
+    fn a_set_that_catches_fewer_starts_never_ranks_better() {
+        let h = 300.0;
+        // Nine of ten caught within 2 s: the 0.9 quantile (the 9th time) does not see the
+        // tenth start, the objective does.
+        let mut fast: Vec<StartRun> = (0..9).map(|_| run(Some(2.0), 0.0)).collect();
+        fast.push(run(None, 1e-12));
+        let slow: Vec<StartRun> = (0..10).map(|_| run(Some(250.0), 0.0)).collect();
+        let (f, s) = (objective_of(&fast, h, 0.9), objective_of(&slow, h, 0.9));
+        assert!(s < f, "{s} vs {f}");
+        assert_eq!(split_objective(f, h), (1, 2.0));
+        assert_eq!(split_objective(s, h), (0, 250.0));
+        // Among sets missing as many, the quantile decides, even at the largest energy error.
+        let mut worse = slow.clone();
+        worse[9] = run(None, f64::INFINITY);
+        worse[8] = run(None, f64::INFINITY);
+        let mut better = slow;
+        better[9] = run(None, 1e-12);
+        better[8] = run(None, 1e-12);
+        assert!(objective_of(&better, h, 1.0) < objective_of(&worse, h, 1.0));
+        assert!(objective_of(&worse, h, 1.0) < 3.0 * miss_step(h));
+    }
 
     #[test]
     fn the_scan_leaves_the_search_one_evaluation_at_least() {

@@ -49,6 +49,44 @@ pub fn state_names(info: &SystemInfo) -> Vec<String> {
     q
 }
 
+/// Half-widths of the region the results pages' sweeps cover around a start: the passive
+/// angle within 0.1 rad of its start and its rate within 0.1 rad/s of its start.
+pub const REGION: (f64, f64) = (0.1, 0.1);
+
+/// The axes of [`REGION`] around `x0` (the state in the order of (18)), ends absolute: the
+/// passive angle and the passive rate, as `--over "P=P0-0.1:P0+0.1 P_dot=V0-0.1:V0+0.1"`
+/// writes them. `None` when `x0` is not a state of the system.
+pub fn region_around(info: &SystemInfo, x0: &[f64]) -> Option<Vec<Axis>> {
+    let names = state_names(info);
+    let n = names.len();
+    if x0.len() != n || n < 2 {
+        return None;
+    }
+    let (angle, rate) = (n / 2 - 1, n - 1);
+    Some(
+        [(angle, REGION.0), (rate, REGION.1)]
+            .into_iter()
+            .map(|(k, h)| Axis {
+                name: names[k].clone(),
+                target: Target::State(k),
+                from: x0[k] - h,
+                to: x0[k] + h,
+                points: 0,
+            })
+            .collect(),
+    )
+}
+
+/// Axes as `--over` writes them (`name=from:to`, the points left out, the ends to 12
+/// decimals: `-1.32`, not `-1.3199999999999998`), for the reports and the command line.
+pub fn axes_text(axes: &[Axis]) -> String {
+    let v = |x: f64| (x * 1e12).round() / 1e12;
+    axes.iter()
+        .map(|a| format!("{}={}:{}", a.name, v(a.from), v(a.to)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Resolves a name to a state component or a parameter.
 pub fn target(info: &SystemInfo, name: &str) -> Result<Target, Error> {
     if let Some(i) = state_names(info).iter().position(|n| n == name) {

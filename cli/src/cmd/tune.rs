@@ -43,16 +43,24 @@ pub struct Args {
     /// (i) and (ii) hold) even when the description gives gains.
     #[arg(long, conflicts_with = "gains")]
     pub heuristic: bool,
-    /// Seeded perturbations of x0 used as further start states.
-    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
-    pub starts: usize,
-    /// Standard deviation of the perturbations (rad, rad/s).
-    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
-    pub spread: f64,
+    /// Further start states besides x0: by default seeded Latin-hypercube points over the
+    /// passive angle +-0.1 rad and its rate +-0.1 rad/s around x0 (the region of the results
+    /// pages' sweeps; `--starts-over` names another), default 32; with `--perturbed` (or
+    /// `--spread`) seeded perturbations of x0, default 8.
+    #[arg(long, allow_negative_numbers = true)]
+    pub starts: Option<usize>,
+    /// The starts of earlier versions: x0 and `--starts` (8) seeded perturbations of it of
+    /// standard deviation `--spread` (0.05), instead of the region around x0.
+    #[arg(long, conflicts_with = "starts_over")]
+    pub perturbed: bool,
+    /// Standard deviation of the perturbations (rad, rad/s), default 0.05; implies
+    /// `--perturbed`.
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "starts_over")]
+    pub spread: Option<f64>,
     /// Draw the further starts (`--starts` of them, seeded) as a Latin hypercube over these
-    /// state components instead of perturbing x0: the syntax of `sweep --over` with absolute
-    /// ends, for example `"th1=-0.1:0.1 th1_dot=-0.1:0.1"`; the other components keep x0's.
-    /// Tune over the region you will sweep.
+    /// state components instead of the default region: the syntax of `sweep --over` with
+    /// absolute ends, for example `"th1=-0.1:0.1 th1_dot=-0.1:0.1"`; the other components
+    /// keep x0's. Tune over the region you will sweep.
     #[arg(long, value_name = "AXES")]
     pub starts_over: Option<String>,
     /// Limit on each motor torque (N m); the runs saturate at it and the LQR respects it.
@@ -160,11 +168,15 @@ impl Args {
         if !(self.quantile > 0.0 && self.quantile <= 1.0) {
             bail!("--quantile = {}: must be in (0, 1]", self.quantile);
         }
-        ranges::within("--spread", self.spread, ranges::SPREAD)?;
+        if let Some(spread) = self.spread {
+            ranges::within("--spread", spread, ranges::SPREAD)?;
+        }
         if let Some(h) = self.horizon {
             ranges::within("--horizon", h, ranges::T_END)?;
         }
-        ranges::count("--starts", self.starts, (0, ranges::MAX_STARTS))?;
+        if let Some(n) = self.starts {
+            ranges::count("--starts", n, (0, ranges::MAX_STARTS))?;
+        }
         ranges::count("--threads", self.threads, (0, ranges::MAX_THREADS))?;
         ranges::count("--budget", self.budget, (1, 100_000))?;
         ranges::count("--basin-samples", self.basin_samples, (1, 100_000))?;
@@ -313,6 +325,7 @@ fn eval_text<const N: usize>(
     title: &str,
     e: &Evaluation<N>,
     starts: &[controller::State<N>],
+    horizon: f64,
 ) {
     let g = &e.gains;
     let _ = writeln!(
@@ -362,11 +375,7 @@ fn eval_text<const N: usize>(
         );
     }
     if e.feasible {
-        let _ = writeln!(
-            o,
-            "  objective (quantile of the catch times, uncaught >= 2 x horizon): {:.3} s",
-            e.objective
-        );
+        let _ = writeln!(o, "  {}", objective_text(&e.runs, e.objective, horizon));
         let _ = writeln!(
             o,
             "  {:>3}  {:>10}  {:>10}  {:>9}  {:>9}",
@@ -394,6 +403,18 @@ fn eval_text<const N: usize>(
     } else {
         let _ = writeln!(o, "  infeasible (objective {:.4e})", e.objective);
     }
+}
+
+/// The objective of a gain set's runs as both laws' reports print it: the starts caught, then
+/// the quantile of the catch times that ranks sets catching as many.
+fn objective_text(runs: &[tune::StartRun], objective: f64, horizon: f64) -> String {
+    let caught = runs.iter().filter(|r| r.t_caught.is_some()).count();
+    let (_, q) = tune::split_objective(objective, horizon);
+    format!(
+        "caught {caught} of {} starts; objective {objective:.3}: the starts not caught first ({:.0} each), then the quantile of the catch times (uncaught >= 2 x horizon), {q:.3} s",
+        runs.len(),
+        tune::miss_step(horizon)
+    )
 }
 
 struct TuneV(Args);
@@ -492,15 +513,19 @@ impl Visitor for TuneV {
             format!("tune {name}"),
             search.budget,
             "no feasible gains yet",
+            problem.task().penalty(),
+            horizon,
         );
         let t0 = std::time::Instant::now();
         let res = problem.tune(&initial, &search, &mut cb)?;
         bar.finish_and_clear();
         let wall = t0.elapsed().as_secs_f64();
-        // The printed gains are rounded; keep them only if they are still certified.
+        // The printed gains are rounded; keep them only if they are still certified and catch
+        // as many starts.
         let r = rounded(&res.best.gains);
         let re = problem.evaluate(&r);
-        let best = if re.feasible || !res.best.feasible {
+        let caught = |e: &Evaluation<N>| e.runs.iter().filter(|r| r.t_caught.is_some()).count();
+        let best = if (re.feasible && caught(&re) >= caught(&res.best)) || !res.best.feasible {
             re
         } else {
             res.best.clone()
@@ -542,6 +567,7 @@ impl Visitor for TuneV {
                 wall,
                 horizon,
                 scanned,
+                starts: starts::starts_json(s, &a, &st.x0),
             };
             search_json(m, name, &st, &w, &run, &snippet, &notes);
             crate::embed::emit_json(Value::Object(m.clone()));
@@ -551,7 +577,7 @@ impl Visitor for TuneV {
                 o,
                 "{name}: {} starts ({}), torque limit {}, margin {}% ((iii): {}%), horizon {} s, hold {} s",
                 starts.len(),
-                starts_text(&a),
+                starts_text(s, &a, &st.x0),
                 st.cfg.torque_limit.map_or("none".into(), |l| format!("{l} N m")),
                 100.0 * a.margin,
                 100.0 * margin_iii,
@@ -571,8 +597,8 @@ impl Visitor for TuneV {
                 wall,
                 scan_text(a.budget, scanned)
             );
-            eval_text(&mut o, "starting gains", &res.initial, &starts);
-            eval_text(&mut o, "tuned gains", &best, &starts);
+            eval_text(&mut o, "starting gains", &res.initial, &starts, horizon);
+            eval_text(&mut o, "tuned gains", &best, &starts, horizon);
             let ps: Vec<String> = poles
                 .iter()
                 .map(|p| format!("{:.3}{:+.3}i", p[0], p[1]))
@@ -617,6 +643,8 @@ struct SearchRun {
     horizon: f64,
     /// Evaluations of `--budget` the weight scan spent before the search.
     scanned: usize,
+    /// How the starts were drawn ([`starts::starts_json`]).
+    starts: Value,
 }
 
 /// How `--budget` was shared between the weight scan and the search, for the search's line.
@@ -647,6 +675,7 @@ fn search_json<const N: usize>(
     m.insert("wall_seconds".into(), json!(run.wall));
     m.insert("control_snippet".into(), json!(snippet));
     m.insert("horizon".into(), json!(run.horizon));
+    m.insert("starts_design".into(), run.starts.clone());
     m.insert("notes".into(), json!(notes));
     m.insert("basin".into(), crate::report::json::basin_json(st));
 }
@@ -714,11 +743,14 @@ fn prepare<const N: usize, S: System<N> + Sync>(
     Ok((starts, horizon, notes, task, scanned))
 }
 
-/// A progress bar of `budget` evaluations and the search's callback that moves it.
+/// A progress bar of `budget` evaluations and the search's callback that moves it; `penalty`
+/// is where infeasible objectives start, `horizon` splits the others.
 fn progress(
     title: String,
     budget: usize,
     idle: &'static str,
+    penalty: f64,
+    horizon: f64,
 ) -> (ProgressBar, impl FnMut(usize, f64) + Send) {
     let bar = ProgressBar::new(budget as u64);
     bar.set_style(
@@ -731,8 +763,11 @@ fn progress(
     let b2 = bar.clone();
     let cb = move |evals: usize, best: f64| {
         b2.set_position(evals as u64);
-        b2.set_message(if best < tune::PENALTY {
-            format!("best {best:.3} s")
+        b2.set_message(if best < penalty {
+            match tune::split_objective(best, horizon) {
+                (0, q) => format!("best {q:.3} s"),
+                (missed, q) => format!("best {missed} not caught, {q:.3} s"),
+            }
         } else {
             idle.to_string()
         });

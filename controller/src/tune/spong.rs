@@ -2,10 +2,10 @@
 //! the runs alone. A seeded log-uniform scan of the gain box finds a region that leaves the
 //! bottom at all (on a damped robot most of the box stays hanging, so a local search from
 //! the defaults sees a flat objective), then CMA-ES refines the best point found. The
-//! objective is [`super::Task::quantile`] of the times to a held catch, as for the paper's
-//! law. The sign of the pump's gains is kept from the starting gains.
+//! objective is [`super::objective_of`]: the starts not caught first, then
+//! [`super::Task::quantile`] of the times to a held catch, as for the paper's law. The sign of the pump's gains is kept from the starting gains.
 
-use super::{minimize, pool, quantile_of, run_start, split_budget, Search, StartRun, Stop, Task};
+use super::{minimize, objective_of, pool, run_start, split_budget, Search, StartRun, Stop, Task};
 use crate::levelset::LevelSet;
 use crate::sim::SwingLaw;
 use crate::spong::Spong;
@@ -26,7 +26,8 @@ pub struct SpongEvaluation<const N: usize> {
     pub law: Spong<N>,
     /// One run per start.
     pub runs: Vec<StartRun>,
-    /// The quantile of the catch times (a run not caught counts as [`super::uncaught`]).
+    /// [`super::objective_of`] the runs: the starts not caught, then the quantile of the
+    /// catch times.
     pub objective: f64,
 }
 
@@ -118,7 +119,7 @@ impl<'a, const N: usize, S: System<N> + Sync> SpongProblem<'a, N, S> {
     pub fn evaluate(&self, law: &Spong<N>) -> SpongEvaluation<N> {
         let t = &self.task;
         let runs: Vec<StartRun> = t.starts.iter().map(|x| self.run(law, x)).collect();
-        let objective = quantile_of(&runs, t.horizon, t.quantile);
+        let objective = objective_of(&runs, t.horizon, t.quantile);
         SpongEvaluation {
             law: *law,
             runs,

@@ -2,7 +2,9 @@
 //! the same starts, horizon, LQR weights and report as the paper's law, and its own
 //! `[control]` snippet (`swing_law = "spong"`).
 
-use super::{prepare, progress, round4, scan_text, search_json, verdict, Args, SearchRun};
+use super::{
+    objective_text, prepare, progress, round4, scan_text, search_json, verdict, Args, SearchRun,
+};
 use crate::options::ControllerArg;
 use crate::setup::setup;
 use anyhow::{bail, Context, Result};
@@ -40,13 +42,9 @@ fn rounded<const N: usize>(l: &Spong<N>) -> Spong<N> {
     }
 }
 
-fn eval_text<const N: usize>(o: &mut String, title: &str, e: &SpongEvaluation<N>) {
-    let _ = writeln!(
-        o,
-        "{title}: {} (objective, the quantile of the catch times, uncaught >= 2 x horizon: {:.3} s)",
-        gains_arg(&e.law),
-        e.objective
-    );
+fn eval_text<const N: usize>(o: &mut String, title: &str, e: &SpongEvaluation<N>, horizon: f64) {
+    let _ = writeln!(o, "{title}: {}", gains_arg(&e.law));
+    let _ = writeln!(o, "  {}", objective_text(&e.runs, e.objective, horizon));
     let _ = writeln!(o, "  {:>3}  {:>10}  {:>9}", "run", "caught", "peak |u|");
     for (k, r) in e.runs.iter().enumerate() {
         let t = r.t_caught.map_or("-".to_string(), |t| format!("{t:.3} s"));
@@ -111,7 +109,13 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
         threads: a.threads,
     };
     let scan = budget / 4;
-    let (bar, mut cb) = progress(format!("tune {name} (Spong)"), budget, "");
+    let (bar, mut cb) = progress(
+        format!("tune {name} (Spong)"),
+        budget,
+        "",
+        f64::INFINITY,
+        horizon,
+    );
     let t0 = std::time::Instant::now();
     let res = problem.tune(&initial, scan, &search, &mut cb)?;
     bar.finish_and_clear();
@@ -169,6 +173,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
             wall,
             horizon,
             scanned,
+            starts: super::starts::starts_json(s, &a, &st.x0),
         };
         search_json(m, name, &st, &w, &run, &snippet, &notes);
         crate::embed::emit_json(Value::Object(m.clone()));
@@ -178,7 +183,7 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
             o,
             "{name}, Spong's law: {} starts ({}), torque limit {}, horizon {} s, hold {} s",
             starts.len(),
-            super::starts_text(&a),
+            super::starts_text(s, &a, &st.x0),
             st.cfg
                 .torque_limit
                 .map_or("none".into(), |l| format!("{l} N m")),
@@ -199,8 +204,8 @@ pub(super) fn tune<const N: usize, S: System<N> + Sync>(s: &S, a: Args) -> Resul
             wall,
             scan_text(a.budget, scanned)
         );
-        eval_text(&mut o, "starting gains", &res.initial);
-        eval_text(&mut o, "tuned gains", &best);
+        eval_text(&mut o, "starting gains", &res.initial, horizon);
+        eval_text(&mut o, "tuned gains", &best, horizon);
         let _ = writeln!(o, "LQR weights: Q = {:?}, R = {:?}", w.q, w.r);
         let _ = writeln!(
             o,

@@ -5,23 +5,78 @@ use super::Args;
 use anyhow::{bail, Context, Result};
 use dynamics_api::System;
 
-/// The starts of a search: x0, then `--starts` seeded perturbations of it or, with
-/// `--starts-over`, a seeded Latin hypercube over the named state components.
+/// Further starts of the default region and of `--starts-over` (Latin-hypercube points):
+/// enough that a set catching them all catches the region's sweep, few enough that a plain
+/// `tune` stays a matter of minutes.
+pub(super) const REGION_STARTS: usize = 32;
+
+/// Further starts of `--perturbed` (seeded perturbations of x0), as before the region.
+pub(super) const PERTURBED_STARTS: usize = 8;
+
+/// The standard deviation of `--perturbed`'s perturbations (rad, rad/s).
+pub(super) const SPREAD: f64 = 0.05;
+
+/// How a search's further starts are drawn.
+pub(super) enum Design {
+    /// `n` seeded perturbations of x0 of standard deviation `spread`.
+    Perturbed { n: usize, spread: f64 },
+    /// `n` seeded Latin-hypercube points over `axes` (the text of `--starts-over`, or of the
+    /// default region), the other components at x0's.
+    Over {
+        n: usize,
+        axes: String,
+        default: bool,
+    },
+}
+
+/// The design the options ask for: `--perturbed` or `--spread`, `--starts-over`, else the
+/// region of `sweep::spec::region_around` x0.
+pub(super) fn design<const N: usize, S: System<N>>(
+    s: &S,
+    a: &Args,
+    x0: &controller::State<N>,
+) -> Result<Design> {
+    if a.perturbed || a.spread.is_some() {
+        return Ok(Design::Perturbed {
+            n: a.starts.unwrap_or(PERTURBED_STARTS),
+            spread: a.spread.unwrap_or(SPREAD),
+        });
+    }
+    let n = a.starts.unwrap_or(REGION_STARTS);
+    Ok(match &a.starts_over {
+        Some(t) => Design::Over {
+            n,
+            axes: t.clone(),
+            default: false,
+        },
+        None => {
+            let axes = sweep::spec::region_around(s.info(), &x0.to_vec())
+                .context("the region around x0")?;
+            Design::Over {
+                n,
+                axes: sweep::spec::axes_text(&axes),
+                default: true,
+            }
+        }
+    })
+}
+
+/// The starts of a search: x0, then the further starts of [`design`], drawn by the code that
+/// draws `sweep --samples` (`sweep::spec::points`).
 pub(super) fn start_states<const N: usize, S: System<N>>(
     s: &S,
     a: &Args,
     x0: &controller::State<N>,
 ) -> Result<Vec<controller::State<N>>> {
-    let Some(text) = &a.starts_over else {
-        return Ok(controller::tune::starts(x0, a.starts, a.spread, a.seed));
+    let (n, text) = match design(s, a, x0)? {
+        Design::Perturbed { n, spread } => {
+            return Ok(controller::tune::starts(x0, n, spread, a.seed))
+        }
+        Design::Over { n, axes, .. } => (n, axes),
     };
-    let axes = sweep::spec::parse_axes(s.info(), text, true).context("--starts-over")?;
+    let axes = sweep::spec::parse_axes(s.info(), &text, true).context("--starts-over")?;
     let mut out = vec![*x0];
-    for vals in sweep::spec::points(
-        &axes,
-        sweep::spec::Design::LatinHypercube { n: a.starts },
-        a.seed,
-    ) {
+    for vals in sweep::spec::points(&axes, sweep::spec::Design::LatinHypercube { n }, a.seed) {
         let mut x = x0.to_vec();
         for (axis, v) in axes.iter().zip(vals) {
             match axis.target {
@@ -56,10 +111,39 @@ pub(super) fn simulate_tail(w: &controller::Weights, limit: Option<f64>) -> Stri
     t
 }
 
+/// How the starts were made, for `--json`: `{"text": ..., "over": AXES or null}`, `over`
+/// the region of the Latin-hypercube points as `sweep --over` takes it (null for
+/// `--perturbed`), so that a sweep of the same region can be run.
+pub(super) fn starts_json<const N: usize, S: System<N>>(
+    s: &S,
+    a: &Args,
+    x0: &controller::State<N>,
+) -> serde_json::Value {
+    let over = match design(s, a, x0) {
+        Ok(Design::Over { axes, .. }) => Some(axes),
+        _ => None,
+    };
+    serde_json::json!({"text": starts_text(s, a, x0), "over": over})
+}
+
 /// How the starts were made, for the reports.
-pub(super) fn starts_text(a: &Args) -> String {
-    match &a.starts_over {
-        Some(t) => format!("x0 and {} Latin-hypercube points over \"{t}\"", a.starts),
-        None => format!("x0 and {} perturbations of {}", a.starts, a.spread),
+pub(super) fn starts_text<const N: usize, S: System<N>>(
+    s: &S,
+    a: &Args,
+    x0: &controller::State<N>,
+) -> String {
+    match design(s, a, x0) {
+        Ok(Design::Perturbed { n, spread }) => format!("x0 and {n} perturbations of {spread}"),
+        Ok(Design::Over {
+            n,
+            axes,
+            default: true,
+        }) => format!(
+            "x0 and {n} Latin-hypercube points over the region around x0, \"{axes}\"; --perturbed: the earlier 8 perturbations"
+        ),
+        Ok(Design::Over { n, axes, .. }) => {
+            format!("x0 and {n} Latin-hypercube points over \"{axes}\"")
+        }
+        Err(e) => format!("{e:#}"),
     }
 }

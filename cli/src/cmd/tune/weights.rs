@@ -1,5 +1,6 @@
 //! The LQR weight scan of `tune`: the scalings of the weights tried, each one evaluation of
-//! `--budget`, and the basin of the one whose switch catches the starting gains' runs soonest.
+//! `--budget`, and the basin of the one whose switch catches the most of the starting gains'
+//! runs, soonest.
 
 use super::round4;
 use anyhow::{Context, Result};
@@ -14,7 +15,9 @@ struct Candidate<const N: usize> {
     scaling: (i32, i32),
     weights: controller::Weights,
     law: controller::LinearLaw<N>,
-    /// The quantile of the held-catch times (infinite when not caught).
+    /// The starts whose catch did not hold within the horizon: fewer ranks first.
+    missed: usize,
+    /// The quantile of the held-catch times (infinite when not caught), among as many missed.
     score: f64,
 }
 
@@ -36,9 +39,10 @@ pub(super) struct Scan {
 /// Chooses the scalings of the LQR's weights (the active coordinates' `Q` by decades from 1
 /// to 1e-3 and `R` from 0.1 to 10; or, when Bryson's `R` asks for less than 3% of the torque
 /// limit, `R` by decades down to `0.1 / limit^2` first) whose basin
-/// catches the starting gains' runs soonest: the `quantile` of the times to a held catch from
-/// `starts` within `horizon` under the basin rule (ties, and runs never caught, by the basin's
-/// volume `rho^(n/2) / sqrt(det S)`), and puts its law and basin rule into the set-up. The
+/// catches the starting gains' runs most and soonest: the most of `starts` with a held catch
+/// within `horizon` under the basin rule, then the `quantile` of the times to it (ties, and
+/// runs never caught, by the basin's volume `rho^(n/2) / sqrt(det S)`), and puts its law and
+/// basin rule into the set-up. The
 /// weights are rounded to 4 digits first, so that what the `[control]` snippet prints is what
 /// was estimated. At most `scan.limit` scalings are tried; returns the note and how many were.
 pub(super) fn widest_basin<const N: usize, S: System<N> + Sync>(
@@ -158,10 +162,13 @@ pub(super) fn widest_basin<const N: usize, S: System<N> + Sync>(
             })
             .collect();
         times.sort_by(f64::total_cmp);
+        let missed = times.iter().filter(|t| t.is_infinite()).count();
         let k = ((quantile * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1;
         let score = times[k];
         tried.push(format!(
-            "Q1 x 1e{a}, R x 1e{d}: {}, log-volume {logvol:.2}",
+            "Q1 x 1e{a}, R x 1e{d}: {} of {} caught, {}, log-volume {logvol:.2}",
+            times.len() - missed,
+            times.len(),
             if score.is_finite() {
                 format!("{score:.2} s")
             } else {
@@ -173,12 +180,14 @@ pub(super) fn widest_basin<const N: usize, S: System<N> + Sync>(
             scaling: (a, d),
             weights: w,
             law,
+            missed,
             score,
         })
     };
     let better = |a: &Candidate<N>, b: &Option<Candidate<N>>| {
         b.as_ref().is_none_or(|b| {
-            a.score < b.score || (a.score == b.score && a.log_volume > b.log_volume)
+            (a.missed, a.score) < (b.missed, b.score)
+                || (a.missed == b.missed && a.score == b.score && a.log_volume > b.log_volume)
         })
     };
     let mut best: Option<Candidate<N>> = None;
@@ -256,7 +265,7 @@ pub(super) fn widest_basin<const N: usize, S: System<N> + Sync>(
     st.basin = Some((est, hit));
     Ok((
         format!(
-            "LQR weights: the active coordinates' Q scaled by 1e{}, R by 1e{}: the soonest catch of the starting gains of {} scalings ({}){}",
+            "LQR weights: the active coordinates' Q scaled by 1e{}, R by 1e{}: the most and soonest catches of the starting gains of {} scalings ({}){}",
             c.0,
             c.1,
             tried.len(),
