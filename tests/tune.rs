@@ -263,7 +263,7 @@ fn tune_starts_by_default_where_a_sweep_of_the_region_around_x0_starts() {
             "--switch",
             "box",
             "--over",
-            &over,
+            over.as_str(),
             "--samples",
             "5",
             "--seed",

@@ -107,14 +107,15 @@ fn plain_tune_of_the_reaction_wheel_catches_within_50_s_under_0_4_n_m() {
     );
 }
 
-/// The tiptoebot from the paper's gains (38), which are not caught within the 300 s horizon:
-/// 139 s of search on 2 cores in release, 249 s in the test profile (6 minutes of CI time,
-/// which CI cannot spare): run by hand with
-/// `cargo test --release --test tune_plain -- --ignored`.
+/// The tiptoebot from the paper's gains (38), which are not caught within the 300 s horizon,
+/// with the default starts (33, the region's; no `--starts`): with the 9 perturbed starts of
+/// before it was 139 s of search on 2 cores in release, 249 s in the test profile, which CI
+/// cannot spare, and the region's starts cost about 3.7 times as much per evaluation: run by
+/// hand with `cargo test --release --test tune_plain -- --ignored`.
 #[test]
-#[ignore = "2.3 minutes in release, 4 in the test profile; run by hand (see the doc comment)"]
+#[ignore = "minutes in release (2.3 with the 9 starts of before; 33 now); run by hand (see the doc comment)"]
 fn plain_tune_of_the_tiptoebot_catches_within_5_s_under_11_n_m() {
-    plain("tiptoebot", "11", 5.0);
+    plain_starts("tiptoebot", "11", 5.0, &[], &[]);
 }
 
 /// The acrobot's description chooses Spong's law, so its plain `tune` tunes that law
