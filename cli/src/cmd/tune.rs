@@ -74,7 +74,7 @@ pub struct Args {
     /// Generations without improvement before stopping.
     #[arg(long, default_value_t = 12, allow_negative_numbers = true)]
     pub stall: usize,
-    /// Seed of the search and of the perturbed starts.
+    /// Seed of the search and of the further starts.
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Simulated seconds per start; default: from a run of the starting gains from x0 (twice
