@@ -290,7 +290,20 @@ fn tune_starts_by_default_where_a_sweep_of_the_region_around_x0_starts() {
         })
         .collect();
     let tuned: Vec<(f64, f64)> = starts[1..].iter().map(|s| (s[1], s[3])).collect();
-    assert_eq!(tuned, swept, "tune's starts are not sweep's over {over}");
+    // The printed axes round their ends to 12 decimals (`-1.52`, not `-1.5200000000000002`),
+    // so the sweep of that text draws the same points to within an ulp or two of them.
+    assert_eq!(
+        tuned.len(),
+        swept.len(),
+        "tune's starts are not sweep's over {over}"
+    );
+    for (t, w) in tuned.iter().zip(&swept) {
+        let close = (t.0 - w.0).abs() <= 1e-12 && (t.1 - w.1).abs() <= 1e-12;
+        assert!(
+            close,
+            "tune's starts {tuned:?} are not sweep's {swept:?} over {over}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 
     let old = run_tune_json(&[&base[..], &["--perturbed"]].concat());
