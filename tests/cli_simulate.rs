@@ -102,10 +102,57 @@ fn cli_check_gains_reports_the_conditions() {
         out.contains("verdict\n  (i) holds: certified for all q"),
         "{out}"
     );
+    assert!(
+        out.contains("\n  (i) where a run from x0 can go, V <= V(x0) = 2.800193"),
+        "{out}"
+    );
     assert!(out.contains("  (ii) holds\n  (iii) holds"), "{out}");
     assert!(!out.contains("FAILS"), "{out}");
     assert!(out.contains("(iii) V(0) = 2.800193"), "{out}");
     assert!(out.contains("closed-loop poles"), "{out}");
+}
+
+#[test]
+fn cli_check_gains_certifies_condition_i_where_a_run_from_rest_can_go() {
+    // The pendubot's energy gain raised for a rig with a wrong model (docs/guide/rig.md): the
+    // literal (i), for all q, fails; on {V <= V(rest)} it is certified, as it is for the
+    // description's own gains.
+    let json = |gains: Option<&str>| -> Value {
+        let mut a = vec![
+            "check-gains",
+            "pendubot",
+            "--from-rest",
+            "--t-end",
+            "5",
+            "--json",
+        ];
+        if let Some(g) = gains {
+            a.extend(["--gains", g]);
+        }
+        serde_json::from_str(&run_ok(&a)).unwrap()
+    };
+    let raised = json(Some("kd=0.02 ke=0.045"));
+    assert_eq!(raised["verdict"]["i"], "FAILS", "{raised}");
+    let sub = &raised["i"]["sublevel"];
+    assert_eq!(sub["holds"], true, "{sub}");
+    assert!(
+        sub["relative_margin"].as_f64().unwrap() >= 0.05 - 1e-12,
+        "{sub}"
+    );
+    let half = sub["q1_half_width"][0].as_f64().unwrap();
+    let v0 = sub["v0"].as_f64().unwrap();
+    assert!(
+        (half - (2.0 * v0 / 0.0815f64).sqrt()).abs() < 1e-12,
+        "{sub}"
+    );
+    let own = json(None);
+    assert_eq!(own["verdict"]["i"], "holds");
+    assert_eq!(own["i"]["sublevel"]["holds"], true);
+    // Too large a gain fails there too, at a state of the set.
+    let high = json(Some("ke=0.1"));
+    assert_eq!(high["i"]["sublevel"]["verdict"], "FAILS", "{high}");
+    let q1 = high["i"]["sublevel"]["at_q"][0].as_f64().unwrap();
+    assert!(q1.abs() <= (2.0 * high["i"]["sublevel"]["v0"].as_f64().unwrap() / 0.0815f64).sqrt());
 }
 
 #[test]

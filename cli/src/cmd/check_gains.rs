@@ -70,8 +70,44 @@ impl Visitor for CheckV {
             .unwrap_or_else(|| {
                 controller::certify::bound_condition_i(s, &lip, &st.ls.gains, 0.0, 8, 400_000)
             });
+        // (i) where a run from x0 can go (`certify::Sublevel`): what the proof uses.
+        let sub = controller::certify::Sublevel::new(&st.ls.gains, &st.ls.q1_up, rep.v0).map(|r| {
+            let b = [0.05, 0.0]
+                .iter()
+                .map(|m| {
+                    controller::certify::bound_condition_i_on(
+                        s,
+                        &lip,
+                        &st.ls.gains,
+                        *m,
+                        8,
+                        400_000,
+                        Some(&r),
+                    )
+                })
+                .find(|b| b.certified);
+            let b = b.unwrap_or_else(|| {
+                controller::certify::bound_condition_i_on(
+                    s,
+                    &lip,
+                    &st.ls.gains,
+                    0.0,
+                    8,
+                    400_000,
+                    Some(&r),
+                )
+            });
+            (r, b)
+        });
         if a.json {
-            crate::embed::emit_json(report_json(s, &st, &rep, &cert, failure.as_ref()));
+            crate::embed::emit_json(report_json(
+                s,
+                &st,
+                &rep,
+                &cert,
+                sub.as_ref(),
+                failure.as_ref(),
+            ));
             return Ok(());
         }
         println!(
@@ -87,7 +123,7 @@ impl Visitor for CheckV {
         if let Some(e) = failure {
             println!("  (i) along the trajectory: not checked, the simulation failed: {e:#}");
         }
-        println!("{}", verdict_text(&rep, &cert));
+        println!("{}", verdict_text(&rep, &cert, sub.as_ref()));
         if let Some(c) = &st.cfg.catch {
             let p = c.law.closed_loop_poles(s);
             let ps: Vec<String> = p.iter().map(|(r, i)| format!("{r:.3}{i:+.3}i")).collect();
@@ -113,9 +149,9 @@ fn verdict_i(cert: &controller::certify::Bound) -> &'static str {
     }
 }
 
-/// One verdict per condition, and what each rests on.
-fn verdict_text(rep: &conditions::Report, cert: &controller::certify::Bound) -> String {
-    let i = if cert.certified {
+/// What the bound says, in a phrase.
+fn bound_text(cert: &controller::certify::Bound) -> String {
+    if cert.certified {
         format!(
             "certified for all q by the interval bound `tune` uses ({} cells): the largest eigenvalue ratio is at most {:.4}, a relative margin of at least {:.0}%",
             cert.cells,
@@ -132,10 +168,31 @@ fn verdict_text(rep: &conditions::Report, cert: &controller::certify::Bound) -> 
             "the interval bound is inconclusive within {} cells (worst seen {:.4} <= 1, bound {:.4})",
             cert.cells, cert.rho_seen, cert.rho_upper
         )
-    };
+    }
+}
+
+/// One verdict per condition, and what each rests on; `sub` is (i) on the sublevel set of
+/// `x0`.
+fn verdict_text(
+    rep: &conditions::Report,
+    cert: &controller::certify::Bound,
+    sub: Option<&(controller::certify::Sublevel, controller::certify::Bound)>,
+) -> String {
+    let i = bound_text(cert);
     let yes = |b: bool| if b { "holds" } else { "FAILS" };
+    let on = match sub {
+        Some((r, b)) => format!(
+            "\n  (i) where a run from x0 can go, V <= V(x0) = {:.6} (|q1 - q1*| <= {:?} rad, Edes - E <= {:.4}; what the proof uses, V not increasing along the law's runs): {}: {}",
+            r.v0,
+            r.half.iter().map(|h| (h * 1e4).round() / 1e4).collect::<Vec<_>>(),
+            r.deficit,
+            verdict_i(b),
+            bound_text(b).replacen("for all q ", "there ", 1)
+        ),
+        None => String::new(),
+    };
     format!(
-        "verdict\n  (i) {}: {i}\n  (ii) {}\n  (iii) {}",
+        "verdict\n  (i) {}: {i}{on}\n  (ii) {}\n  (iii) {}",
         verdict_i(cert),
         yes(rep.ii.holds()),
         yes(rep.iii_holds())
@@ -149,6 +206,7 @@ fn report_json<const N: usize, S: System<N>>(
     st: &crate::setup::Setup<N>,
     rep: &conditions::Report,
     cert: &controller::certify::Bound,
+    sub: Option<&(controller::certify::Sublevel, controller::certify::Bound)>,
     failure: Option<&anyhow::Error>,
 ) -> serde_json::Value {
     let g = &st.ls.gains;
@@ -180,6 +238,18 @@ fn report_json<const N: usize, S: System<N>>(
                 "at_q": cert.at,
                 "cells": cert.cells,
             },
+            "sublevel": sub.map(|(r, b)| json!({
+                "v0": r.v0,
+                "q1_half_width": r.half,
+                "energy_deficit": r.deficit,
+                "verdict": verdict_i(b),
+                "holds": b.certified,
+                "relative_margin": b.margin(),
+                "rho_upper": b.rho_upper,
+                "rho_seen": b.rho_seen,
+                "at_q": b.at,
+                "cells": b.cells,
+            })),
             "pointwise": {
                 "holds": i.pointwise_holds(),
                 "min_eigenvalue": i.pointwise_min,

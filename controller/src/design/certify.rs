@@ -33,6 +33,11 @@
 //! for the systems here (trigonometric polynomials of low degree sampled at 24 points per
 //! period) but is an assumption in general. The box is that of [`crate::conditions`]:
 //! `q1` in `[-pi, pi]^N` (revolute active joints), `q2` in `[-3 pi/2, pi/2]`.
+//!
+//! **Where a run can go.** The paper asks (i) for all `q` and `qdot`; its proof needs it only
+//! on the states a run reaches, which stay in `{V <= V(x0)}` ([`Sublevel`],
+//! [`bound_condition_i_on`]): a smaller set, on which gains with a larger `Ke` (what a wrong
+//! model asks for on a rig) can hold where the literal condition fails.
 
 use crate::levelset::{b_inverse, Gains};
 use crate::linalg::sym_eigenvalues;
@@ -155,10 +160,91 @@ impl Bound {
 
 /// `lambda_max(P(q))` for the gains.
 pub fn rho_at<const N: usize, S: System<N>>(s: &S, g: &Gains<N>, e_des: f64, q: &[f64]) -> f64 {
+    rho_capped(s, g, e_des, q, f64::INFINITY)
+}
+
+/// `lambda_max(P(q))` with `Edes - F(q)` taken at most `cap`: the deepest energy deficit a
+/// state at `q` can have in a [`Sublevel`].
+fn rho_capped<const N: usize, S: System<N>>(
+    s: &S,
+    g: &Gains<N>,
+    e_des: f64,
+    q: &[f64],
+    cap: f64,
+) -> f64 {
     let (sm, f) = s_and_f::<N, S>(s, q);
+    let deficit = (e_des - f).min(cap);
     let d = g.kd.map(|v| 1.0 / v.sqrt());
-    let p = Matrix::<N>::from_fn(|i, j| g.ke * (e_des - f) * d[i] * sm[(i, j)] * d[j]);
+    let p = Matrix::<N>::from_fn(|i, j| g.ke * deficit * d[i] * sm[(i, j)] * d[j]);
     sym_eigenvalues(&p.symmetrize())[N - 1]
+}
+
+/// The part of the box a run of the law from `x0` can reach: the sublevel set `{V <= V(x0)}`
+/// of the Lyapunov-like function (15), `V = 1/2 (dq1' Kp dq1 + q1dot' Kd q1dot + Ke (E -
+/// Edes)^2)` with `dq1 = q1 - q1*` (not wrapped).
+///
+/// Theorem 2's proof has `V` non-increasing along a run (`Vdot <= 0` off the braking set,
+/// negative jumps on it, resets leave it unchanged), so a run from `x0` stays where
+/// `V <= V(x0)`: at a configuration with `dq1' Kp dq1 <= 2 V(x0)` the energy deficit is
+/// `Edes - E <= sqrt((2 V(x0) - dq1' Kp dq1) / Ke)`, and no state of the set has a larger
+/// `dq1`. Condition (i) is needed only there; the paper states it for all `q` and `qdot`,
+/// which is the case `V(x0) = inf`. What this does not cover: a start whose `V` is raised
+/// before the law runs (the rig's excitation hands over only once `V` is below its value at
+/// rest, so `V(rest)` covers it), an energy target moved by the rig's outer loop (`V` is taken
+/// at the nominal target), and a plant unlike the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sublevel {
+    /// `V(x0)`.
+    pub v0: f64,
+    /// `q1*`, the set's centre in the active coordinates.
+    pub centre: Vec<f64>,
+    /// `Kp`.
+    pub kp: Vec<f64>,
+    /// `Ke`.
+    pub ke: f64,
+    /// `sqrt(2 V(x0) / Kp_j)`: the largest `|q1_j - q1*_j|` in the set.
+    pub half: Vec<f64>,
+    /// `sqrt(2 V(x0) / Ke)`: the largest `Edes - E` in the set.
+    pub deficit: f64,
+}
+
+impl Sublevel {
+    /// The set `{V <= v0}` for the gains and the upright's active coordinates `q1_up`;
+    /// `None` when `v0` is negative or not finite or a gain is not positive and finite.
+    pub fn new<const N: usize>(g: &Gains<N>, q1_up: &Vector<N>, v0: f64) -> Option<Self> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let usable = v0.is_finite() && v0 >= 0.0 && positive(g.ke);
+        if !usable || !g.kp.iter().all(|k| positive(*k)) {
+            return None;
+        }
+        Some(Self {
+            v0,
+            centre: q1_up.iter().copied().collect(),
+            kp: g.kp.iter().copied().collect(),
+            ke: g.ke,
+            half: g.kp.iter().map(|k| (2.0 * v0 / k).sqrt()).collect(),
+            deficit: (2.0 * v0 / g.ke).sqrt(),
+        })
+    }
+
+    /// The largest energy deficit at active coordinates `q1` (the first `N` of `q`), or
+    /// `None` outside the set.
+    pub fn deficit_at(&self, q1: &[f64]) -> Option<f64> {
+        let used: f64 = (0..self.kp.len())
+            .map(|j| self.kp[j] * (q1[j] - self.centre[j]).powi(2))
+            .sum();
+        let rest = 2.0 * self.v0 - used;
+        (rest >= 0.0).then(|| (rest / self.ke).sqrt())
+    }
+
+    /// The largest energy deficit over a cell (centre `c`, half-widths `h`): the deficit at
+    /// the cell's point nearest `q1*`, or `None` when the cell misses the set.
+    fn deficit_on_cell(&self, c: &[f64], h: &[f64]) -> Option<f64> {
+        let near: Vec<f64> = (0..self.kp.len())
+            .map(|j| self.centre[j].clamp(c[j] - h[j], c[j] + h[j]))
+            .collect();
+        self.deficit_at(&near)
+    }
 }
 
 /// Bisection of the box (see the module documentation) with `start` cells per axis at first
@@ -171,7 +257,36 @@ pub fn bound_condition_i<const N: usize, S: System<N>>(
     start: usize,
     max_cells: usize,
 ) -> Bound {
+    bound_condition_i_on(s, lip, g, margin, start, max_cells, None)
+}
+
+/// [`bound_condition_i`] on the states of a [`Sublevel`] (the whole box with `None`).
+///
+/// The cells cover `|q1_j - q1*_j| <= sqrt(2 V(x0) / Kp_j)` (more than a period where that
+/// is wider than `pi`: the revolute joints' terms are periodic, so the factors `G_k` hold
+/// there too); a cell that misses the set is dropped. On a cell, `lambda_max(P)` is bounded
+/// with `Edes - F` capped at the cell's largest deficit ([`Sublevel`]): `lambda_max` grows
+/// with the deficit, and capping at a constant keeps `|Edes - F|` no larger and the cap's
+/// composition 1-Lipschitz, so the cell's bound still holds with the same `G_k`. A violation
+/// is reported only at a cell centre inside the set, with that centre's own deficit: a
+/// state of the set where (i) fails.
+pub fn bound_condition_i_on<const N: usize, S: System<N>>(
+    s: &S,
+    lip: &Lipschitz,
+    g: &Gains<N>,
+    margin: f64,
+    start: usize,
+    max_cells: usize,
+    region: Option<&Sublevel>,
+) -> Bound {
     let dims = N + 1;
+    let (mut lo, mut hi) = (lip.lo.clone(), lip.hi.clone());
+    if let Some(r) = region {
+        for k in 0..N {
+            lo[k] = r.centre[k] - r.half[k];
+            hi[k] = r.centre[k] + r.half[k];
+        }
+    }
     let target = 1.0 - margin;
     let scale = g.ke / g.kd.min();
     let l: Vec<f64> = lip.g.iter().map(|v| v * scale).collect();
@@ -183,8 +298,8 @@ pub fn bound_condition_i<const N: usize, S: System<N>>(
         let mut c = vec![0.0; dims];
         let mut h = vec![0.0; dims];
         for k in 0..dims {
-            let w = (lip.hi[k] - lip.lo[k]) / start as f64;
-            c[k] = lip.lo[k] + w * ((r % start) as f64 + 0.5);
+            let w = (hi[k] - lo[k]) / start as f64;
+            c[k] = lo[k] + w * ((r % start) as f64 + 0.5);
             h[k] = 0.5 * w;
             r /= start;
         }
@@ -199,9 +314,22 @@ pub fn bound_condition_i<const N: usize, S: System<N>>(
         certified: true,
     };
     while let Some((c, h)) = stack.pop() {
+        // In a sublevel set: the cell's largest deficit bounds it (the eigenvalue grows with
+        // the deficit where it is positive), and only its centre's own deficit, a state of
+        // the set, can show a violation.
+        let (cap_cell, cap_centre) = match region {
+            None => (f64::INFINITY, Some(f64::INFINITY)),
+            Some(r) => match r.deficit_on_cell(&c, &h) {
+                None => continue,
+                Some(d) => (d, r.deficit_at(&c)),
+            },
+        };
         out.cells += 1;
-        let val = rho_at(s, g, lip.e_des, &c);
-        if !val.is_finite() || val > target {
+        let val = match cap_centre {
+            Some(cap) => rho_capped(s, g, lip.e_des, &c, cap),
+            None => f64::NEG_INFINITY,
+        };
+        if val.is_nan() || val > target {
             out.rho_seen = if val.is_finite() { val } else { f64::INFINITY };
             out.at = c;
             out.rho_upper = f64::INFINITY;
@@ -213,7 +341,17 @@ pub fn bound_condition_i<const N: usize, S: System<N>>(
             out.at = c.clone();
         }
         let spread: Vec<f64> = l.iter().zip(&h).map(|(a, b)| a * b).collect();
-        let ub = val + spread.iter().sum::<f64>();
+        let at_cap = if cap_centre == Some(cap_cell) {
+            val
+        } else {
+            rho_capped(s, g, lip.e_des, &c, cap_cell)
+        };
+        if at_cap.is_nan() {
+            out.rho_upper = f64::INFINITY;
+            out.certified = false;
+            return out;
+        }
+        let ub = at_cap + spread.iter().sum::<f64>();
         if ub <= target {
             out.rho_upper = out.rho_upper.max(ub);
             continue;
