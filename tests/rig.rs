@@ -123,6 +123,39 @@ fn from_exactly_hanging_at_rest_on_a_2048_count_rig_each_is_caught() {
 }
 
 #[test]
+fn a_hand_over_far_out_survives_the_observers_error_on_the_rig() {
+    // The tiptoebot's best set around (37) on a 2048-count rig with the rollout: the rollout
+    // hands over at 0.666 s with the arm 1 rad from the upright at 7 rad/s, judged from the
+    // observer's estimate; the plant's cost doubles within 13 ms and comes back. With the
+    // rollout's own lost level (`ROLLOUT_LOST_MARGIN` = 1) this start ended `fault: lost` at
+    // 0.679 s.
+    let j = common::run_json(&[
+        "simulate",
+        "tiptoebot",
+        "--gains",
+        "kp=45.85,23.32 kd=2.71,1.001 kc=1.165,0.09766 ke=2.2",
+        "--torque-limit",
+        "11",
+        "--lqr-q",
+        "400,400,400,3.893,3.893,3.893",
+        "--lqr-r",
+        "103.8,103.8",
+        "--rig",
+        RIG,
+        "--x0",
+        "3.141592653589793,3.141592653589793,-0.009049203884142945,0,0,0",
+        "--t-end",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(j["end"], "completed", "{}", j["fault"]);
+    let t = j["t_switch"].as_f64().unwrap();
+    assert!(t < 1.0, "{t}");
+    assert!(j["t_caught"].as_f64().is_some(), "{j}");
+    assert!(j["max_angle_after_switch"].as_f64().unwrap() < std::f64::consts::FRAC_PI_4);
+}
+
+#[test]
 fn from_rest_the_rotary_pendulum_is_caught_on_the_default_rig_without_the_rollout() {
     let j = from_rest("rotary-pendulum", "rate=1000 encoder=2048 delay=1", None);
     let t = j["t_caught"].as_f64();

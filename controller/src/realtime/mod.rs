@@ -785,6 +785,17 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
     }
 }
 
+/// How far past the rollout's own lost level (`lost_ratio gate rho`, which the predicted run
+/// kept below) the run may go after a switch made by a rollout before it is lost. The rollout
+/// predicts the model's flow from the estimated state; the plant starts from the true state,
+/// which an observer with a 20 Hz bandwidth on 2048-count encoders misses by enough that a
+/// hand-over far out (the tiptoebot's at 100 rho, its arm 1 rad from the upright at 7 rad/s)
+/// doubles its cost within 13 ms and comes back. Measured (docs/guide/rig.md): at 1 (the lost
+/// level of the rollout itself) the tiptoebot on the default rig with `rollout=on` catches
+/// 177/200 starts around (37), 22 of them `fault: lost`; at 4, 194/200; the rotary pendulum's
+/// and the pendubot's counts do not move (their lost runs let the passive angle fall).
+pub const ROLLOUT_LOST_MARGIN: f64 = 4.0;
+
 /// The rollout check's state over a run: the earliest time of the next check, how many ran,
 /// and the lost level (times `rho`) after a switch, which a switch made by a rollout widens
 /// by its gate.
@@ -850,7 +861,7 @@ impl Rollouts {
             Err(_) => false,
         };
         if held {
-            self.lost_level = cfg.lost_ratio * r.gate.max(1.0);
+            self.lost_level = cfg.lost_ratio * r.gate.max(1.0) * ROLLOUT_LOST_MARGIN;
         }
         held
     }
