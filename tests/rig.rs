@@ -110,6 +110,7 @@ fn from_exactly_hanging_at_rest_on_a_2048_count_rig_each_is_caught() {
         ("acrobot", 15.0),
         ("cart-pole", 15.0),
         ("reaction-wheel", 15.0),
+        ("double-pendulum", 15.0),
     ] {
         let j = from_rest(system, RIG, None);
         let t = j["t_caught"].as_f64();

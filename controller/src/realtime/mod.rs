@@ -719,7 +719,17 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
             let sign = if terms.m12[j] < 0.0 { -1.0 } else { 1.0 };
             want[j] = -w * w * (y.q1[j] - up[j]) - 2.0 * w * y.q1dot[j] - ex.accel[j] * sign * s;
         }
-        let u = crate::linalg::solve(&terms.b, &(want - terms.a)).unwrap_or_else(Vector::zeros);
+        // The drift of the model with its dissipation, where it has one: a damped active
+        // joint would otherwise eat the pump (the URDF double pendulum's elbow damping takes
+        // ten times the torque its pump asks of the undamped model).
+        let drift = match self.model.get().dissipation() {
+            Some(d) => {
+                d.accelerations(terms, &y.q1dot, y.q2dot, &Vector::zeros())
+                    .0
+            }
+            None => terms.a,
+        };
+        let u = crate::linalg::solve(&terms.b, &(want - drift)).unwrap_or_else(Vector::zeros);
         saturate(u, self.cfg.torque_limit)
     }
 
