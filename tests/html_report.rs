@@ -442,3 +442,60 @@ fn the_summary_shows_objects_as_tables_and_the_sect_4_2_bound_as_check_gains_wor
         "{row}"
     );
 }
+
+#[test]
+fn a_rig_runs_report_says_what_the_rig_was_and_what_it_did() {
+    let dir = scratch("html-rig");
+    let html = dir.join("report.html");
+    run_ok(&[
+        "simulate",
+        "pendubot",
+        "--from-rest",
+        "--rig",
+        "rate=500 encoder=4096 delay=2 travel=-1:1",
+        "--mismatch",
+        "m2=+5%",
+        "--t-end",
+        "8",
+        "--out",
+        dir.to_str().unwrap(),
+        "--html",
+        html.to_str().unwrap(),
+    ]);
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert_self_contained(&page);
+    let rig = &page[page.find("<h2>Rig</h2>").unwrap()..page.find("<h2>Theorem 2</h2>").unwrap()];
+    for want in [
+        "<th>rate</th><td>500 Hz (a period of 2 ms)</td>",
+        "4096 counts (0.00153398 rad), 4096 counts (0.00153398 rad)",
+        "<th>delay</th><td>2 sample(s), 4 ms</td>",
+        "observer on the model, bandwidth 20 Hz",
+        "<th>travel of active joint 1</th><td>[-1, 1]; the run&#39;s range [",
+        "<th>excitation from rest</th><td>on</td>",
+        "The plant is not the model",
+    ] {
+        assert!(rig.contains(want), "no `{want}` in {rig}");
+    }
+    // The run's range is the recorded shoulder's.
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let max = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(max < 1.0, "{max}");
+    // Without a rig the section says so.
+    let plain = dir.join("plain.html");
+    run_ok(&[
+        "simulate",
+        "pendubot",
+        "--t-end",
+        "1",
+        "--out",
+        dir.join("plain").to_str().unwrap(),
+        "--html",
+        plain.to_str().unwrap(),
+    ]);
+    let page = std::fs::read_to_string(&plain).unwrap();
+    assert!(page.contains("No rig: the controller read the exact state"));
+}

@@ -461,6 +461,122 @@ fn summary_table(summary: &Value, class: &str) -> String {
     o
 }
 
+/// The rig between the plant and the controller, and what it did to the run: a table, or a
+/// note when the run read the exact state.
+fn rig_section<const N: usize>(st: &Setup<N>, run: &Run<N>, summary: &Value) -> String {
+    let Some(r) = st.cfg.rig.as_ref() else {
+        return "<p class=\"muted\">No rig: the controller read the exact state (<code>--rig</code> puts one between the plant and the controller).</p>".into();
+    };
+    let mut rows: Vec<(String, String)> = Vec::new();
+    rows.push((
+        "rate".into(),
+        format!(
+            "{} Hz (a period of {} ms)",
+            short_sig(r.rate),
+            short_sig(1e3 / r.rate)
+        ),
+    ));
+    let enc: Vec<String> = r.encoder[..N + 1]
+        .iter()
+        .map(|&c| match c {
+            0 => "exact".to_string(),
+            c => format!(
+                "{c} counts ({} rad)",
+                short_sig(2.0 * std::f64::consts::PI / f64::from(c))
+            ),
+        })
+        .collect();
+    rows.push(("encoders (q1.., q2)".into(), enc.join(", ")));
+    rows.push((
+        "delay".into(),
+        format!(
+            "{} sample(s), {} ms",
+            r.delay,
+            short_sig(1e3 * f64::from(r.delay) / r.rate)
+        ),
+    ));
+    let velocity = match r.velocity {
+        dynamics_api::rig::Velocity::Exact => "exact (a tachometer)".to_string(),
+        dynamics_api::rig::Velocity::Difference { cutoff } => {
+            format!("filtered difference, cut-off {} Hz", short_sig(cutoff))
+        }
+        dynamics_api::rig::Velocity::Observer { bandwidth } => {
+            format!(
+                "observer on the model, bandwidth {} Hz",
+                short_sig(bandwidth)
+            )
+        }
+    };
+    rows.push(("velocity estimate".into(), velocity));
+    rows.push((
+        "angle noise".into(),
+        format!("{} counts (seed {})", short_sig(r.noise), r.seed),
+    ));
+    rows.push(("motor lag".into(), format!("{} s", short_sig(r.motor_lag))));
+    for j in 0..N {
+        let (lo, hi) = r.travel[j];
+        let (min, max) = run
+            .samples
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                (a.min(s.x.q1[j]), b.max(s.x.q1[j]))
+            });
+        let limit = if lo.is_finite() || hi.is_finite() {
+            format!("[{}, {}]", short_sig(lo), short_sig(hi))
+        } else {
+            "none".into()
+        };
+        let seen = if min.is_finite() {
+            format!("; the run's range [{}, {}]", short_sig(min), short_sig(max))
+        } else {
+            String::new()
+        };
+        rows.push((
+            format!("travel of active joint {}", j + 1),
+            format!("{limit}{seen}"),
+        ));
+    }
+    let on = |b: bool| if b { "on" } else { "off" };
+    rows.push(("excitation from rest".into(), on(r.excite).into()));
+    rows.push(("rollout check in update".into(), on(r.rollout).into()));
+    rows.push((
+        "late sample".into(),
+        format!("a fault past {} periods", short_sig(r.late)),
+    ));
+    let target = match summary.get("energy_target") {
+        Some(e) => format!(
+            "gain {}: Edes {} J at the start, {} J at the end, after {} measured swings",
+            short_sig(r.adapt),
+            value_text(&e["nominal"]),
+            value_text(&e["final"]),
+            value_text(&e["swings"])
+        ),
+        None => format!(
+            "gain {} (no loop ran: the paper's fixed Edes)",
+            short_sig(r.adapt)
+        ),
+    };
+    rows.push(("energy target's loop".into(), target));
+    let fault = match summary.get("fault") {
+        Some(Value::String(f)) => f.clone(),
+        _ => "none".into(),
+    };
+    rows.push(("fault".into(), fault));
+    let mut o = String::from("<table class=\"summary\">");
+    for (k, v) in rows {
+        let _ = write!(o, "<tr><th>{}</th><td>{}</td></tr>", escape(&k), escape(&v));
+    }
+    o.push_str("</table>");
+    if let Some(p) = summary.get("plant_parameters") {
+        let _ = write!(
+            o,
+            "<p>The plant is not the model (<code>--mismatch</code>):</p>{}",
+            summary_table(p, "nested")
+        );
+    }
+    o
+}
+
 /// The whole page.
 pub fn render<const N: usize, S: System<N>>(
     s: &S,
@@ -556,6 +672,10 @@ pub fn render<const N: usize, S: System<N>>(
 {summary}
 </section>
 <section class="wide">
+<h2>Rig</h2>
+{rig}
+</section>
+<section class="wide">
 <h2>Theorem 2</h2>
 {theorem_html}
 </section>
@@ -572,6 +692,7 @@ pub fn render<const N: usize, S: System<N>>(
         nev = run.events.len(),
         e_des = st.ls.e_des,
         summary = summary_table(summary, "summary"),
+        rig = rig_section(st, run, summary),
     );
     o
 }
