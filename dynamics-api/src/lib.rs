@@ -20,14 +20,18 @@
 //! ```
 
 #![warn(missing_docs)]
+#![cfg_attr(not(feature = "std"), no_std)]
 
 use nalgebra::{SMatrix, SVector};
 
+#[cfg(feature = "std")]
 pub mod erased;
 pub mod lanes;
+pub mod math;
 pub mod rig;
 pub mod trig;
 
+#[cfg(feature = "std")]
 pub use erased::{AnySystem, DynSystem, Erased, Registry};
 
 /// A vector of `N` reals (active coordinates, velocities, inputs).
@@ -335,7 +339,7 @@ impl<const N: usize> Dissipation<N> {
 
     /// The generalized dissipative forces `(D qd + f sgn(qd))`, active and passive parts.
     pub fn forces(&self, q1dot: &Vector<N>, q2dot: f64) -> (Vector<N>, f64) {
-        let sgn = |v: f64| (v / Self::SMOOTHING).tanh();
+        let sgn = |v: f64| math::tanh(v / Self::SMOOTHING);
         let active = self.damping_q1.component_mul(q1dot)
             + Vector::<N>::from_fn(|i, _| self.friction_q1[i] * sgn(q1dot[i]));
         let passive = self.damping_q2 * q2dot + self.friction_q2 * sgn(q2dot);
@@ -399,7 +403,8 @@ pub trait System<const N: usize> {
     fn defaults(&self) -> Option<Defaults<N>>;
 
     /// The physical parameters' values, in the order of `info().params` (by default the
-    /// declared defaults).
+    /// declared defaults). With the `std` feature only (it allocates).
+    #[cfg(feature = "std")]
     fn parameters(&self) -> Vec<f64> {
         self.info().params.iter().map(|p| p.default).collect()
     }
@@ -440,7 +445,8 @@ pub trait System<const N: usize> {
     }
 
     /// How the system is computed, when not by generated code (the interpreted model says
-    /// so, with its cost): for the command line's output.
+    /// so, with its cost): for the command line's output. With the `std` feature only.
+    #[cfg(feature = "std")]
     fn evaluation(&self) -> Option<String> {
         None
     }

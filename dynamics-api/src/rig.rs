@@ -9,7 +9,7 @@
 //! `round(q / (2 pi / c)) 2 pi / c`, so its quantum is `2 pi / c` in the joint's unit (for a
 //! prismatic joint: `c` counts per `2 pi` m).
 
-use std::f64::consts::PI;
+use core::f64::consts::PI;
 
 /// Most joints (active plus passive) a rig describes.
 pub const MAX_JOINTS: usize = 9;
@@ -128,6 +128,7 @@ impl Default for Rig {
 
 /// The values of a per-joint list for `count` joints: one value for every joint, or one
 /// each; `None` for any other length.
+#[cfg(feature = "std")]
 fn each(v: &str, count: usize) -> Option<Vec<&str>> {
     let vals: Vec<&str> = v.split(',').collect();
     match vals.len() {
@@ -138,6 +139,7 @@ fn each(v: &str, count: usize) -> Option<Vec<&str>> {
 }
 
 /// A rig key with a bad value, or an unknown key: where and why.
+#[cfg(feature = "std")]
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{origin}, column {column}: `{item}`: {why}")]
 pub struct RigError {
@@ -172,7 +174,11 @@ impl Rig {
             && self.velocity == Velocity::Exact
             && self.noise == 0.0
     }
+}
 
+/// The parser (with the `std` feature).
+#[cfg(feature = "std")]
+impl Rig {
     /// Parses `key=value` items separated by spaces (values lists by commas) on top of
     /// `self`, for a system of `n_active` active joints; `origin` names the text in errors.
     pub fn parse_onto(

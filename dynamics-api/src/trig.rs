@@ -142,7 +142,7 @@ pub(crate) fn combine<T: Real>(r: T, [sh, sl, ch, cl]: [T; 4]) -> (T, T) {
 #[cold]
 #[inline(never)]
 fn libm_sin_cos(x: f64) -> (f64, f64) {
-    x.sin_cos()
+    crate::math::sin_cos(x)
 }
 
 /// `(sin x, cos x)`, within 2 ulp of the C library for `|x| <= REDUCTION_BOUND` (see the

@@ -7,7 +7,7 @@
 //! gain (the paper's `tau_s`) it is the cost-to-go of that gain. How large `rho` may be is
 //! estimated by [`crate::roa`].
 
-use crate::state::{wrap_angle, State};
+use crate::state::State;
 use crate::switch::{linear_model, LinearLaw};
 use crate::Error;
 use dynamics_api::System;
@@ -67,32 +67,20 @@ impl<const N: usize> Basin<N> {
         DMatrix::from_row_slice(n, n, &self.s)
     }
 
-    /// The error `e = x - x_eq` in the order of (18), passive angle wrapped.
-    pub fn error(&self, x: &State<N>) -> [f64; 64] {
-        let mut e = [0.0; 64];
-        for i in 0..N {
-            e[i] = x.q1[i] - self.x_eq.q1[i];
-            e[N + 1 + i] = x.q1dot[i] - self.x_eq.q1dot[i];
-        }
-        e[N] = wrap_angle(x.q2 - self.x_eq.q2);
-        e[2 * N + 1] = x.q2dot - self.x_eq.q2dot;
-        e
+    /// `S` row-major, `(2N + 2)^2` entries.
+    pub fn s_row_major(&self) -> &[f64] {
+        &self.s
     }
 
-    /// The cost `e' S e` at `x` (no allocation).
+    /// The error `e = x - x_eq` in the order of (18), passive angle wrapped.
+    pub fn error(&self, x: &State<N>) -> [f64; 64] {
+        underactuated_rt::switch::quadratic_error(&self.x_eq, x)
+    }
+
+    /// The cost `e' S e` at `x` (no allocation; the real-time core's
+    /// [`underactuated_rt::switch::quadratic_cost`]).
     pub fn cost(&self, x: &State<N>) -> f64 {
-        let n = 2 * N + 2;
-        let e = self.error(x);
-        let mut c = 0.0;
-        for i in 0..n {
-            let row = &self.s[i * n..(i + 1) * n];
-            let mut r = 0.0;
-            for j in 0..n {
-                r += row[j] * e[j];
-            }
-            c += e[i] * r;
-        }
-        c
+        underactuated_rt::switch::quadratic_cost(&self.s, &self.x_eq, x)
     }
 
     /// The cost's rate `2 e' S xdot` at `x` moving with `xdot`.

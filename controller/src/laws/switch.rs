@@ -18,6 +18,7 @@ use crate::levelset::{b_inverse, LevelSet};
 use crate::lqr;
 use crate::state::{wrap_angle, State, Q2_HIGH, Q2_LOW};
 use crate::Error;
+use underactuated_rt::switch::{linear_input, SwitchTest};
 use dynamics_api::{System, Terms, Vector};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
@@ -57,16 +58,8 @@ impl Tolerances {
     }
 }
 
-/// The energy criterion of the scale-free rule: `|E - Edes| <= tol`, `tol = eps_E E_swing`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EnergyWindow {
-    /// `Edes`.
-    pub e_des: f64,
-    /// `E_swing = Edes - min F`.
-    pub e_swing: f64,
-    /// Largest `|E - Edes|` (J).
-    pub tol: f64,
-}
+/// The energy criterion of the scale-free rule (defined in the real-time core).
+pub use underactuated_rt::switch::EnergyWindow;
 
 /// The basin criterion of a switching rule: switch when `e' S e <= level rho`.
 #[derive(Debug, Clone, PartialEq)]
@@ -270,24 +263,25 @@ impl<const N: usize> SwitchRule<N> {
     /// The largest of the criteria's ratios `measure / tolerance` (the rule holds when it is
     /// at most 1).
     pub fn ratio(&self, energy: f64, v: f64, x: &State<N>) -> f64 {
-        let mut r = if self.angle_tol.is_finite() {
-            wrap_angle(x.q2 - self.upright_q2).abs() / self.angle_tol
-        } else {
-            0.0
-        };
-        if self.q1_tol.is_finite() {
-            r = r.max((x.q1 - self.upright_q1).amax() / self.q1_tol);
+        let basin = self
+            .basin
+            .as_ref()
+            .filter(|b| b.level.is_finite())
+            .map(|b| b.basin.ratio(x) / b.level);
+        self.test().ratio(energy, v, x, basin)
+    }
+
+    /// The criteria but the basin's, as the real-time core checks them.
+    pub fn test(&self) -> SwitchTest<N> {
+        SwitchTest {
+            upright_q1: self.upright_q1,
+            upright_q2: self.upright_q2,
+            angle_tol: self.angle_tol,
+            q1_tol: self.q1_tol,
+            energy: self.energy,
+            v_max: self.v_max,
+            energy_switch: self.energy_switch,
         }
-        if let Some(w) = self.energy.filter(|_| self.energy_switch) {
-            r = r.max((energy - w.e_des).abs() / w.tol);
-        }
-        if let Some(b) = self.basin.as_ref().filter(|b| b.level.is_finite()) {
-            r = r.max(b.basin.ratio(x) / b.level);
-        }
-        if let Some(v_max) = self.v_max {
-            r = r.max(v / v_max);
-        }
-        r
     }
 
     /// A function that is `>= 0` exactly when the rule holds (continuous in the state):
@@ -687,22 +681,10 @@ impl<const N: usize> LinearLaw<N> {
         DVector::from_vec(d.to_vec())
     }
 
-    /// The input at `x` (without allocating: it runs at every step once caught).
+    /// The input at `x` (without allocating: it runs at every step once caught; the real-time
+    /// core's [`underactuated_rt::switch::linear_input`]).
     pub fn input(&self, x: &State<N>) -> Vector<N> {
-        let mut d = x.add_scaled(-1.0, &self.x_eq);
-        d.q2 = wrap_angle(d.q2);
-        let once = std::iter::once;
-        let e = (d.q1.iter().copied())
-            .chain(once(d.q2))
-            .chain(d.q1dot.iter().copied())
-            .chain(once(d.q2dot));
-        let mut du = Vector::<N>::zeros();
-        for (j, ej) in e.enumerate() {
-            for i in 0..N {
-                du[i] += self.k[(i, j)] * ej;
-            }
-        }
-        self.u_eq - du
+        linear_input(|i, j| self.k[(i, j)], &self.x_eq, &self.u_eq, x)
     }
 
     /// Closed-loop poles `eig(A - B K)` of the linearization about the equilibrium.

@@ -1,113 +1,40 @@
 //! The control law as one set of functions of `(mode, terms, state)`, shared by the
 //! controller object ([`super::Controller`]) and the simulator's continuous-time path: the
-//! swing law's view of the model (the paper's conservative terms, the damped law's, or
-//! Spong's on the damped drift), its saturated input, `Vdot`, the braking function and the
-//! damping compensation. Nothing here knows about time, sampling or the plant.
+//! real-time core's ([`underactuated_rt::law`]) on a run's [`Config`].
 
-use crate::brake::Brake;
-use crate::levelset::LevelSet;
-use crate::record::Mode;
-use crate::sim::{Config, SwingLaw};
+use crate::sim::Config;
 use crate::state::State;
-use dynamics_api::{System, Terms, Vector};
+use underactuated_rt::damped::DampedLaw;
+pub use underactuated_rt::law::{saturate, LawConfig};
+use underactuated_rt::{Brake, SwingLaw};
+use dynamics_api::Vector;
 
-/// Each motor torque clamped to `[-limit, limit]`.
-pub fn saturate<const N: usize>(u: Vector<N>, limit: Option<f64>) -> Vector<N> {
-    match limit {
-        Some(l) => u.map(|v| v.clamp(-l, l)),
-        None => u,
+/// The law of a run's [`Config`] on the controller's model (`cfg`, `model`).
+pub type Law<'a, const N: usize, S> = underactuated_rt::Law<'a, N, S, Config<N>>;
+
+impl<const N: usize> LawConfig<N> for Config<N> {
+    fn swing(&self) -> &SwingLaw<N> {
+        &self.swing
     }
-}
-
-/// The law of a run's [`Config`] on the controller's model.
-pub struct Law<'a, const N: usize, S> {
-    /// The run's configuration (swing law, catch, limit, brake, damping options).
-    pub cfg: &'a Config<N>,
-    /// The controller's model of the plant.
-    pub model: &'a S,
-}
-
-impl<const N: usize, S: System<N>> Law<'_, N, S> {
-    /// The level-set data that define `V`.
-    pub fn ls(&self) -> &LevelSet<N> {
-        self.cfg.swing.level_set()
+    fn brake(&self) -> Brake {
+        self.brake
     }
-
-    /// The controller's motor torque in `mode` at `x` (`None` where the swing law's matrix
-    /// is singular): the saturated swing law, zero while braking, the saturated linear law
-    /// once caught. The damping compensation ([`Law::compensation`]) is not included.
-    pub fn input(&self, mode: Mode, terms: &Terms<N>, x: &State<N>) -> Option<Vector<N>> {
-        match mode {
-            Mode::Braking => Some(Vector::zeros()),
-            Mode::Swing => {
-                let view = self.swing_view(terms, x);
-                let (law_terms, pi) = match &view {
-                    Some((v, pi)) => (v, *pi),
-                    None => (terms, Vector::zeros()),
-                };
-                let u = self.cfg.swing.input(law_terms, x)?;
-                Some(saturate(u + pi, self.cfg.torque_limit))
-            }
-            Mode::Caught => {
-                let law = &self.cfg.catch.as_ref()?.law;
-                Some(saturate(law.input(x), self.cfg.torque_limit))
-            }
-        }
+    fn torque_limit(&self) -> Option<f64> {
+        self.torque_limit
     }
-
-    /// The torque `D1 q1dot` that compensates the model's active damping, when asked (the
-    /// damped law pays it itself, and so does Spong's while it swings).
-    pub fn compensation(&self, mode: Mode, x: &State<N>) -> Vector<N> {
-        let spong = matches!(self.cfg.swing, SwingLaw::Spong(_)) && mode == Mode::Swing;
-        let own = self.cfg.damped_law.is_some() || spong;
-        match self.model.dissipation() {
-            Some(m) if self.cfg.compensate_damping && !own => m.damping_q1.component_mul(&x.q1dot),
-            _ => Vector::zeros(),
-        }
+    fn dissipation(&self) -> bool {
+        self.dissipation
     }
-
-    /// The swing law's view of the model's terms and the torque `pi` the motor adds to its
-    /// output, under [`Config::damped_law`] and a model with dissipation; `None` otherwise
-    /// (the paper's law on the terms themselves). Spong's law linearizes the model as it
-    /// is: with its damping and friction (while the plant's are on), its drift is the damped
-    /// model's `A_d`, so its active accelerations are the ones it asks for.
-    pub fn swing_view(&self, terms: &Terms<N>, x: &State<N>) -> Option<(Terms<N>, Vector<N>)> {
-        let d = self.model.dissipation()?;
-        if let SwingLaw::Spong(_) = self.cfg.swing {
-            if !self.cfg.dissipation {
-                return None;
-            }
-            let (a_d, _) = d.accelerations(terms, &x.q1dot, x.q2dot, &Vector::zeros());
-            let mut damped = *terms;
-            damped.a = a_d;
-            return Some((damped, Vector::zeros()));
-        }
-        let law = self.cfg.damped_law?;
-        Some(law.view(terms, x, &d))
+    fn compensate_damping(&self) -> bool {
+        self.compensate_damping
     }
-
-    /// `Vdot` of (24) for the input `u` (motor plus brake) on the swing law's view: the
-    /// paper's on the model's terms, or its damped form ([`crate::damped`]).
-    pub fn vdot(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
-        match self.swing_view(terms, x) {
-            Some((view, pi)) => self.ls().vdot(&view, x, &(u - pi)),
-            None => self.ls().vdot(terms, x, u),
-        }
+    fn damped_law(&self) -> Option<DampedLaw> {
+        self.damped_law
     }
-
-    /// The braking condition as a function `>= 0` in `Z1` (23b) (with `|q1dot| > mu` for a
-    /// real brake).
-    pub fn brake_value(&self, terms: &Terms<N>, x: &State<N>, u: &Vector<N>) -> f64 {
-        let vd = self.vdot(terms, x, u);
-        match self.cfg.brake {
-            Brake::Ideal => vd,
-            b => vd.min(x.q1dot.norm() - b.mu()),
-        }
+    fn catch_input(&self, x: &State<N>) -> Option<Vector<N>> {
+        Some(self.catch.as_ref()?.law.input(x))
     }
-
-    /// True when the catch's rule may switch while the brake is engaged (the basin rule
-    /// switches from any mode; the box rules from the swing only, as the paper's).
-    pub fn switches_from_braking(&self) -> bool {
-        self.cfg.catch.as_ref().is_some_and(|c| c.rule.is_basin())
+    fn basin_switch(&self) -> bool {
+        self.catch.as_ref().is_some_and(|c| c.rule.is_basin())
     }
 }

@@ -29,201 +29,38 @@
 //!   the catch. The controller then latches a safe [`Command`] (zero torque, a real brake
 //!   engaged) and says why ([`Controller::fault`]).
 
-pub mod adapt;
+pub use underactuated_rt::{adapt, estimator};
 pub mod dynamic;
-pub mod estimator;
-mod excitation;
 pub mod law;
 /// The rig's plain data and its parser live upstream, in `dynamics_api::rig`, so that a
 /// description's `[rig]` table is checked where the description is.
 pub use dynamics_api::rig;
 pub mod sensor;
 
-pub use excitation::{EXCITE_AMPLITUDE, EXCITE_ARM};
+pub use underactuated_rt::excitation::{EXCITE_AMPLITUDE, EXCITE_ARM};
 
 pub use dynamic::{DynController, DynPlant, EmbedError, Plant, Update};
 pub use estimator::Estimator;
 pub use law::{saturate, Law};
 pub use rig::{Rig, RigError, Velocity};
+/// The controller's modes, reading, command and faults (defined in the real-time core).
+pub use underactuated_rt::{Command, ControlMode, Fault, FaultKind, Reading};
+pub use underactuated_rt::{HandOver, Realtime, RtConfig};
 
-use crate::brake::Brake;
-use crate::levelset::brake_jump;
 use crate::outcome::HELD_ANGLE;
 use crate::record::{End, Mode};
 use crate::sim::{simulate, Catch, Config, SwingLaw};
 use crate::state::{wrap_angle, State};
 use crate::switch::SwitchRule;
 use crate::Error;
-use dynamics_api::{System, Terms, Vector};
-use excitation::{design_excitation, Excitation, Exciting};
+use dynamics_api::{System, Vector};
 use std::f64::consts::PI;
-use std::fmt;
+use underactuated_rt::excitation::design_excitation;
+use underactuated_rt::switch::{BasinTest, Gain, Quadratic, Switch};
+use underactuated_rt::RtCatch;
 
 /// Work cap of one rollout check (integrator steps).
 const ROLLOUT_MAX_STEPS: usize = 200_000;
-
-/// Why the controller went to its safe state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FaultKind {
-    /// A sample came more than [`Rig::late`] periods after the previous one.
-    LateSample,
-    /// A sample's time is not after the previous one's.
-    TimeOrder,
-    /// A reading is not finite.
-    NonFinite,
-    /// A reading moved farther in one sample than the largest speed allows.
-    ImpossibleJump,
-    /// An active joint is past its travel limit.
-    TravelLimit,
-    /// After the catch, the state left the basin (`e' S e` above the lost level).
-    Lost,
-    /// The model's terms are not finite at the estimated state (singular mass matrix).
-    SingularModel,
-    /// The swing law's matrix is singular at the estimated state (condition (i) violated).
-    SingularLaw,
-}
-
-impl FaultKind {
-    /// The short name (`late-sample`, ...), as reports and sweeps print it after `fault: `.
-    pub fn name(&self) -> &'static str {
-        &self.outcome()["fault: ".len()..]
-    }
-
-    /// The run's outcome it gives, as reports and sweeps count it (`fault: late-sample`).
-    pub fn outcome(&self) -> &'static str {
-        match self {
-            FaultKind::LateSample => "fault: late-sample",
-            FaultKind::TimeOrder => "fault: time-order",
-            FaultKind::NonFinite => "fault: non-finite",
-            FaultKind::ImpossibleJump => "fault: impossible-jump",
-            FaultKind::TravelLimit => "fault: travel-limit",
-            FaultKind::Lost => "fault: lost",
-            FaultKind::SingularModel => "fault: singular-model",
-            FaultKind::SingularLaw => "fault: singular-law",
-        }
-    }
-
-    /// Every kind, for tables and tests.
-    pub const ALL: [FaultKind; 8] = [
-        FaultKind::LateSample,
-        FaultKind::TimeOrder,
-        FaultKind::NonFinite,
-        FaultKind::ImpossibleJump,
-        FaultKind::TravelLimit,
-        FaultKind::Lost,
-        FaultKind::SingularModel,
-        FaultKind::SingularLaw,
-    ];
-}
-
-/// A latched fault: what, when, and the number that tripped it (the joint index where one
-/// joint did).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Fault {
-    /// What went wrong.
-    pub kind: FaultKind,
-    /// The sample's time (s).
-    pub t: f64,
-    /// The joint (`q1..` then `q2`) that tripped it, if one did.
-    pub joint: Option<usize>,
-    /// The value that tripped it (a time gap, a reading, a speed, a cost ratio).
-    pub value: f64,
-    /// The bound it passed.
-    pub bound: f64,
-}
-
-impl fmt::Display for Fault {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} at t = {:.6} s: ", self.kind.name(), self.t)?;
-        let j = self
-            .joint
-            .map(|j| format!("joint {j}: "))
-            .unwrap_or_default();
-        match self.kind {
-            FaultKind::LateSample => write!(f, "{:.6} s since the previous sample, more than {:.6} s", self.value, self.bound),
-            FaultKind::TimeOrder => write!(f, "the time {:.9} s is not after the previous sample's", self.value),
-            FaultKind::NonFinite => write!(f, "{j}the reading {} is not finite", self.value),
-            FaultKind::ImpossibleJump => write!(f, "{j}the reading implies {:.3} per s, more than the largest speed {:.3}", self.value, self.bound),
-            FaultKind::TravelLimit => write!(f, "{j}{:.6} is past the travel limit {:.6}", self.value, self.bound),
-            FaultKind::Lost => write!(f, "after the catch e' S e = {:.3} rho, above the lost level {:.3} rho", self.value, self.bound),
-            FaultKind::SingularModel => write!(f, "the model's terms are not finite at the estimated state"),
-            FaultKind::SingularLaw => write!(f, "the swing law's matrix is singular at the estimated state (condition (i) violated?)"),
-        }
-    }
-}
-
-/// The controller's mode, as a rig logs it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ControlMode {
-    /// The swing-up law.
-    Swing,
-    /// The excitation that leaves a resting equilibrium.
-    Excite,
-    /// A non-ideal brake engaged, motor torque zero.
-    Braking,
-    /// The linear law at the top.
-    Caught,
-    /// A fault latched: the safe command.
-    Fault,
-}
-
-impl ControlMode {
-    /// The code a C caller receives (`0` swing, `1` excite, `2` braking, `3` caught, `4` fault).
-    pub fn code(&self) -> i32 {
-        match self {
-            ControlMode::Swing => 0,
-            ControlMode::Excite => 1,
-            ControlMode::Braking => 2,
-            ControlMode::Caught => 3,
-            ControlMode::Fault => 4,
-        }
-    }
-}
-
-/// What the controller reads at a sample: the joint angles (rad, m), and the velocities when
-/// the rig measures them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reading<const N: usize> {
-    /// Active coordinates.
-    pub q1: Vector<N>,
-    /// Passive coordinate.
-    pub q2: f64,
-    /// `(q1dot, q2dot)`, when measured (ignored unless the rig's velocities are exact).
-    pub qdot: Option<(Vector<N>, f64)>,
-}
-
-impl<const N: usize> Reading<N> {
-    /// The exact state as a reading (angles and velocities).
-    pub fn exact(x: &State<N>) -> Self {
-        Self {
-            q1: x.q1,
-            q2: x.q2,
-            qdot: Some((x.q1dot, x.q2dot)),
-        }
-    }
-}
-
-/// What the controller asks of the actuators until the next sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Command<const N: usize> {
-    /// Motor torque (force) per active joint.
-    pub u: Vector<N>,
-    /// The brake is engaged (a non-ideal brake, held while true).
-    pub brake: bool,
-    /// The brake is asked for now: the ideal brake's jump (17), or a non-ideal brake's
-    /// engagement (each after the brake's delay).
-    pub impulse: bool,
-    /// The mode after this update.
-    pub mode: ControlMode,
-    /// `V` (15) at the estimated state.
-    pub v: f64,
-    /// The model's energy at the estimated state (J).
-    pub energy: f64,
-    /// `e' S e / rho`, the basin's cost ratio, when the catch has a basin.
-    pub cost_ratio: Option<f64>,
-    /// The state the controller worked with (the estimate).
-    pub estimate: State<N>,
-}
 
 /// The controller's model of the plant: its own, or one the caller keeps (the simulator's).
 #[derive(Debug, Clone)]
@@ -243,34 +80,30 @@ impl<S> Model<'_, S> {
     }
 }
 
-/// The real-time controller over a model `S` of the plant.
+/// The real-time controller over a model `S` of the plant: the core's state machine
+/// ([`Realtime`], `no_std`) with the model, the run's [`Config`] and the rollout check.
 #[derive(Debug, Clone)]
 pub struct Controller<'m, const N: usize, S> {
     model: Model<'m, S>,
     cfg: Config<N>,
     rig: Option<Rig>,
-    excitation: Option<Excitation>,
-    /// The energy target's outer loop (rig key `adapt`).
-    adapt: Option<adapt::Adapt>,
-    /// Active velocity estimates at most this do not brake.
-    deadband: f64,
-    /// Largest speed a reading may imply (joint unit per s).
-    max_speed: f64,
-    mode: Mode,
-    exciting: Option<Exciting>,
-    excite_spent: bool,
-    pending_brake: Option<f64>,
-    release_after: Option<f64>,
+    core: Realtime<N>,
     rollouts: Rollouts,
-    est: Estimator<N>,
-    t0: f64,
-    last_t: Option<f64>,
-    fault: Option<Fault>,
-    t_switch: Option<f64>,
-    /// The last `delay + 1` motor commands, newest at `sent % len` (the torque acting in the
-    /// coming period is the one computed `delay` samples ago).
-    sent_u: [Vector<N>; rig::MAX_DELAY as usize + 1],
-    sent: usize,
+}
+
+/// The rollout check as the core's [`HandOver`]: a simulation on the model, std-side.
+struct RolloutCheck<'a, const N: usize, S> {
+    rollouts: &'a mut Rollouts,
+    cfg: &'a Config<N>,
+    model: &'a S,
+}
+
+impl<const N: usize, S: System<N>> HandOver<N> for RolloutCheck<'_, N, S> {
+    fn check(&mut self, may_switch: bool, t: f64, y: &State<N>) -> Option<f64> {
+        self.rollouts
+            .holds(self.cfg, self.model, may_switch, t, y)
+            .then_some(self.rollouts.lost_level)
+    }
 }
 
 impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
@@ -286,60 +119,18 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
                 why: "a rig describes at most 8 active joints",
             });
         }
-        let velocity = rig.map_or(Velocity::Exact, |r| r.velocity);
-        let est = Estimator::new(velocity);
-        let (excitation, deadband, max_speed) = match &rig {
-            None => (None, 0.0, f64::INFINITY),
-            Some(r) => {
-                let dt = r.period();
-                let res = (0..=N)
-                    .map(|j| est.resolution(r.quantum(j), dt))
-                    .fold(0.0, f64::max);
-                let ex = if r.excite {
-                    Some(design_excitation(model.get(), cfg, res))
-                } else {
-                    None
-                };
-                (ex, 1.5 * res, largest_speed(model.get(), cfg))
-            }
-        };
-        // The paper's law only: on Spong's pump it was measured neutral to harmful
-        // (docs/guide/rig.md).
-        let adapt = rig
-            .filter(|r| r.adapt > 0.0 && matches!(cfg.swing, SwingLaw::LevelSet(_)))
-            .and_then(|r| design_adapt(model.get(), cfg, r.adapt));
+        let rt = cfg.realtime(model.get(), rig)?;
         Ok(Self {
             model,
             cfg: cfg.clone(),
             rig,
-            excitation,
-            adapt,
-            deadband,
-            max_speed,
-            mode: Mode::Swing,
-            exciting: None,
-            excite_spent: false,
-            pending_brake: None,
-            release_after: None,
+            core: Realtime::new(rt),
             rollouts: Rollouts::new(0.0, cfg.lost_ratio),
-            est,
-            t0: 0.0,
-            last_t: None,
-            fault: None,
-            t_switch: None,
-            sent_u: [Vector::zeros(); rig::MAX_DELAY as usize + 1],
-            sent: 0,
         })
     }
 
-    fn law(&self) -> Law<'_, N, S> {
-        Law {
-            cfg: &self.cfg,
-            model: self.model.get(),
-        }
-    }
-
-    /// The configuration the controller was built from.
+    /// The configuration the controller was built from (the level set's `E_des` as the
+    /// energy target's loop moved it).
     pub fn config(&self) -> &Config<N> {
         &self.cfg
     }
@@ -349,45 +140,40 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
         self.rig.as_ref()
     }
 
+    /// The real-time core this controller runs (its [`RtConfig`] is what a microcontroller's
+    /// loop takes: `controller.core().config()` before the first update).
+    pub fn core(&self) -> &Realtime<N> {
+        &self.core
+    }
+
     /// Starts over at `t0` from the reading `first` (taken as at rest unless it has
     /// velocities): the swing mode, no fault, a fresh estimator.
     pub fn reset(&mut self, t0: f64, first: &Reading<N>) {
-        self.mode = Mode::Swing;
-        if let Some(a) = &mut self.adapt {
-            a.reset();
-            self.cfg.swing.level_set_mut().e_des = a.target();
-        }
-        self.exciting = None;
-        self.excite_spent = false;
-        self.pending_brake = None;
-        self.release_after = None;
+        self.core.reset(t0, first);
         self.rollouts = Rollouts::new(t0, self.cfg.lost_ratio);
-        self.est.reset();
-        self.t0 = t0;
-        self.last_t = None;
-        self.fault = None;
-        self.t_switch = None;
-        self.sent_u = [Vector::zeros(); rig::MAX_DELAY as usize + 1];
-        self.sent = 0;
-        if first.q2.is_finite() && first.q1.iter().all(|v| v.is_finite()) {
-            self.est.update(t0, &first.q1, first.q2, first.qdot);
-        }
+        self.sync_target();
+    }
+
+    /// The energy target's loop moves the core's `E_des`: the configuration follows.
+    fn sync_target(&mut self) {
+        let e_des = self.core.config().swing.level_set().e_des;
+        self.cfg.swing.level_set_mut().e_des = e_des;
     }
 
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<&Fault> {
-        self.fault.as_ref()
+        self.core.fault()
     }
 
     /// When the controller switched to the linear law.
     pub fn t_switch(&self) -> Option<f64> {
-        self.t_switch
+        self.core.t_switch()
     }
 
     /// The energy target now (the level set's `E_des`, moved by the outer loop of the rig's
     /// `adapt`) and the swings the loop has measured; `None` without the loop.
     pub fn energy_target(&self) -> Option<(f64, u32)> {
-        self.adapt.map(|a| (a.target(), a.updates()))
+        self.core.energy_target()
     }
 
     /// Rollout checks run so far.
@@ -397,391 +183,102 @@ impl<'m, const N: usize, S: System<N>> Controller<'m, N, S> {
 
     /// A caught run is lost beyond `e' S e > lost_level rho`.
     pub fn lost_level(&self) -> f64 {
-        self.rollouts.lost_level
+        self.core.lost_level()
     }
 
     /// The mode as the simulator records it (an excitation is part of the swing).
     pub fn mode(&self) -> Mode {
-        self.mode
+        self.core.mode()
     }
 
-    fn control_mode(&self) -> ControlMode {
-        match (self.fault, self.mode, self.exciting) {
-            (Some(_), _, _) => ControlMode::Fault,
-            (None, Mode::Swing, Some(_)) => ControlMode::Excite,
-            (None, Mode::Swing, None) => ControlMode::Swing,
-            (None, Mode::Braking, _) => ControlMode::Braking,
-            (None, Mode::Caught, _) => ControlMode::Caught,
-        }
-    }
-
-    fn latch(&mut self, fault: Fault, estimate: State<N>) -> Command<N> {
-        self.fault.get_or_insert(fault);
-        self.safe(estimate)
-    }
-
-    /// The safe command: zero torque, a real brake engaged.
-    fn safe(&self, estimate: State<N>) -> Command<N> {
-        Command {
-            u: Vector::zeros(),
-            brake: self.cfg.brake != Brake::Ideal,
-            impulse: false,
-            mode: ControlMode::Fault,
-            v: f64::NAN,
-            energy: f64::NAN,
-            cost_ratio: None,
-            estimate,
-        }
-    }
-
-    /// One sample: the reading at `t` in, the command out.
+    /// One sample: the reading at `t` in, the command out (the core's
+    /// [`Realtime::update`], with the rollout check when the rig asks for it).
     pub fn update(&mut self, t: f64, reading: &Reading<N>) -> Command<N> {
-        let blank = State::new(reading.q1, reading.q2, Vector::zeros(), 0.0);
-        if self.fault.is_some() {
-            return self.safe(blank);
-        }
-        let fault = |kind, joint, value, bound| Fault {
-            kind,
-            t,
-            joint,
-            value,
-            bound,
+        let mut check = RolloutCheck {
+            rollouts: &mut self.rollouts,
+            cfg: &self.cfg,
+            model: self.model.get(),
         };
-        // A reading is never passed on with a NaN in it, checks or not.
-        let angles = reading
-            .q1
-            .iter()
-            .copied()
-            .chain(std::iter::once(reading.q2));
-        if let Some((j, v)) = angles.enumerate().find(|(_, v)| !v.is_finite()) {
-            return self.latch(fault(FaultKind::NonFinite, Some(j), v, 0.0), blank);
-        }
-        if !t.is_finite() {
-            return self.latch(fault(FaultKind::TimeOrder, None, t, 0.0), blank);
-        }
-        if let Some((v1, v2)) = reading.qdot {
-            let vels = v1.iter().copied().chain(std::iter::once(v2));
-            if let Some((j, v)) = vels.enumerate().find(|(_, v)| !v.is_finite()) {
-                return self.latch(fault(FaultKind::NonFinite, Some(j), v, 0.0), blank);
-            }
-        }
-        if let Some(r) = self.rig {
-            let prev = self.last_t.unwrap_or(self.t0);
-            if t < prev || (self.last_t.is_some() && t <= prev) {
-                return self.latch(fault(FaultKind::TimeOrder, None, t, prev), blank);
-            }
-            let late = r.late * r.period();
-            if self.last_t.is_some() && t - prev > late {
-                return self.latch(fault(FaultKind::LateSample, None, t - prev, late), blank);
-            }
-            let (r1, r2) = self.est.raw(t, &reading.q1, reading.q2);
-            let speeds = r1.iter().copied().chain(std::iter::once(r2));
-            if let Some((j, v)) = speeds.enumerate().find(|(_, v)| v.abs() > self.max_speed) {
-                return self.latch(
-                    fault(FaultKind::ImpossibleJump, Some(j), v.abs(), self.max_speed),
-                    blank,
-                );
-            }
-            for j in 0..N {
-                let (lo, hi) = r.travel[j];
-                let q = reading.q1[j];
-                if q < lo || q > hi {
-                    let bound = if q < lo { lo } else { hi };
-                    return self.latch(fault(FaultKind::TravelLimit, Some(j), q, bound), blank);
-                }
-            }
-        }
-        let mut y = self.est.update(t, &reading.q1, reading.q2, reading.qdot);
-        self.last_t = Some(t);
-        let mut terms = y.terms(self.model.get());
-        if !terms.is_finite() {
-            return self.latch(fault(FaultKind::SingularModel, None, 0.0, 0.0), y);
-        }
-        if let Some(tb) = self.pending_brake.filter(|tb| t >= *tb) {
-            self.pending_brake = None;
-            if self.cfg.brake != Brake::Ideal && self.mode == Mode::Swing {
-                self.mode = Mode::Braking;
-                if self.cfg.brake_dwell > 0.0 {
-                    self.release_after = Some(tb + self.cfg.brake_dwell);
-                }
-            }
-        }
-        if self.rollout_holds(t, &y) {
-            self.switch_now(t);
-        }
-        let mut impulse = false;
-        if let Some(a) = self.adapt.as_mut().filter(|_| self.exciting.is_none()) {
-            if self.mode != Mode::Caught {
-                self.cfg.swing.level_set_mut().e_des = a.observe(&terms, &y);
-            }
-        }
-        let v = self.law().ls().v(&terms, &y);
-        match self.mode {
-            Mode::Swing => {
-                let holds = self
-                    .cfg
-                    .catch
-                    .as_ref()
-                    .is_some_and(|c| c.rule.holds(terms.energy, v, &y));
-                if holds {
-                    self.switch_now(t);
-                } else {
-                    self.track_excitation(t, &terms, &y, v);
-                    if self.cfg.swing.brakes()
-                        && self.pending_brake.is_none()
-                        && self.exciting.is_none()
-                    {
-                        let Some(u) = self.law().input(Mode::Swing, &terms, &y) else {
-                            return self.latch(fault(FaultKind::SingularLaw, None, 0.0, 0.0), y);
-                        };
-                        let moving = y.q1dot.iter().any(|v| v.abs() > self.deadband);
-                        if moving && self.law().brake_value(&terms, &y, &u) >= 0.0 {
-                            impulse = true;
-                            if self.cfg.brake_delay > 0.0 {
-                                self.pending_brake = Some(t + self.cfg.brake_delay);
-                            } else if self.cfg.brake == Brake::Ideal {
-                                // The jump (17) acts before the next reading: the input held
-                                // from now is the law's at the state the model predicts.
-                                y = brake_jump(&terms, &y);
-                                self.est.set_velocity(y.q1dot, y.q2dot);
-                                terms = y.terms(self.model.get());
-                            } else {
-                                self.mode = Mode::Braking;
-                                if self.cfg.brake_dwell > 0.0 {
-                                    self.release_after = Some(t + self.cfg.brake_dwell);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            Mode::Braking => {
-                let may_release = self.release_after.is_none_or(|ta| t >= ta);
-                if may_release && self.cfg.brake.mu() - y.q1dot.norm() >= 0.0 {
-                    self.mode = Mode::Swing;
-                    self.release_after = None;
-                }
-                let from_braking = self.law().switches_from_braking();
-                let holds = self
-                    .cfg
-                    .catch
-                    .as_ref()
-                    .is_some_and(|c| c.rule.holds(terms.energy, v, &y));
-                if holds && (self.mode == Mode::Swing || from_braking) {
-                    self.switch_now(t);
-                }
-            }
-            Mode::Caught => {}
-        }
-        let basin = self
-            .cfg
-            .catch
-            .as_ref()
-            .and_then(|c| c.rule.basin.as_ref())
-            .map(|b| &b.basin);
-        let cost_ratio = basin.map(|b| b.ratio(&y));
-        if self.rig.is_some() && self.mode == Mode::Caught {
-            if let Some(r) = cost_ratio.filter(|r| r.is_nan() || *r > self.rollouts.lost_level) {
-                return self.latch(fault(FaultKind::Lost, None, r, self.rollouts.lost_level), y);
-            }
-        }
-        let u = match (self.mode, self.exciting) {
-            (Mode::Swing, Some(_)) => self.excite_input(t, &terms, &y),
-            (mode, _) => match self.law().input(mode, &terms, &y) {
-                Some(u) => u + self.law().compensation(mode, &y),
-                None => return self.latch(fault(FaultKind::SingularLaw, None, 0.0, 0.0), y),
-            },
-        };
-        let u = if self.mode == Mode::Caught {
-            u
-        } else {
-            self.within_travel(&terms, &y, u)
-        };
-        self.predict(&terms, &y, u);
-        Command {
-            u,
-            brake: self.mode == Mode::Braking,
-            impulse,
-            mode: self.control_mode(),
-            v: self.law().ls().v(&terms, &y),
-            energy: terms.energy,
-            cost_ratio,
-            estimate: y,
-        }
+        let command = self.core.update(self.model.get(), t, reading, &mut check);
+        self.sync_target();
+        command
     }
+}
 
-    /// Hands the estimator the model's accelerations over the coming period: under the
-    /// motor command that acts in it (the one sent `delay` samples ago) and the brake.
-    fn predict(&mut self, terms: &Terms<N>, y: &State<N>, u: Vector<N>) {
-        let delay = self.rig.map_or(0, |r| r.delay as usize);
-        let len = delay + 1;
-        self.sent += 1;
-        self.sent_u[self.sent % len] = u;
-        let acting = if self.sent > delay {
-            self.sent_u[(self.sent - delay) % len]
-        } else {
-            Vector::zeros()
+impl<const N: usize> Config<N> {
+    /// The real-time core's plain configuration of this run on `model` with `rig`: the law,
+    /// the brake, the catch in fixed arrays, and what the rig's controller adds, designed here
+    /// once (the excitation, the energy target's loop, the dead band, the largest speed).
+    pub fn realtime<S: System<N>>(&self, model: &S, rig: Option<Rig>) -> Result<RtConfig<N>, Error> {
+        let too_many = || Error::BadParameter {
+            name: "active joints of the real-time core",
+            value: N as f64,
+            why: "the core holds at most 8 active joints",
         };
-        let (acting, brake) = match self.mode {
-            Mode::Braking => (Vector::zeros(), self.cfg.brake.torque(terms, y)),
-            _ => (acting, Vector::zeros()),
-        };
-        let w = acting + brake;
-        let d = self
-            .model
-            .get()
-            .dissipation()
-            .filter(|_| self.cfg.dissipation);
-        let (a1, a2) = match d {
-            Some(d) => d.accelerations(terms, &y.q1dot, y.q2dot, &w),
-            None => terms.accelerations(&w),
-        };
-        self.est.predict(a1, a2);
-    }
-
-    fn switch_now(&mut self, t: f64) {
-        self.mode = Mode::Caught;
-        self.pending_brake = None;
-        self.release_after = None;
-        self.exciting = None;
-        self.t_switch.get_or_insert(t);
-    }
-
-    /// Starts, keeps or ends the excitation at the estimated state `y`.
-    fn track_excitation(&mut self, t: f64, terms: &Terms<N>, y: &State<N>, v: f64) {
-        let Some(ex) = self.excitation else {
-            return;
-        };
-        match self.exciting {
-            Some(e) if self.excited(y, v, e) || t - e.t_start > ex.max_time => {
-                self.exciting = None;
-                self.excite_spent = t - e.t_start > ex.max_time;
-            }
-            Some(_) => {}
-            None if !self.excite_spent => {
-                let still = y.q1dot.amax() <= ex.v_tol && y.q2dot.abs() <= ex.v_tol;
-                if !still {
-                    return;
-                }
-                let Some(u) = self.law().input(Mode::Swing, terms, y) else {
-                    return;
+        let catch = match &self.catch {
+            None => None,
+            Some(c) => {
+                let law = Gain::new(|i, j| c.law.k[(i, j)], c.law.x_eq, c.law.u_eq)
+                    .ok_or_else(too_many)?;
+                let basin = match &c.rule.basin {
+                    None => None,
+                    Some(b) => Some(BasinTest {
+                        basin: Quadratic::new(b.basin.x_eq, b.basin.s_row_major(), b.basin.rho)
+                            .ok_or_else(too_many)?,
+                        level: b.level,
+                    }),
                 };
-                let (q1dd, q2dd) = terms.accelerations(&u);
-                if q1dd.amax() <= ex.a_tol && q2dd.abs() <= ex.a_tol && v > 0.0 {
-                    self.exciting = Some(Exciting {
-                        v_start: v,
-                        t_start: t,
-                    });
-                }
+                Some(RtCatch {
+                    law,
+                    rule: Switch {
+                        test: c.rule.test(),
+                        basin,
+                    },
+                })
             }
-            None => {}
-        }
-    }
-
-    /// True when the excitation has done its work: for the paper's law, `V` is
-    /// `(1 - margin) V(rest)` or less (the law cannot bring it back to the resting
-    /// equilibrium); for the laws without braking (Spong's, Fantoni-Lozano's), whose pumps act
-    /// on any motion they see, the passive joint swings twice [`EXCITE_AMPLITUDE`] about
-    /// hanging.
-    fn excited(&self, y: &State<N>, v: f64, e: Exciting) -> bool {
-        let Some(ex) = self.excitation else {
-            return true;
         };
-        if self.cfg.swing.brakes() {
-            return v <= (1.0 - ex.margin) * e.v_start;
-        }
-        let off = wrap_angle(y.q2 - ex.hang);
-        (off * off + (y.q2dot / ex.omega).powi(2)).sqrt() >= 2.0 * EXCITE_AMPLITUDE
-    }
-
-    /// The excitation's torque: the active joints' acceleration held to a critically damped
-    /// return to the upright's `q1` plus a pump `-a sgn(M12_j) s` that does positive work on
-    /// the passive joint (`-M12' q1dd q2dot > 0`). While the passive joint's amplitude about
-    /// hanging is below [`EXCITE_AMPLITUDE`] (motion an encoder barely sees), `s` is an
-    /// open-loop `cos(omega (t - t_start))` at its own frequency (a kick first), whose
-    /// resonant response is in phase with the pump; above it, `s = tanh(q2dot / eps)`, which pumps whatever the
-    /// frequency is.
-    fn excite_input(&self, t: f64, terms: &Terms<N>, y: &State<N>) -> Vector<N> {
-        let (Some(ex), Some(e)) = (self.excitation, self.exciting) else {
-            return Vector::zeros();
-        };
-        let w = ex.omega;
-        let off = wrap_angle(y.q2 - ex.hang);
-        let amplitude = (off * off + (y.q2dot / w).powi(2)).sqrt();
-        let s = if amplitude < EXCITE_AMPLITUDE {
-            (w * (t - e.t_start)).cos()
-        } else {
-            (y.q2dot / (0.1 * w * EXCITE_AMPLITUDE)).tanh()
-        };
-        let up = self.law().ls().q1_up;
-        let mut want = Vector::<N>::zeros();
-        for j in 0..N {
-            let sign = if terms.m12[j] < 0.0 { -1.0 } else { 1.0 };
-            want[j] = -w * w * (y.q1[j] - up[j]) - 2.0 * w * y.q1dot[j] - ex.accel[j] * sign * s;
-        }
-        let u = crate::linalg::solve(&terms.b, &(want - terms.a)).unwrap_or_else(Vector::zeros);
-        saturate(u, self.cfg.torque_limit)
-    }
-
-    /// `u` with each active joint's acceleration towards a near travel limit replaced by the
-    /// one that stops it at the limit's margin (5% of the range); unchanged without limits.
-    fn within_travel(&self, terms: &Terms<N>, y: &State<N>, u: Vector<N>) -> Vector<N> {
-        let Some(r) = self.rig else {
-            return u;
-        };
-        let acc = terms.a + terms.b * u;
-        let mut want = acc;
-        let mut changed = false;
-        for j in 0..N {
-            let (lo, hi) = r.travel[j];
-            if !(lo.is_finite() || hi.is_finite()) {
-                continue;
-            }
-            let margin = if lo.is_finite() && hi.is_finite() {
-                0.05 * (hi - lo)
-            } else {
-                0.05
-            };
-            let a_max = match self.cfg.torque_limit {
-                Some(l) => (terms.b[(j, j)] * l).abs(),
-                None => f64::INFINITY,
-            };
-            for (limit, dir) in [(hi, 1.0), (lo, -1.0)] {
-                if !limit.is_finite() {
-                    continue;
-                }
-                let room = dir * (limit - y.q1[j]) - margin;
-                let v_out = dir * y.q1dot[j];
-                let a_out = dir * acc[j];
-                let stop = if v_out > 0.0 {
-                    v_out * v_out / (2.0 * room.max(1e-3 * margin))
+        let velocity = rig.map_or(Velocity::Exact, |r| r.velocity);
+        let est = Estimator::<N>::new(velocity);
+        let (excitation, deadband, max_speed) = match &rig {
+            None => (None, 0.0, f64::INFINITY),
+            Some(r) => {
+                let dt = r.period();
+                let res = (0..=N)
+                    .map(|j| est.resolution(r.quantum(j), dt))
+                    .fold(0.0, f64::max);
+                let ex = if r.excite {
+                    let up_q2 = self.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
+                    let hang = crate::conventions::hanging_q2(up_q2);
+                    let q1_up = self.swing.level_set().q1_up;
+                    Some(design_excitation(model, &q1_up, hang, res))
                 } else {
-                    0.0
+                    None
                 };
-                let near = room <= 0.0 || stop >= 0.5 * a_max || room <= v_out * 0.05;
-                if near && a_out > -stop {
-                    want[j] = -dir * stop;
-                    changed = true;
-                }
+                (ex, 1.5 * res, largest_speed(model, self))
             }
-        }
-        if !changed {
-            return u;
-        }
-        let u = crate::linalg::solve(&terms.b, &(want - terms.a)).unwrap_or(u);
-        saturate(u, self.cfg.torque_limit)
-    }
-
-    /// The rollout check of the basin rule at a sample (see [`Rollouts::holds`]); off on a
-    /// rig unless [`Rig::rollout`].
-    fn rollout_holds(&mut self, t: f64, y: &State<N>) -> bool {
-        if self.rig.is_some_and(|r| !r.rollout) {
-            return false;
-        }
-        let may_switch = self.mode == Mode::Swing
-            || (self.mode == Mode::Braking && self.law().switches_from_braking());
-        self.rollouts
-            .holds(&self.cfg, self.model.get(), may_switch, t, y)
+        };
+        // The paper's law only: on Spong's pump it was measured neutral to harmful
+        // (docs/guide/rig.md).
+        let adapt = rig
+            .filter(|r| r.adapt > 0.0 && matches!(self.swing, SwingLaw::LevelSet(_)))
+            .and_then(|r| design_adapt(model, self, r.adapt));
+        Ok(RtConfig {
+            swing: self.swing,
+            brake: self.brake,
+            brake_delay: self.brake_delay,
+            brake_dwell: self.brake_dwell,
+            catch,
+            torque_limit: self.torque_limit,
+            dissipation: self.dissipation,
+            compensate_damping: self.compensate_damping,
+            damped_law: self.damped_law,
+            lost_ratio: self.lost_ratio,
+            rig,
+            excitation,
+            adapt,
+            deadband,
+            max_speed,
+        })
     }
 }
 

@@ -5,16 +5,8 @@ use crate::state::State;
 use crate::switch::SwitchRule;
 use dynamics_api::Vector;
 
-/// Discrete mode of the hybrid system.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// Swing-up law active.
-    Swing,
-    /// Non-ideal brake engaged, motor torque zero.
-    Braking,
-    /// Linear law at the top.
-    Caught,
-}
+/// Discrete mode of the hybrid system (defined in the real-time core).
+pub use underactuated_rt::Mode;
 
 /// A discrete event.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

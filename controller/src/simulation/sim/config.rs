@@ -2,61 +2,15 @@
 //! catch, measurement noise, and the [`Config`] that holds them with the brake, the limits,
 //! the guards and the integrator's options.
 
-use crate::baseline::FantoniLozano;
 use crate::brake::Brake;
 use crate::dopri::Options;
-use crate::levelset::LevelSet;
-use crate::spong::Spong;
 use crate::state::State;
 use crate::switch::{LinearLaw, SwitchRule};
 use crate::Error;
-use dynamics_api::{Terms, Vector};
 use std::f64::consts::PI;
 
-/// The swing-up law.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SwingLaw<const N: usize> {
-    /// The paper's law (23a) with braking in `Z1` (23b).
-    LevelSet(LevelSet<N>),
-    /// The Fantoni-Lozano baseline of Remark 6 (no braking).
-    FantoniLozano(FantoniLozano<N>),
-    /// Spong's collocated partial feedback linearization with an energy pump (no braking).
-    Spong(Spong<N>),
-}
-
-impl<const N: usize> SwingLaw<N> {
-    /// The level-set data (gains, `E_des`) that define `V`.
-    pub fn level_set(&self) -> &LevelSet<N> {
-        match self {
-            SwingLaw::LevelSet(l) => l,
-            SwingLaw::FantoniLozano(f) => &f.level_set,
-            SwingLaw::Spong(s) => &s.level_set,
-        }
-    }
-
-    /// The level-set data, to change (the controller's outer loop on `E_des`).
-    pub fn level_set_mut(&mut self) -> &mut LevelSet<N> {
-        match self {
-            SwingLaw::LevelSet(l) => l,
-            SwingLaw::FantoniLozano(f) => &mut f.level_set,
-            SwingLaw::Spong(s) => &mut s.level_set,
-        }
-    }
-
-    /// The unsaturated input.
-    pub fn input(&self, terms: &Terms<N>, x: &State<N>) -> Option<Vector<N>> {
-        match self {
-            SwingLaw::LevelSet(l) => l.law(terms, x),
-            SwingLaw::FantoniLozano(f) => f.law(terms, x),
-            SwingLaw::Spong(s) => s.law(terms, x),
-        }
-    }
-
-    /// True for the law that brakes.
-    pub fn brakes(&self) -> bool {
-        matches!(self, SwingLaw::LevelSet(_))
-    }
-}
+/// The swing-up law (defined in the real-time core).
+pub use underactuated_rt::SwingLaw;
 
 /// The linear law at the top and when to switch to it.
 #[derive(Debug, Clone, PartialEq)]

@@ -68,7 +68,7 @@ impl DampedLaw {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
     use crate::levelset::{Gains, LevelSet};

@@ -1,8 +1,10 @@
 //! The hybrid state `x = [q1, q2, q1dot, q2dot]` of (18) and angle helpers.
 
+use core::f64::consts::PI;
+use core::fmt;
 use dynamics_api::{Terms, Vector};
-use std::f64::consts::PI;
-use std::fmt;
+#[cfg(feature = "std")]
+use std::vec::Vec;
 
 /// Lower end of the reset interval of the passive coordinate, `-3 pi/2` (20).
 pub const Q2_LOW: f64 = -1.5 * PI;
@@ -59,7 +61,8 @@ impl<const N: usize> State<N> {
         ))
     }
 
-    /// The state as a vector of length `2N + 2` in the order of (18).
+    /// The state as a vector of length `2N + 2` in the order of (18) (with `std`).
+    #[cfg(feature = "std")]
     pub fn to_vec(&self) -> Vec<f64> {
         let mut v = Vec::with_capacity(2 * N + 2);
         v.extend(self.q1.iter());
@@ -92,9 +95,18 @@ impl<const N: usize> State<N> {
         Self::new(self.q1 * a, self.q2 * a, self.q1dot * a, self.q2dot * a)
     }
 
+    /// The components in the order of (18).
+    pub fn components(&self) -> impl Iterator<Item = f64> + '_ {
+        let once = core::iter::once;
+        (self.q1.iter().copied())
+            .chain(once(self.q2))
+            .chain(self.q1dot.iter().copied())
+            .chain(once(self.q2dot))
+    }
+
     /// Largest absolute component.
     pub fn max_abs(&self) -> f64 {
-        self.to_vec().iter().fold(0.0, |m, v| m.max(v.abs()))
+        self.components().fold(0.0, |m, v| m.max(v.abs()))
     }
 
     /// Terms of the system at this state.
@@ -106,7 +118,7 @@ impl<const N: usize> State<N> {
 impl<const N: usize> fmt::Display for State<N> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "[")?;
-        for (i, v) in self.to_vec().iter().enumerate() {
+        for (i, v) in self.components().enumerate() {
             if i > 0 {
                 write!(f, ", ")?;
             }
@@ -118,7 +130,7 @@ impl<const N: usize> fmt::Display for State<N> {
 
 /// An angle wrapped into `(-pi, pi]`.
 pub fn wrap_angle(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    let w = dynamics_api::math::rem_euclid(a + PI, 2.0 * PI) - PI;
     if w <= -PI {
         w + 2.0 * PI
     } else {
@@ -126,9 +138,10 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
+    use std::vec;
 
     #[test]
     fn wrap_is_in_range_and_periodic() {

@@ -155,13 +155,16 @@ impl<const N: usize> LevelSet<N> {
         -0.5 * x.q1dot.dot(&(m * x.q1dot))
     }
 
-    /// The smallest eigenvalue of `Kd + Ke (E - Edes) B^-1` (condition (i) of Theorem 2).
+    /// The smallest eigenvalue of `Kd + Ke (E - Edes) B^-1` (condition (i) of Theorem 2; with
+    /// `std`, a design-time check).
+    #[cfg(feature = "std")]
     pub fn condition_i(&self, terms: &Terms<N>) -> f64 {
         condition_i_eig(&self.gains, terms.energy - self.e_des, &b_inverse(terms))
     }
 }
 
-/// Smallest eigenvalue of `Kd + Ke de Binv`.
+/// Smallest eigenvalue of `Kd + Ke de Binv` (with `std`).
+#[cfg(feature = "std")]
 pub fn condition_i_eig<const N: usize>(g: &Gains<N>, de: f64, binv: &Matrix<N>) -> f64 {
     let m = Matrix::<N>::from_diagonal(&g.kd) + binv * (g.ke * de);
     crate::linalg::sym_min_eigenvalue(&m)

@@ -1,10 +1,9 @@
 //! The excitation that leaves a resting equilibrium (rig key `excite`): its design from the
-//! model at hanging, done once when the controller is built, off the real-time path.
+//! model at hanging, done once when the controller is built (off the real-time path, but
+//! without `std`, so that a microcontroller can design it too).
 
-use super::rig;
-use crate::sim::Config;
-use dynamics_api::{System, Vector};
-use std::f64::consts::PI;
+use core::f64::consts::PI;
+use dynamics_api::{math, rig, System, Vector};
 
 /// The passive joint's amplitude about hanging (rad) below which the excitation drives it
 /// open loop at its own frequency.
@@ -17,48 +16,48 @@ pub const EXCITE_ARM: f64 = 0.5;
 /// The excitation's design: the passive joint's frequency with the active joints held at
 /// hanging, and the pump's size.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Excitation {
+pub struct Excitation {
     /// The passive angle at hanging.
-    pub(super) hang: f64,
+    pub hang: f64,
     /// Passive small-oscillation frequency at hanging (rad/s).
-    pub(super) omega: f64,
+    pub omega: f64,
     /// The pump's acceleration per active joint (joint unit per s^2).
-    pub(super) accel: [f64; rig::MAX_JOINTS],
+    pub accel: [f64; rig::MAX_JOINTS],
     /// Velocities at most this are "at rest" (rad/s).
-    pub(super) v_tol: f64,
+    pub v_tol: f64,
     /// Accelerations under the law at most this are "an equilibrium" (rad/s^2).
-    pub(super) a_tol: f64,
+    pub a_tol: f64,
     /// Hand over at `V <= (1 - margin) V(rest)`.
-    pub(super) margin: f64,
+    pub margin: f64,
     /// Longest excitation (s); after it, the law alone.
-    pub(super) max_time: f64,
+    pub max_time: f64,
 }
 
 /// The excitation in progress: `V` where it began, and when.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Exciting {
-    pub(super) v_start: f64,
-    pub(super) t_start: f64,
+pub struct Exciting {
+    /// `V` when it began.
+    pub v_start: f64,
+    /// When it began (s).
+    pub t_start: f64,
 }
 
-/// The excitation of `cfg` on `model`: the passive joint's frequency at hanging (the
-/// upright's `q1`, the passive angle half a turn from the upright), with the active joints
-/// held, from the potential's curvature and `M22`; a pump of [`EXCITE_ARM`] `omega^2`; rest below `2 resolution` (at least
+/// The excitation on `model`: the passive joint's frequency at hanging (the active joints at
+/// the upright's `q1_up`, the passive angle at `hang`, half a turn from the upright), with
+/// the active joints held, from the potential's curvature and `M22`; a pump of [`EXCITE_ARM`] `omega^2`; rest below `2 resolution` (at least
 /// `1e-6`) and `0.5` rad/s^2; hand-over at 10% below `V(rest)` (a swing the estimate cannot
 /// fake: the active joints' own kinetic energy lowers `V` by less), after 30 s at most.
-pub(super) fn design_excitation<const N: usize, S: System<N>>(
+pub fn design_excitation<const N: usize, S: System<N>>(
     model: &S,
-    cfg: &Config<N>,
+    q1_up: &Vector<N>,
+    hang: f64,
     resolution: f64,
 ) -> Excitation {
-    let ls = cfg.swing.level_set();
-    let up_q2 = cfg.catch.as_ref().map_or(0.5 * PI, |c| c.rule.upright_q2);
-    let hang = crate::conventions::hanging_q2(up_q2);
     let h = 1e-4;
-    let f = |q2: f64| model.potential(&ls.q1_up, q2);
+    let f = |q2: f64| model.potential(q1_up, q2);
     let curvature = (f(hang + h) - 2.0 * f(hang) + f(hang - h)) / (h * h);
-    let at_hang = model.terms(&ls.q1_up, hang, &Vector::zeros(), 0.0);
-    let omega = (curvature / at_hang.m22).abs().sqrt();
+    let at_hang = model.terms(q1_up, hang, &Vector::zeros(), 0.0);
+    let omega = math::sqrt((curvature / at_hang.m22).abs());
     let omega = if omega.is_finite() && omega > 1e-3 {
         omega
     } else {

@@ -59,8 +59,24 @@ impl<const N: usize> Spong<N> {
         }
         let kp = check_diag("spong kp", kp)?;
         let kd = check_diag("spong kd", kd)?;
-        let abs: Vec<f64> = ke.iter().map(|v| v.abs()).collect();
-        check_diag::<N>("spong ke", &abs)?;
+        // `check_diag` of `|ke|` (the signs are free), without collecting it.
+        if ke.len() != N {
+            return Err(Error::GainSize {
+                name: "spong ke",
+                expected: N,
+                got: ke.len(),
+            });
+        }
+        for (index, v) in ke.iter().enumerate() {
+            let value = v.abs();
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::GainSign {
+                    name: "spong ke",
+                    index,
+                    value,
+                });
+            }
+        }
         Ok(Self {
             level_set,
             kp,
@@ -83,7 +99,7 @@ impl<const N: usize> Spong<N> {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
     use crate::levelset::Gains;

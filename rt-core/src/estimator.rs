@@ -1,12 +1,13 @@
 //! The velocity estimate from encoder angles: a filtered difference of successive readings
-//! ([`super::rig::Velocity::Difference`]), or an observer on the controller's model
-//! ([`super::rig::Velocity::Observer`]); the passive angle's difference wrapped so that the
+//! ([`Velocity::Difference`]), or an observer on the controller's model
+//! ([`Velocity::Observer`]); the passive angle's difference wrapped so that the
 //! simulator's reset (20) or a rig's full turn reads as the small motion it is.
 
-use super::rig::Velocity;
 use crate::state::{wrap_angle, State};
+use core::f64::consts::PI;
+use dynamics_api::math::exp;
+use dynamics_api::rig::Velocity;
 use dynamics_api::Vector;
-use std::f64::consts::PI;
 
 /// The estimator's memory: the last angles and the filtered velocities.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,7 +115,7 @@ impl<const N: usize> Estimator<N> {
             Velocity::Difference { cutoff } => {
                 if let Some((t0, _, _)) = self.last.filter(|l| t > l.0) {
                     let (r1, r2) = self.raw(t, q1, q2);
-                    let a = (-2.0 * PI * cutoff * (t - t0)).exp();
+                    let a = exp(-2.0 * PI * cutoff * (t - t0));
                     self.v1 = self.v1 * a + r1 * (1.0 - a);
                     self.v2 = self.v2 * a + r2 * (1.0 - a);
                 }
@@ -137,7 +138,7 @@ impl<const N: usize> Estimator<N> {
         match self.kind {
             Velocity::Exact => 0.0,
             Velocity::Difference { cutoff } => {
-                let a = (-2.0 * PI * cutoff * dt).exp();
+                let a = exp(-2.0 * PI * cutoff * dt);
                 (1.0 - a) * quantum / dt
             }
             Velocity::Observer { bandwidth } => observer_gains(bandwidth, dt).1 * quantum / dt,
@@ -148,11 +149,11 @@ impl<const N: usize> Estimator<N> {
 /// The gains `(alpha, beta)` of the observer's correction for a double pole of its error
 /// dynamics at `exp(-2 pi bandwidth dt)`: `z^2 - (2 - alpha - beta) z + 1 - alpha`.
 pub fn observer_gains(bandwidth: f64, dt: f64) -> (f64, f64) {
-    let p = (-2.0 * PI * bandwidth * dt).exp();
+    let p = exp(-2.0 * PI * bandwidth * dt);
     (1.0 - p * p, (1.0 - p) * (1.0 - p))
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
 

@@ -158,7 +158,7 @@ impl Adapt {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
     use dynamics_api::{Matrix, Vector};
@@ -196,7 +196,7 @@ mod tests {
 
     #[test]
     fn a_swing_short_of_the_upright_raises_the_target_by_the_gain_times_the_deficit() {
-        let mut a = Adapt::new(0.5, 1.0, -1.0, 1.0, std::f64::consts::FRAC_PI_2).unwrap();
+        let mut a = Adapt::new(0.5, 1.0, -1.0, 1.0, core::f64::consts::FRAC_PI_2).unwrap();
         let apex = 1.2_f64;
         // The first swing has no previous one to say the law has settled.
         assert_eq!(swing(&mut a, apex), 1.0);
@@ -206,13 +206,13 @@ mod tests {
         assert_eq!(a.updates(), 1);
         // A swing that turns back at the upright itself leaves the target where it is.
         let before = a.target();
-        let e = swing(&mut a, std::f64::consts::FRAC_PI_2);
+        let e = swing(&mut a, core::f64::consts::FRAC_PI_2);
         assert!((e - before).abs() < 1e-6);
     }
 
     #[test]
     fn crossing_the_upright_lowers_the_target_by_the_excess_and_the_offset_is_capped() {
-        let mut a = Adapt::new(1.0, 1.0, -1.0, 1.0, std::f64::consts::FRAC_PI_2).unwrap();
+        let mut a = Adapt::new(1.0, 1.0, -1.0, 1.0, core::f64::consts::FRAC_PI_2).unwrap();
         // Over the top with the model's energy 0.08 above F(upright), then down the far side,
         // twice (the first excursion only sets the reference).
         for _ in 0..2 {
@@ -232,7 +232,7 @@ mod tests {
 
     #[test]
     fn a_swing_while_the_law_still_pumps_is_not_measured() {
-        let mut a = Adapt::new(0.5, 1.0, -1.0, 1.0, std::f64::consts::FRAC_PI_2).unwrap();
+        let mut a = Adapt::new(0.5, 1.0, -1.0, 1.0, core::f64::consts::FRAC_PI_2).unwrap();
         // Each swing 0.05 higher in the model's energy than the last (1.25% of the rise).
         for k in 0..5 {
             let energy = 0.5 + 0.05 * k as f64;

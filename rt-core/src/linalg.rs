@@ -2,7 +2,10 @@
 //! bounds that a const generic `N` does not carry).
 
 use dynamics_api::{Matrix, Vector};
+#[cfg(feature = "std")]
 use nalgebra::DMatrix;
+#[cfg(feature = "std")]
+use std::vec::Vec;
 
 /// Solves `m x = b`; `None` when `m` is singular to working precision or the result is not
 /// finite. For `N = 1` by one division (what the elimination computes, without its
@@ -106,7 +109,8 @@ pub fn solve_elimination<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option
 }
 
 /// The smallest eigenvalue of the symmetric part of `m`; closed form (no allocation) for
-/// `N <= 2`.
+/// `N <= 2` (with `std`: a design-time check, not on the real-time path).
+#[cfg(feature = "std")]
 pub fn sym_min_eigenvalue<const N: usize>(m: &Matrix<N>) -> f64 {
     match N {
         1 => m[(0, 0)],
@@ -119,7 +123,8 @@ pub fn sym_min_eigenvalue<const N: usize>(m: &Matrix<N>) -> f64 {
     }
 }
 
-/// Eigenvalues of the symmetric part of `m`, ascending.
+/// Eigenvalues of the symmetric part of `m`, ascending (with `std`).
+#[cfg(feature = "std")]
 pub fn sym_eigenvalues<const N: usize>(m: &Matrix<N>) -> Vec<f64> {
     let d = DMatrix::from_fn(N, N, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
     let mut e: Vec<f64> = d.symmetric_eigenvalues().iter().copied().collect();
@@ -127,7 +132,7 @@ pub fn sym_eigenvalues<const N: usize>(m: &Matrix<N>) -> Vec<f64> {
     e
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
 

@@ -1,0 +1,72 @@
+//! The elementary functions outside `core`, for this crate, the generated code and
+//! `underactuated-rt`: std's with the `std` feature (so that every result on a computer is
+//! what it was before the `no_std` build existed, bit for bit), `libm`'s without it (a port of
+//! musl's: on 2 million arguments in `[-20, 20]`, `exp` differed from glibc's in the last bit
+//! in 10% of them, `cos` 3%, `tanh` 2%, `sqrt` never; correctly rounded or within an ulp
+//! either way).
+
+/// `e^x`.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    return x.exp();
+    #[cfg(not(feature = "std"))]
+    return libm::exp(x);
+}
+
+/// `(sin x, cos x)`.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    #[cfg(feature = "std")]
+    return x.sin_cos();
+    #[cfg(not(feature = "std"))]
+    return (libm::sin(x), libm::cos(x));
+}
+
+/// `cos x`.
+#[inline]
+pub fn cos(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    return x.cos();
+    #[cfg(not(feature = "std"))]
+    return libm::cos(x);
+}
+
+/// `tanh x`.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    return x.tanh();
+    #[cfg(not(feature = "std"))]
+    return libm::tanh(x);
+}
+
+/// `sqrt x` (correctly rounded in both).
+#[inline]
+pub fn sqrt(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    return x.sqrt();
+    #[cfg(not(feature = "std"))]
+    return libm::sqrt(x);
+}
+
+/// `sqrt(x^2 + y^2)` without undue overflow.
+#[inline]
+pub fn hypot(x: f64, y: f64) -> f64 {
+    #[cfg(feature = "std")]
+    return x.hypot(y);
+    #[cfg(not(feature = "std"))]
+    return libm::hypot(x, y);
+}
+
+/// The Euclidean remainder `x mod m` in `[0, |m|)` (std's `rem_euclid`, written out: `%` is
+/// in `core`).
+#[inline]
+pub fn rem_euclid(x: f64, m: f64) -> f64 {
+    let r = x % m;
+    if r < 0.0 {
+        r + m.abs()
+    } else {
+        r
+    }
+}
