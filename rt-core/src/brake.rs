@@ -92,7 +92,8 @@ impl Brake {
                 time_constant,
                 limit,
                 ..
-            } => (-(b_inverse(terms) * x.q1dot) / time_constant).map(|v| v.clamp(-limit, limit)),
+            } => (-(b_inverse(terms) * x.q1dot) / time_constant)
+                .map(|v| crate::clamp(v, -limit, limit)),
         }
     }
 }
