@@ -1,19 +1,33 @@
 """Speed of the Python package against Rust in the same process, as ratios (issue 29's goals).
 
-    python python/bench/timing.py [--bin target/release/underactuated] [--repeat 5]
+    python python/bench/timing.py [--bin target/release/underactuated] [--repeat 7]
+                                  [--system NAME ...]
 
-1. ``System.terms`` over 10^6 states against the same kernel, layout and buffers timed in Rust
-   alone (``System._s._bench_terms``, no Python in the loop): best of ``--repeat`` each.
-2. One state: ``System.terms`` and the raw binding per call (timeit), minus the Rust time per
-   state of (1): the overhead of a call from Python.
-3. ``simulate`` from Python against the command line for the same run: the binary's wall time
-   minus its start-up (``underactuated systems``, which loads nothing), best of ``--repeat``.
-Prints one line per figure. Build the wheel with the profile to be measured (release:
-``pip install ./python``).
+Per system (by default the rotary pendulum, the tiptoebot and the acrobot):
+
+1. ``System.terms`` over 10^6 random states against the four-state kernel ``terms_x4`` over
+   the same states in Rust alone (``System._s._bench_terms(..., "kernel")``: the states
+   packed four at a time before the clock starts, each result to ``black_box``, as
+   ``casadi-race``'s ``ours_x4`` bench), and against what the binding runs in Rust
+   (``"binding"``: the same arrays read, the nine output arrays written, allocated once).
+   Best of ``--repeat`` rounds, the three sides interleaved in each round.
+2. One state: ``System.terms(q, qdot)`` with two numpy vectors, and the raw binding
+   ``_terms``, per call (timeit), minus the one-state Rust call ``terms`` timed in Rust over
+   the 10^6 states (``"one"``): the overhead of a call from Python.
+3. ``simulate`` from Python against the command line for the same run
+   (``underactuated simulate SYSTEM --json ...``), whose start-up is subtracted: the same
+   binary's ``--version`` (process start, loading, argument parsing, no system), timed in the
+   same rounds. Wall time and CPU time (``process_time`` for Python; the child's user and
+   system time from ``getrusage`` for the command line), best of ``--repeat`` rounds.
+
+Prints one line per figure and the load (``os.getloadavg``) before and after. Build the
+wheel in release (``pip install ./python``) and the binary with ``cargo build --release``.
 """
 
 import argparse
+import os
 import pathlib
+import resource
 import subprocess
 import time
 import timeit
@@ -24,47 +38,98 @@ import underactuated as ua
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
+# The runs timed for goal 3: each system's own defaults over a fixed horizon.
+RUNS = {
+    "rotary-pendulum": dict(switch="box", t_end=60),
+    "tiptoebot": dict(t_end=60),
+    "acrobot": dict(t_end=60),
+}
 
-def best(f, repeat):
-    out = []
+
+def load():
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def child_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def timed(f):
+    """Wall and CPU seconds of ``f()`` (``f`` returns its CPU seconds, or None for this
+    process's)."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    cpu = f()
+    t1, c1 = time.perf_counter(), time.process_time()
+    return t1 - t0, (c1 - c0) if cpu is None else cpu
+
+
+def run_cli(cmd):
+    def f():
+        c0 = child_cpu()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return child_cpu() - c0
+
+    return f
+
+
+def terms_figures(s, repeat):
+    name, w = s.name, s.n_active + 1
+    n = 1_000_000
+    rng = np.random.default_rng(1)
+    q, qd = rng.uniform(-3, 3, (n, w)), rng.uniform(-2, 2, (n, w))
+    kernel = binding = py = one = float("inf")
     for _ in range(repeat):
+        kernel = min(kernel, s._s._bench_terms(q, qd, 2, "kernel"))
+        binding = min(binding, s._s._bench_terms(q, qd, 2, "binding"))
         t0 = time.perf_counter()
-        f()
-        out.append(time.perf_counter() - t0)
-    return min(out)
+        s.terms(q, qd)
+        py = min(py, time.perf_counter() - t0)
+        one = min(one, s._s._bench_terms(q, qd, 1, "one"))
+    ns = 1e9 / n
+    print(f"{name}: terms over 10^6 states: System.terms {py * ns:.1f} ns/state, "
+          f"terms_x4 in Rust {kernel * ns:.1f} ns/state (ratio {py / kernel:.2f}), "
+          f"the binding's Rust {binding * ns:.1f} ns/state (ratio {py / binding:.2f})")
+    q1, qd1 = q[:1].copy(), qd[:1].copy()
+    v, vd = q1[0].copy(), qd1[0].copy()
+    k = 20_000
+    raw = min(timeit.repeat(lambda: s._s._terms(q1, qd1), number=k, repeat=repeat)) / k
+    public = min(timeit.repeat(lambda: s.terms(v, vd), number=k, repeat=repeat)) / k
+    rust1 = one / n
+    print(f"{name}: terms at one state: System.terms {public * 1e9:.0f} ns/call, "
+          f"{(public - rust1) * 1e9:.0f} ns over the Rust call's {rust1 * 1e9:.0f} ns "
+          f"(the raw binding {raw * 1e9:.0f} ns/call, {(raw - rust1) * 1e9:.0f} ns over)")
+
+
+def simulate_figures(name, binary, repeat):
+    opts = RUNS.get(name, dict(t_end=60))
+    words = ua.words(**opts)
+    cli = run_cli([binary, "simulate", name, "--json", *words])
+    start = run_cli([binary, "--version"])
+    py = lambda: (ua.simulate(name, **opts), None)[1]
+    best = {k: [float("inf"), float("inf")] for k in ("cli", "start", "py")}
+    for _ in range(repeat):
+        for k, f in (("start", start), ("cli", cli), ("py", py)):
+            wall, cpu = timed(f)
+            best[k] = [min(best[k][0], wall), min(best[k][1], cpu)]
+    (cw, cc), (sw, sc), (pw, pc) = best["cli"], best["start"], best["py"]
+    print(f"{name}: simulate {' '.join(words)}: python {pw * 1e3:.1f} ms wall "
+          f"{pc * 1e3:.1f} ms CPU; command line {cw * 1e3:.1f} ms wall {cc * 1e3:.1f} ms CPU "
+          f"less its start-up {sw * 1e3:.1f} / {sc * 1e3:.1f} ms; ratio wall "
+          f"{pw / (cw - sw):.3f}, CPU {pc / (cc - sc):.3f}")
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=str(ROOT / "target" / "release" / "underactuated"))
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--system", default="tiptoebot")
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--system", action="append")
     a = ap.parse_args()
-    s = ua.System(a.system)
-    w = s.n_active + 1
-    n = 1_000_000
-    rng = np.random.default_rng(1)
-    q, qd = rng.uniform(-3, 3, (n, w)), rng.uniform(-2, 2, (n, w))
-    t_rust = s._s._bench_terms(q, qd, a.repeat)
-    t_py = best(lambda: s.terms(q, qd), a.repeat)
-    print(f"terms over 10^6 states ({a.system}): python {t_py * 1e9 / n:.1f} ns/state, "
-          f"rust {t_rust * 1e9 / n:.1f} ns/state, ratio {t_py / t_rust:.3f}")
-    q1, qd1 = q[:1].copy(), qd[:1].copy()
-    k = 100_000
-    raw = min(timeit.repeat(lambda: s._s._terms(q1, qd1), number=k, repeat=a.repeat)) / k
-    public = min(timeit.repeat(lambda: s.terms(q1[0], qd1[0]), number=k // 10, repeat=a.repeat)) / (k // 10)
-    per_state = t_rust / n
-    print(f"terms at one state: binding {raw * 1e9:.0f} ns/call ({(raw - per_state) * 1e9:.0f} ns over "
-          f"the Rust kernel's {per_state * 1e9:.0f} ns), System.terms {public * 1e9:.0f} ns/call")
-    opts = dict(switch="box", t_end=60)
-    words = ua.words(**opts)
-    cli = lambda: subprocess.run([a.bin, "simulate", "rotary-pendulum", "--json", *words],
-                                 check=True, capture_output=True)
-    start = lambda: subprocess.run([a.bin, "systems"], check=True, capture_output=True)
-    t_cli = best(cli, a.repeat) - best(start, a.repeat)
-    t_sim = best(lambda: ua.simulate("rotary-pendulum", **opts), a.repeat)
-    print(f"simulate rotary-pendulum {' '.join(words)}: python {t_sim * 1e3:.1f} ms, "
-          f"command line {t_cli * 1e3:.1f} ms (start-up subtracted), ratio {t_sim / t_cli:.3f}")
+    print(f"load average before: {load()}")
+    for name in a.system or list(RUNS):
+        terms_figures(ua.System(name), a.repeat)
+        simulate_figures(name, a.bin, a.repeat)
+    print(f"load average after: {load()}")
 
 
 if __name__ == "__main__":

@@ -239,42 +239,83 @@ impl Visitor for WithParamsV {
     }
 }
 
-/// Times the terms over `n` states in Rust alone (the same kernel and layout as
-/// `System.terms`), best of `repeat`: the baseline of the Python timing script.
-struct BenchV<'a>(&'a [f64], &'a [f64], usize);
+/// What `_bench_terms` times in Rust alone over the states, best of a number of passes.
+#[derive(Clone, Copy)]
+enum Bench {
+    /// The four-state kernel `terms_x4` over the states packed four at a time before the
+    /// clock starts, each result passed to `black_box` (as `casadi-race`'s `ours_x4` bench).
+    Kernel,
+    /// What `System.terms` runs: the states read from the row-major arrays, `terms_x4`,
+    /// the results written into the nine flat output arrays (allocated before the clock).
+    Binding,
+    /// The one-state call `terms`, state after state, each result passed to `black_box`.
+    One,
+}
+
+/// Times `Bench` over the states `q`, `qdot` (`N + 1` values each per state): the best of
+/// `repeat` passes, in seconds.
+struct BenchV<'a>(&'a [f64], &'a [f64], usize, Bench);
 
 impl Visitor for BenchV<'_> {
     type Output = f64;
     fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(self, s: &S) -> f64 {
-        let n = self.0.len() / (N + 1);
+        use std::hint::black_box;
+        let (q, qd) = (self.0, self.1);
+        let w = N + 1;
+        let n = q.len() / w;
+        let q1 = |src: &[f64], k: usize| Vector::<N>::from_column_slice(&src[k * w..k * w + N]);
+        let quads: Vec<_> = (0..n / 4)
+            .map(|j| {
+                let k = 4 * j;
+                let a: [Vector<N>; 4] = std::array::from_fn(|l| q1(q, k + l));
+                let b: [f64; 4] = std::array::from_fn(|l| q[(k + l) * w + N]);
+                let c: [Vector<N>; 4] = std::array::from_fn(|l| q1(qd, k + l));
+                let d: [f64; 4] = std::array::from_fn(|l| qd[(k + l) * w + N]);
+                (a, b, c, d)
+            })
+            .collect();
         let mut bufs: Vec<Vec<f64>> = [N * N, N, 1, N, 1, N * N, N, 1, 1]
             .iter()
             .map(|w| vec![0.0; w * n])
             .collect();
         let mut best = f64::INFINITY;
         for _ in 0..self.2.max(1) {
-            let [m11, m12, m22, h1, h2, b, a, f, e] = &mut bufs[..] else {
-                unreachable!()
-            };
             let t0 = std::time::Instant::now();
-            TermsV {
-                q: self.0,
-                qd: self.1,
-                out: TermsOut {
-                    m11,
-                    m12,
-                    m22,
-                    h1,
-                    h2,
-                    b,
-                    a,
-                    f,
-                    e,
-                },
+            match self.3 {
+                Bench::Kernel => {
+                    for (a, b, c, d) in &quads {
+                        black_box(s.terms_x4(a, b, c, d));
+                    }
+                }
+                Bench::One => {
+                    for k in 0..n {
+                        black_box(s.terms(&q1(q, k), q[k * w + N], &q1(qd, k), qd[k * w + N]));
+                    }
+                }
+                Bench::Binding => {
+                    let [m11, m12, m22, h1, h2, b, a, f, e] = &mut bufs[..] else {
+                        unreachable!()
+                    };
+                    TermsV {
+                        q,
+                        qd,
+                        out: TermsOut {
+                            m11,
+                            m12,
+                            m22,
+                            h1,
+                            h2,
+                            b,
+                            a,
+                            f,
+                            e,
+                        },
+                    }
+                    .visit::<N, S>(s);
+                    black_box(&bufs);
+                }
             }
-            .visit::<N, S>(s);
             best = best.min(t0.elapsed().as_secs_f64());
-            std::hint::black_box(&bufs);
         }
         best
     }
@@ -451,26 +492,45 @@ impl PySystem {
         Ok(d)
     }
 
-    /// Seconds of the best of `repeat` evaluations of the terms at the states `q`, `qdot`
-    /// in Rust alone (the same kernel, layout and output buffers as `terms`, no Python).
+    /// Seconds of the best of `repeat` passes over the states `q`, `qdot` in Rust alone, no
+    /// Python in the loop: `what` is `"kernel"` (`terms_x4` over the states packed four at a
+    /// time, the Rust bench's measure), `"binding"` (what `terms` runs, into output buffers
+    /// allocated once) or `"one"` (the one-state `terms`, state after state).
+    #[pyo3(signature = (q, qdot, repeat, what="kernel"))]
     fn _bench_terms(
         &self,
         py: Python<'_>,
         q: PyReadonlyArray2<'_, f64>,
         qdot: PyReadonlyArray2<'_, f64>,
         repeat: usize,
+        what: &str,
     ) -> PyResult<f64> {
+        let what = match what {
+            "kernel" => Bench::Kernel,
+            "binding" => Bench::Binding,
+            "one" => Bench::One,
+            _ => {
+                return Err(UnderactuatedError::new_err(format!(
+                    "what: expected kernel, binding or one, got {what:?}"
+                )))
+            }
+        };
         let qs = q
             .as_slice()
             .map_err(|e| UnderactuatedError::new_err(e.to_string()))?;
         let qds = qdot
             .as_slice()
             .map_err(|e| UnderactuatedError::new_err(e.to_string()))?;
-        if qs.len() != qds.len() || qs.len() % (self.sys.n_active() + 1) != 0 {
-            return Err(UnderactuatedError::new_err("q and qdot: shapes differ"));
+        if qs.len() != qds.len() || q.shape()[1] != self.sys.n_active() + 1 {
+            return Err(UnderactuatedError::new_err(format!(
+                "q and qdot: expected the same shape (n, {}), got {:?} and {:?}",
+                self.sys.n_active() + 1,
+                q.shape(),
+                qdot.shape()
+            )));
         }
         let sys = &self.sys;
-        Ok(py.detach(|| sys.visit(BenchV(qs, qds, repeat))))
+        Ok(py.detach(|| sys.visit(BenchV(qs, qds, repeat, what))))
     }
 
     /// The Jacobians of the open-loop accelerations at the state `x` (`2N + 2`) and input
@@ -593,25 +653,35 @@ impl PyRun {
     }
 }
 
-fn words(w: &[String]) -> Vec<&str> {
-    w.iter().map(String::as_str).collect()
+/// `f` on the system and the command line's words, with the GIL released; its error as the
+/// command line's message.
+fn with_words<T: Send>(
+    py: Python<'_>,
+    system: &PySystem,
+    words: &[String],
+    f: impl FnOnce(&AnySystem, &[&str]) -> anyhow::Result<T> + Send,
+) -> PyResult<T> {
+    let sys = &system.sys;
+    let w: Vec<&str> = words.iter().map(String::as_str).collect();
+    py.detach(|| f(sys, &w)).map_err(err)
+}
+
+/// The object behind a mutex, also after a panic in another call poisoned it.
+fn relock<T: ?Sized>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// `simulate` with the command line's words.
 #[pyfunction]
 fn _simulate(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<PyRun> {
-    let sys = &system.sys;
-    let w = self::words(&words);
-    let run = py.detach(|| embed::simulate(sys, &w)).map_err(err)?;
+    let run = with_words(py, system, &words, embed::simulate)?;
     Ok(PyRun { run })
 }
 
 /// `check-gains --json` with the command line's words: its JSON text.
 #[pyfunction]
 fn _check_gains(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<String> {
-    let sys = &system.sys;
-    let w = self::words(&words);
-    let js = py.detach(|| embed::check_gains(sys, &w)).map_err(err)?;
+    let js = with_words(py, system, &words, embed::check_gains)?;
     Ok(js.to_string())
 }
 
@@ -623,9 +693,7 @@ fn _tune(
     system: &PySystem,
     words: Vec<String>,
 ) -> PyResult<(String, Option<String>)> {
-    let sys = &system.sys;
-    let w = self::words(&words);
-    let (js, verdict) = py.detach(|| embed::tune(sys, &w)).map_err(err)?;
+    let (js, verdict) = with_words(py, system, &words, embed::tune)?;
     Ok((js.to_string(), verdict.err().map(|e| format!("{e:#}"))))
 }
 
@@ -721,13 +789,10 @@ fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<&'a [f64]
 impl PyController {
     #[new]
     fn new(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<Self> {
-        let sys = &system.sys;
-        let w = self::words(&words);
-        let c = py.detach(|| embed::controller(sys, &w)).map_err(err)?;
-        let n = c.n_active();
+        let c = with_words(py, system, &words, embed::controller)?;
         Ok(Self {
+            n: c.n_active(),
             c: Mutex::new(c),
-            n,
         })
     }
 
@@ -825,7 +890,7 @@ impl PyController {
 
 impl PyController {
     fn lock(&self) -> std::sync::MutexGuard<'_, Box<dyn embed::DynController>> {
-        self.c.lock().unwrap_or_else(|p| p.into_inner())
+        relock(&self.c)
     }
 }
 
@@ -838,7 +903,7 @@ struct PyPlant {
 
 impl PyPlant {
     fn lock(&self) -> std::sync::MutexGuard<'_, Box<dyn embed::DynPlant>> {
-        self.p.lock().unwrap_or_else(|p| p.into_inner())
+        relock(&self.p)
     }
 }
 
@@ -846,13 +911,10 @@ impl PyPlant {
 impl PyPlant {
     #[new]
     fn new(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<Self> {
-        let sys = &system.sys;
-        let w = self::words(&words);
-        let p = py.detach(|| embed::plant(sys, &w)).map_err(err)?;
-        let n = p.n_active();
+        let p = with_words(py, system, &words, embed::plant)?;
         Ok(Self {
+            n: p.n_active(),
             p: Mutex::new(p),
-            n,
         })
     }
 
