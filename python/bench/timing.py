@@ -10,10 +10,12 @@ Per system (by default the rotary pendulum, the tiptoebot and the acrobot):
    packed four at a time before the clock starts, each result to ``black_box``, as
    ``casadi-race``'s ``ours_x4`` bench), and against what the binding runs in Rust
    (``"binding"``: the same arrays read, the nine output arrays written, allocated once).
-   Best of ``--repeat`` rounds, the three sides interleaved in each round.
+   Best of ``--repeat`` rounds, the three sides interleaved in each round, in this thread's
+   CPU time (``time.thread_time``, and the same clock in Rust: ``System.terms`` runs the
+   kernel in the calling thread with the GIL released), steady under the machine's load.
 2. One state: ``System.terms(q, qdot)`` with two numpy vectors, and the raw binding
    ``_terms``, per call (timeit), minus the one-state Rust call ``terms`` timed in Rust over
-   the 10^6 states (``"one"``): the overhead of a call from Python.
+   the 10^6 states (``"one"``): the overhead of a call from Python. Thread CPU time too.
 3. ``simulate`` from Python against the command line for the same run
    (``underactuated simulate SYSTEM --json ...``), whose start-up is subtracted: the same
    binary's ``--version`` (process start, loading, argument parsing, no system), timed in the
@@ -38,11 +40,16 @@ import underactuated as ua
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
-# The runs timed for goal 3: each system's own defaults over a fixed horizon.
+# The runs timed for goal 3: long enough that the command line's start-up is a small part,
+# with the box switch (the basin's estimate would read and write the basin cache), and a
+# short run where the start-up is most of the command line's time.
 RUNS = {
-    "rotary-pendulum": dict(switch="box", t_end=60),
-    "tiptoebot": dict(t_end=60),
-    "acrobot": dict(t_end=60),
+    "rotary-pendulum": [
+        dict(switch="box", torque_limit=0.3, from_rest=True, t_end=300),
+        dict(switch="box", t_end=60),
+    ],
+    "tiptoebot": [dict(switch="box", rig="rate=1000 encoder=4096", t_end=300)],
+    "acrobot": [dict(switch="box", rig="rate=1000 encoder=4096", t_end=300)],
 }
 
 
@@ -82,9 +89,9 @@ def terms_figures(s, repeat):
     for _ in range(repeat):
         kernel = min(kernel, s._s._bench_terms(q, qd, 2, "kernel"))
         binding = min(binding, s._s._bench_terms(q, qd, 2, "binding"))
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         s.terms(q, qd)
-        py = min(py, time.perf_counter() - t0)
+        py = min(py, time.thread_time() - t0)
         one = min(one, s._s._bench_terms(q, qd, 1, "one"))
     ns = 1e9 / n
     print(f"{name}: terms over 10^6 states: System.terms {py * ns:.1f} ns/state, "
@@ -93,16 +100,16 @@ def terms_figures(s, repeat):
     q1, qd1 = q[:1].copy(), qd[:1].copy()
     v, vd = q1[0].copy(), qd1[0].copy()
     k = 20_000
-    raw = min(timeit.repeat(lambda: s._s._terms(q1, qd1), number=k, repeat=repeat)) / k
-    public = min(timeit.repeat(lambda: s.terms(v, vd), number=k, repeat=repeat)) / k
+    clock = dict(number=k, repeat=repeat, timer=time.thread_time)
+    raw = min(timeit.repeat(lambda: s._s._terms(q1, qd1), **clock)) / k
+    public = min(timeit.repeat(lambda: s.terms(v, vd), **clock)) / k
     rust1 = one / n
     print(f"{name}: terms at one state: System.terms {public * 1e9:.0f} ns/call, "
           f"{(public - rust1) * 1e9:.0f} ns over the Rust call's {rust1 * 1e9:.0f} ns "
           f"(the raw binding {raw * 1e9:.0f} ns/call, {(raw - rust1) * 1e9:.0f} ns over)")
 
 
-def simulate_figures(name, binary, repeat):
-    opts = RUNS.get(name, dict(t_end=60))
+def simulate_figures(name, opts, binary, repeat):
     words = ua.words(**opts)
     cli = run_cli([binary, "simulate", name, "--json", *words])
     start = run_cli([binary, "--version"])
@@ -128,7 +135,8 @@ def main():
     print(f"load average before: {load()}")
     for name in a.system or list(RUNS):
         terms_figures(ua.System(name), a.repeat)
-        simulate_figures(name, a.bin, a.repeat)
+        for opts in RUNS.get(name, [dict(switch="box", t_end=60)]):
+            simulate_figures(name, opts, a.bin, a.repeat)
     print(f"load average after: {load()}")
 
 

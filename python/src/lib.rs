@@ -6,7 +6,9 @@
 //! (terms over many states, a simulation, a sweep, a tune) run with the GIL released.
 
 use dynamics_api::{AnySystem, Linearization, System, Terms, Vector, Visitor};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -252,8 +254,23 @@ enum Bench {
     One,
 }
 
+/// This thread's CPU time (user and system), in seconds: the clock of `_bench_terms` and of
+/// `python/bench/timing.py`'s `time.thread_time`, steady under the machine's other load.
+fn thread_cpu() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid out-pointer; the clock id is a constant the target supports.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 /// Times `Bench` over the states `q`, `qdot` (`N + 1` values each per state): the best of
-/// `repeat` passes, in seconds.
+/// `repeat` passes, in seconds of this thread's CPU time.
 struct BenchV<'a>(&'a [f64], &'a [f64], usize, Bench);
 
 impl Visitor for BenchV<'_> {
@@ -280,7 +297,7 @@ impl Visitor for BenchV<'_> {
             .collect();
         let mut best = f64::INFINITY;
         for _ in 0..self.2.max(1) {
-            let t0 = std::time::Instant::now();
+            let t0 = thread_cpu();
             match self.3 {
                 Bench::Kernel => {
                     for (a, b, c, d) in &quads {
@@ -315,7 +332,7 @@ impl Visitor for BenchV<'_> {
                     black_box(&bufs);
                 }
             }
-            best = best.min(t0.elapsed().as_secs_f64());
+            best = best.min(thread_cpu() - t0);
         }
         best
     }
@@ -492,7 +509,64 @@ impl PySystem {
         Ok(d)
     }
 
-    /// Seconds of the best of `repeat` passes over the states `q`, `qdot` in Rust alone, no
+    /// The terms at one state (`q`, `qdot`: `N + 1` values each) as `System.terms` returns
+    /// them: `M11` and `B` `(N, N)` arrays, `M12`, `h1`, `A` `(N,)`, floats for the scalars.
+    /// The one-state call `terms` of the system, with the GIL held (a call of microseconds).
+    fn _terms1<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qdot: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.sys.n_active();
+        let (qs, qds) = (slice(&q, "q")?, slice(&qdot, "qdot")?);
+        if qs.len() != n + 1 || qds.len() != n + 1 {
+            return Err(UnderactuatedError::new_err(format!(
+                "q, qdot: expected {} values each ({}), got {} and {}",
+                n + 1,
+                self.coordinates().join(", "),
+                qs.len(),
+                qds.len()
+            )));
+        }
+        // SAFETY (the three blocks): every entry is written before the arrays are returned,
+        // and they are not shared before.
+        let square = || unsafe { PyArray2::<f64>::new(py, [n, n], false) };
+        let (m11, b) = (square(), square());
+        let (m12, h1, a) = (new_array(py, n), new_array(py, n), new_array(py, n));
+        let mut scalars = [[0.0; 1]; 4];
+        {
+            let [m22, h2, f, e] = &mut scalars;
+            let out = unsafe {
+                TermsOut {
+                    m11: m11.as_slice_mut().expect("a new contiguous array"),
+                    m12: m12.as_slice_mut().expect("a new contiguous array"),
+                    m22,
+                    h1: h1.as_slice_mut().expect("a new contiguous array"),
+                    h2,
+                    b: b.as_slice_mut().expect("a new contiguous array"),
+                    a: a.as_slice_mut().expect("a new contiguous array"),
+                    f,
+                    e,
+                }
+            };
+            self.sys.visit(TermsV { q: qs, qd: qds, out });
+        }
+        let [[m22], [h2], [f], [e]] = scalars;
+        let d = PyDict::new(py);
+        d.set_item("M11", m11)?;
+        d.set_item("M12", m12)?;
+        d.set_item("M22", m22)?;
+        d.set_item("h1", h1)?;
+        d.set_item("h2", h2)?;
+        d.set_item("B", b)?;
+        d.set_item("A", a)?;
+        d.set_item("F", f)?;
+        d.set_item("E", e)?;
+        Ok(d)
+    }
+
+    /// CPU seconds of the best of `repeat` passes over the states `q`, `qdot` in Rust alone, no
     /// Python in the loop: `what` is `"kernel"` (`terms_x4` over the states packed four at a
     /// time, the Rust bench's measure), `"binding"` (what `terms` runs, into output buffers
     /// allocated once) or `"one"` (the one-state `terms`, state after state).

@@ -183,17 +183,12 @@ class System:
                 f"q, qdot: expected shape ({w},) or (n, {w}) "
                 f"({', '.join(self.coordinates)}), got {qa.shape}"
             )
-        d = self._s._terms(qa.reshape(-1, w), qda.reshape(-1, w))
-        n, k = qa.reshape(-1, w).shape[0], self.n_active
+        if single:
+            return self._s._terms1(qa, qda)
+        d = self._s._terms(qa, qda)
+        n, k = qa.shape[0], w - 1
         shapes = {"M11": (k, k), "B": (k, k), "M12": (k,), "h1": (k,), "A": (k,)}
-        out: Dict[str, Any] = {}
-        for name, a in d.items():
-            s = shapes.get(name, ())
-            if single:
-                out[name] = a.reshape(s) if s else float(a[0])
-            else:
-                out[name] = a.reshape((n,) + s)
-        return out
+        return {name: a.reshape((n,) + shapes.get(name, ())) for name, a in d.items()}
 
     def drawing(self, q: Any) -> Optional[Dict[str, Any]]:
         """The mechanism's drawing at the configuration ``q`` (``q1.., q2``) or at many
