@@ -6,7 +6,9 @@
 //! (terms over many states, a simulation, a sweep, a tune) run with the GIL released.
 
 use dynamics_api::{AnySystem, Linearization, System, Terms, Vector, Visitor};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -239,42 +241,98 @@ impl Visitor for WithParamsV {
     }
 }
 
-/// Times the terms over `n` states in Rust alone (the same kernel and layout as
-/// `System.terms`), best of `repeat`: the baseline of the Python timing script.
-struct BenchV<'a>(&'a [f64], &'a [f64], usize);
+/// What `_bench_terms` times in Rust alone over the states, best of a number of passes.
+#[derive(Clone, Copy)]
+enum Bench {
+    /// The four-state kernel `terms_x4` over the states packed four at a time before the
+    /// clock starts, each result passed to `black_box` (as `casadi-race`'s `ours_x4` bench).
+    Kernel,
+    /// What `System.terms` runs: the states read from the row-major arrays, `terms_x4`,
+    /// the results written into the nine flat output arrays (allocated before the clock).
+    Binding,
+    /// The one-state call `terms`, state after state, each result passed to `black_box`.
+    One,
+}
+
+/// This thread's CPU time (user and system), in seconds: the clock of `_bench_terms` and of
+/// `python/bench/timing.py`'s `time.thread_time`, steady under the machine's other load.
+fn thread_cpu() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid out-pointer; the clock id is a constant the target supports.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// Times `Bench` over the states `q`, `qdot` (`N + 1` values each per state): the best of
+/// `repeat` passes, in seconds of this thread's CPU time.
+struct BenchV<'a>(&'a [f64], &'a [f64], usize, Bench);
 
 impl Visitor for BenchV<'_> {
     type Output = f64;
     fn visit<const N: usize, S: System<N> + Clone + Send + Sync + 'static>(self, s: &S) -> f64 {
-        let n = self.0.len() / (N + 1);
+        use std::hint::black_box;
+        let (q, qd) = (self.0, self.1);
+        let w = N + 1;
+        let n = q.len() / w;
+        let q1 = |src: &[f64], k: usize| Vector::<N>::from_column_slice(&src[k * w..k * w + N]);
+        let quads: Vec<_> = (0..n / 4)
+            .map(|j| {
+                let k = 4 * j;
+                let a: [Vector<N>; 4] = std::array::from_fn(|l| q1(q, k + l));
+                let b: [f64; 4] = std::array::from_fn(|l| q[(k + l) * w + N]);
+                let c: [Vector<N>; 4] = std::array::from_fn(|l| q1(qd, k + l));
+                let d: [f64; 4] = std::array::from_fn(|l| qd[(k + l) * w + N]);
+                (a, b, c, d)
+            })
+            .collect();
         let mut bufs: Vec<Vec<f64>> = [N * N, N, 1, N, 1, N * N, N, 1, 1]
             .iter()
             .map(|w| vec![0.0; w * n])
             .collect();
         let mut best = f64::INFINITY;
         for _ in 0..self.2.max(1) {
-            let [m11, m12, m22, h1, h2, b, a, f, e] = &mut bufs[..] else {
-                unreachable!()
-            };
-            let t0 = std::time::Instant::now();
-            TermsV {
-                q: self.0,
-                qd: self.1,
-                out: TermsOut {
-                    m11,
-                    m12,
-                    m22,
-                    h1,
-                    h2,
-                    b,
-                    a,
-                    f,
-                    e,
-                },
+            let t0 = thread_cpu();
+            match self.3 {
+                Bench::Kernel => {
+                    for (a, b, c, d) in &quads {
+                        black_box(s.terms_x4(a, b, c, d));
+                    }
+                }
+                Bench::One => {
+                    for k in 0..n {
+                        black_box(s.terms(&q1(q, k), q[k * w + N], &q1(qd, k), qd[k * w + N]));
+                    }
+                }
+                Bench::Binding => {
+                    let [m11, m12, m22, h1, h2, b, a, f, e] = &mut bufs[..] else {
+                        unreachable!()
+                    };
+                    TermsV {
+                        q,
+                        qd,
+                        out: TermsOut {
+                            m11,
+                            m12,
+                            m22,
+                            h1,
+                            h2,
+                            b,
+                            a,
+                            f,
+                            e,
+                        },
+                    }
+                    .visit::<N, S>(s);
+                    black_box(&bufs);
+                }
             }
-            .visit::<N, S>(s);
-            best = best.min(t0.elapsed().as_secs_f64());
-            std::hint::black_box(&bufs);
+            best = best.min(thread_cpu() - t0);
         }
         best
     }
@@ -451,26 +509,102 @@ impl PySystem {
         Ok(d)
     }
 
-    /// Seconds of the best of `repeat` evaluations of the terms at the states `q`, `qdot`
-    /// in Rust alone (the same kernel, layout and output buffers as `terms`, no Python).
+    /// The terms at one state (`q`, `qdot`: `N + 1` values each) as `System.terms` returns
+    /// them: `M11` and `B` `(N, N)` arrays, `M12`, `h1`, `A` `(N,)`, floats for the scalars.
+    /// The one-state call `terms` of the system, with the GIL held (a call of microseconds).
+    fn _terms1<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qdot: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.sys.n_active();
+        let (qs, qds) = (slice(&q, "q")?, slice(&qdot, "qdot")?);
+        if qs.len() != n + 1 || qds.len() != n + 1 {
+            return Err(UnderactuatedError::new_err(format!(
+                "q, qdot: expected {} values each ({}), got {} and {}",
+                n + 1,
+                self.coordinates().join(", "),
+                qs.len(),
+                qds.len()
+            )));
+        }
+        // SAFETY (the three blocks): every entry is written before the arrays are returned,
+        // and they are not shared before.
+        let square = || unsafe { PyArray2::<f64>::new(py, [n, n], false) };
+        let (m11, b) = (square(), square());
+        let (m12, h1, a) = (new_array(py, n), new_array(py, n), new_array(py, n));
+        let mut scalars = [[0.0; 1]; 4];
+        {
+            let [m22, h2, f, e] = &mut scalars;
+            let out = unsafe {
+                TermsOut {
+                    m11: m11.as_slice_mut().expect("a new contiguous array"),
+                    m12: m12.as_slice_mut().expect("a new contiguous array"),
+                    m22,
+                    h1: h1.as_slice_mut().expect("a new contiguous array"),
+                    h2,
+                    b: b.as_slice_mut().expect("a new contiguous array"),
+                    a: a.as_slice_mut().expect("a new contiguous array"),
+                    f,
+                    e,
+                }
+            };
+            self.sys.visit(TermsV { q: qs, qd: qds, out });
+        }
+        let [[m22], [h2], [f], [e]] = scalars;
+        let d = PyDict::new(py);
+        d.set_item("M11", m11)?;
+        d.set_item("M12", m12)?;
+        d.set_item("M22", m22)?;
+        d.set_item("h1", h1)?;
+        d.set_item("h2", h2)?;
+        d.set_item("B", b)?;
+        d.set_item("A", a)?;
+        d.set_item("F", f)?;
+        d.set_item("E", e)?;
+        Ok(d)
+    }
+
+    /// CPU seconds of the best of `repeat` passes over the states `q`, `qdot` in Rust alone, no
+    /// Python in the loop: `what` is `"kernel"` (`terms_x4` over the states packed four at a
+    /// time, the Rust bench's measure), `"binding"` (what `terms` runs, into output buffers
+    /// allocated once) or `"one"` (the one-state `terms`, state after state).
+    #[pyo3(signature = (q, qdot, repeat, what="kernel"))]
     fn _bench_terms(
         &self,
         py: Python<'_>,
         q: PyReadonlyArray2<'_, f64>,
         qdot: PyReadonlyArray2<'_, f64>,
         repeat: usize,
+        what: &str,
     ) -> PyResult<f64> {
+        let what = match what {
+            "kernel" => Bench::Kernel,
+            "binding" => Bench::Binding,
+            "one" => Bench::One,
+            _ => {
+                return Err(UnderactuatedError::new_err(format!(
+                    "what: expected kernel, binding or one, got {what:?}"
+                )))
+            }
+        };
         let qs = q
             .as_slice()
             .map_err(|e| UnderactuatedError::new_err(e.to_string()))?;
         let qds = qdot
             .as_slice()
             .map_err(|e| UnderactuatedError::new_err(e.to_string()))?;
-        if qs.len() != qds.len() || qs.len() % (self.sys.n_active() + 1) != 0 {
-            return Err(UnderactuatedError::new_err("q and qdot: shapes differ"));
+        if qs.len() != qds.len() || q.shape()[1] != self.sys.n_active() + 1 {
+            return Err(UnderactuatedError::new_err(format!(
+                "q and qdot: expected the same shape (n, {}), got {:?} and {:?}",
+                self.sys.n_active() + 1,
+                q.shape(),
+                qdot.shape()
+            )));
         }
         let sys = &self.sys;
-        Ok(py.detach(|| sys.visit(BenchV(qs, qds, repeat))))
+        Ok(py.detach(|| sys.visit(BenchV(qs, qds, repeat, what))))
     }
 
     /// The Jacobians of the open-loop accelerations at the state `x` (`2N + 2`) and input
@@ -593,25 +727,35 @@ impl PyRun {
     }
 }
 
-fn words(w: &[String]) -> Vec<&str> {
-    w.iter().map(String::as_str).collect()
+/// `f` on the system and the command line's words, with the GIL released; its error as the
+/// command line's message.
+fn with_words<T: Send>(
+    py: Python<'_>,
+    system: &PySystem,
+    words: &[String],
+    f: impl FnOnce(&AnySystem, &[&str]) -> anyhow::Result<T> + Send,
+) -> PyResult<T> {
+    let sys = &system.sys;
+    let w: Vec<&str> = words.iter().map(String::as_str).collect();
+    py.detach(|| f(sys, &w)).map_err(err)
+}
+
+/// The object behind a mutex, also after a panic in another call poisoned it.
+fn relock<T: ?Sized>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// `simulate` with the command line's words.
 #[pyfunction]
 fn _simulate(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<PyRun> {
-    let sys = &system.sys;
-    let w = self::words(&words);
-    let run = py.detach(|| embed::simulate(sys, &w)).map_err(err)?;
+    let run = with_words(py, system, &words, embed::simulate)?;
     Ok(PyRun { run })
 }
 
 /// `check-gains --json` with the command line's words: its JSON text.
 #[pyfunction]
 fn _check_gains(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<String> {
-    let sys = &system.sys;
-    let w = self::words(&words);
-    let js = py.detach(|| embed::check_gains(sys, &w)).map_err(err)?;
+    let js = with_words(py, system, &words, embed::check_gains)?;
     Ok(js.to_string())
 }
 
@@ -623,9 +767,7 @@ fn _tune(
     system: &PySystem,
     words: Vec<String>,
 ) -> PyResult<(String, Option<String>)> {
-    let sys = &system.sys;
-    let w = self::words(&words);
-    let (js, verdict) = py.detach(|| embed::tune(sys, &w)).map_err(err)?;
+    let (js, verdict) = with_words(py, system, &words, embed::tune)?;
     Ok((js.to_string(), verdict.err().map(|e| format!("{e:#}"))))
 }
 
@@ -721,13 +863,10 @@ fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<&'a [f64]
 impl PyController {
     #[new]
     fn new(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<Self> {
-        let sys = &system.sys;
-        let w = self::words(&words);
-        let c = py.detach(|| embed::controller(sys, &w)).map_err(err)?;
-        let n = c.n_active();
+        let c = with_words(py, system, &words, embed::controller)?;
         Ok(Self {
+            n: c.n_active(),
             c: Mutex::new(c),
-            n,
         })
     }
 
@@ -825,7 +964,7 @@ impl PyController {
 
 impl PyController {
     fn lock(&self) -> std::sync::MutexGuard<'_, Box<dyn embed::DynController>> {
-        self.c.lock().unwrap_or_else(|p| p.into_inner())
+        relock(&self.c)
     }
 }
 
@@ -838,7 +977,7 @@ struct PyPlant {
 
 impl PyPlant {
     fn lock(&self) -> std::sync::MutexGuard<'_, Box<dyn embed::DynPlant>> {
-        self.p.lock().unwrap_or_else(|p| p.into_inner())
+        relock(&self.p)
     }
 }
 
@@ -846,13 +985,10 @@ impl PyPlant {
 impl PyPlant {
     #[new]
     fn new(py: Python<'_>, system: &PySystem, words: Vec<String>) -> PyResult<Self> {
-        let sys = &system.sys;
-        let w = self::words(&words);
-        let p = py.detach(|| embed::plant(sys, &w)).map_err(err)?;
-        let n = p.n_active();
+        let p = with_words(py, system, &words, embed::plant)?;
         Ok(Self {
+            n: p.n_active(),
             p: Mutex::new(p),
-            n,
         })
     }
 
