@@ -550,7 +550,11 @@ impl PySystem {
                     e,
                 }
             };
-            self.sys.visit(TermsV { q: qs, qd: qds, out });
+            self.sys.visit(TermsV {
+                q: qs,
+                qd: qds,
+                out,
+            });
         }
         let [[m22], [h2], [f], [e]] = scalars;
         let d = PyDict::new(py);
