@@ -75,3 +75,48 @@ pub fn rem_euclid(x: f64, m: f64) -> f64 {
         r
     }
 }
+
+/// `x^n` (std's `powi`; without `std`, [`powi_by_squaring`], the same products).
+#[inline]
+pub fn powi(x: f64, n: i32) -> f64 {
+    #[cfg(feature = "std")]
+    return x.powi(n);
+    #[cfg(not(feature = "std"))]
+    return powi_by_squaring(x, n);
+}
+
+/// `x^y` (std's `powf`, libm's `pow` without `std`).
+#[inline]
+pub fn powf(x: f64, y: f64) -> f64 {
+    #[cfg(feature = "std")]
+    return x.powf(y);
+    #[cfg(not(feature = "std"))]
+    return libm::pow(x, y);
+}
+
+/// `x^n` by repeated squaring, the sequence of products of `f64::powi` (LLVM's expansion of a
+/// constant exponent and compiler-rt's `__powidf2` alike): compiled with a constant `n`, the
+/// loop unrolls into the same products.
+pub fn powi_by_squaring(x: f64, n: i32) -> f64 {
+    let mut r: Option<f64> = None;
+    let mut square = x;
+    let mut k = n.unsigned_abs();
+    while k != 0 {
+        if k & 1 == 1 {
+            r = Some(match r {
+                Some(r) => r * square,
+                None => square,
+            });
+        }
+        k >>= 1;
+        if k != 0 {
+            square *= square;
+        }
+    }
+    let r = r.unwrap_or(1.0);
+    if n < 0 {
+        1.0 / r
+    } else {
+        r
+    }
+}

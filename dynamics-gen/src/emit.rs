@@ -323,19 +323,21 @@ impl<'m> Emitter<'m> {
                 let t = base.0;
                 quote!(#t * #t)
             }
+            // `dynamics_api::math`'s functions, not `f64`'s methods (which are `std`'s): the
+            // same calls with `std`, libm's or repeated squaring in a `no_std` crate.
             Some(n) if i32::try_from(n).is_ok() => {
-                let r = wrap(base, Prec::Atom);
+                let r = base.0;
                 let n = proc_macro2::Literal::i32_unsuffixed(n as i32);
-                quote!(#r.powi(#n))
+                quote!(dynamics_api::math::powi(#r, #n))
             }
             _ if e == Num::rat(1, 2) => {
-                let r = wrap(base, Prec::Atom);
-                quote!(#r.sqrt())
+                let r = base.0;
+                quote!(dynamics_api::math::sqrt(#r))
             }
             _ => {
-                let r = wrap(base, Prec::Atom);
+                let r = base.0;
                 let v = float(e.to_f64());
-                quote!(#r.powf(#v))
+                quote!(dynamics_api::math::powf(#r, #v))
             }
         };
         if divisor && e.as_int() == Some(2) && atomic_name {

@@ -142,29 +142,10 @@ pub mod elem {
 
 /// `x^n` by repeated squaring, the sequence of products of `f64::powi` (LLVM's expansion of a
 /// constant exponent and compiler-rt's `__powidf2` alike): the compiled code unrolls the
-/// same products.
+/// same products ([`dynamics_api::math::powi_by_squaring`], which a `no_std` build of the
+/// generated code calls).
 pub fn powi(x: f64, n: i32) -> f64 {
-    let mut r: Option<f64> = None;
-    let mut square = x;
-    let mut k = n.unsigned_abs();
-    while k != 0 {
-        if k & 1 == 1 {
-            r = Some(match r {
-                Some(r) => r * square,
-                None => square,
-            });
-        }
-        k >>= 1;
-        if k != 0 {
-            square *= square;
-        }
-    }
-    let r = r.unwrap_or(1.0);
-    if n < 0 {
-        1.0 / r
-    } else {
-        r
-    }
+    dynamics_api::math::powi_by_squaring(x, n)
 }
 
 /// One operation; its operands are registers.

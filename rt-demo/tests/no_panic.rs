@@ -7,12 +7,14 @@
 //! the panic handler. The same build with `panic-selftest`, which adds an entry point that
 //! indexes out of bounds, must fail to link with that symbol: the check can fail.
 //!
-//! It also prints the text size of the staticlib's Rust object (the core, the generated
-//! rotary pendulum, the parts of libm and nalgebra they use), which docs/guide/deploy.md
+//! It does so for each system of [`SYSTEMS`] (the rotary pendulum, one active joint; the
+//! tiptoebot, two), and prints the text size of each staticlib's Rust object (the core, the
+//! generated system, the parts of libm and nalgebra they use), which docs/guide/deploy.md
 //! reports, and checks it is under 200 KiB.
 //!
 //! Cost: one release build of the `no_std` tree into `target/rt-check` (about 1.5 min on two
-//! cores from scratch), a relink for the self-test, two C links.
+//! cores from scratch), a rebuild of `rt-demo` alone per system and for the self-test, three
+//! C links.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,9 +44,52 @@ fn build(features: &str) -> Result<PathBuf, String> {
     Ok(target.join("rt-check").join("librt_demo.a"))
 }
 
-/// Links a C `main` calling the entry points against `lib`; the linker's error text.
-fn link(lib: &Path, selftest: bool) -> Result<(), String> {
-    let dir = std::env::temp_dir().join(format!("rt-demo-link-{}-{selftest}", std::process::id()));
+/// The systems whose images are checked: the feature that selects the entry points, the
+/// C declarations and the calls of `main` (linked, never run).
+const SYSTEMS: [(&str, &str, &str); 2] = [
+    (
+        "rotary pendulum",
+        "",
+        r#"struct cmd { double u; _Bool brake, impulse; int mode; };
+extern size_t rt_demo_size(void);
+extern void rt_demo_init(void *, const void *, double, double, double);
+extern void rt_demo_update(void *, double, double, double, struct cmd *);
+int run(int argc) {
+    void *d = malloc(rt_demo_size());
+    struct cmd c;
+    if (argc > 10) rt_demo_init(d, NULL, 0.0, 0.0, 0.0);
+    rt_demo_update(d, 0.001, 0.0, -1.5707963267948966, &c);
+    free(d);
+    return c.mode;
+}"#,
+    ),
+    (
+        "tiptoebot",
+        "tiptoebot",
+        r#"struct cmd { double u[2]; _Bool brake, impulse; int mode; };
+extern size_t rt_tiptoe_size(void);
+extern void rt_tiptoe_init(void *, const void *, double, const double *);
+extern void rt_tiptoe_update(void *, double, const double *, struct cmd *);
+int run(int argc) {
+    void *d = malloc(rt_tiptoe_size());
+    double q[3] = {0.0, 0.0, -1.5707963267948966};
+    struct cmd c;
+    if (argc > 10) rt_tiptoe_init(d, NULL, 0.0, q);
+    rt_tiptoe_update(d, 0.001, q, &c);
+    free(d);
+    return c.mode;
+}"#,
+    ),
+];
+
+/// Links a C `main` calling `entries` (a [`SYSTEMS`] row's source) against `lib`; the
+/// linker's error text.
+fn link(lib: &Path, entries: &str, selftest: bool) -> Result<(), String> {
+    let dir = std::env::temp_dir().join(format!(
+        "rt-demo-link-{}-{selftest}-{}",
+        std::process::id(),
+        entries.len()
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     let extra = if selftest {
         "extern double rt_demo_reachable_panic(size_t);\n"
@@ -56,24 +101,15 @@ fn link(lib: &Path, selftest: bool) -> Result<(), String> {
     } else {
         ""
     };
-    // Linked, never run.
     let main = format!(
         r#"#include <stddef.h>
 #include <stdlib.h>
-struct cmd {{ double u; _Bool brake, impulse; int mode; }};
-extern size_t rt_demo_size(void);
-extern void rt_demo_init(void *, const void *, double, double, double);
-extern void rt_demo_update(void *, double, double, double, struct cmd *);
+{entries}
 {extra}
 int main(int argc, char **argv) {{
     (void)argv;
     {call}
-    void *d = malloc(rt_demo_size());
-    struct cmd c;
-    if (argc > 10) rt_demo_init(d, NULL, 0.0, 0.0, 0.0);
-    rt_demo_update(d, 0.001, 0.0, -1.5707963267948966, &c);
-    free(d);
-    return c.mode;
+    return run(argc);
 }}
 "#
     );
@@ -111,14 +147,18 @@ fn rust_text(lib: &Path) -> usize {
 
 #[test]
 fn no_panic_is_reachable_from_the_cores_update_and_the_core_is_small() {
-    let lib = build("panic-check").unwrap_or_else(|e| panic!("the no_std build fails:\n{e}"));
-    link(&lib, false).unwrap_or_else(|e| panic!("a panic is reachable (or the link fails):\n{e}"));
-    let text = rust_text(&lib);
-    println!("the core's text for the rotary pendulum: {text} bytes");
-    assert!(text < 200 * 1024, "{text} bytes");
+    for (name, feature, entries) in SYSTEMS {
+        let features = format!("panic-check {feature}");
+        let lib = build(&features).unwrap_or_else(|e| panic!("the no_std build fails:\n{e}"));
+        link(&lib, entries, false)
+            .unwrap_or_else(|e| panic!("{name}: a panic is reachable (or the link fails):\n{e}"));
+        let text = rust_text(&lib);
+        println!("the core's text for the {name}: {text} bytes");
+        assert!(text < 200 * 1024, "{name}: {text} bytes");
+    }
 
     // The check can fail: one reachable panic, and the link does.
     let lib = build("panic-check panic-selftest").unwrap_or_else(|e| panic!("{e}"));
-    let err = link(&lib, true).expect_err("a reachable panic must fail the link");
+    let err = link(&lib, SYSTEMS[0].2, true).expect_err("a reachable panic must fail the link");
     assert!(err.contains("rt_demo_panic_is_reachable"), "{err}");
 }

@@ -83,12 +83,12 @@ pub(super) fn power_x4(base: TokenStream, e: Num) -> TokenStream {
     match e.as_int() {
         Some(n) if i32::try_from(n).is_ok() => {
             let n = proc_macro2::Literal::i32_unsuffixed(n as i32);
-            quote!(#x.map(|v| v.powi(#n)))
+            quote!(#x.map(|v| dynamics_api::math::powi(v, #n)))
         }
-        _ if e == Num::rat(1, 2) => quote!(#x.map(f64::sqrt)),
+        _ if e == Num::rat(1, 2) => quote!(#x.map(dynamics_api::math::sqrt)),
         _ => {
             let v = super::float(e.to_f64());
-            quote!(#x.map(|v| v.powf(#v)))
+            quote!(#x.map(|v| dynamics_api::math::powf(v, #v)))
         }
     }
 }
