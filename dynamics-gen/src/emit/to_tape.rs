@@ -429,16 +429,30 @@ impl<'a> Lowering<'a> {
                 };
                 self.b.op(op)
             }
-            Expr::Call(c) if c.args.len() == 1 => {
-                let f = if path_is(&c.func, &["trig", "sin"]) {
-                    Fun::Sin
-                } else if path_is(&c.func, &["trig", "cos"]) {
-                    Fun::Cos
-                } else {
-                    return Err(unsupported(e));
+            Expr::Call(c) => {
+                let math = |name: &str| path_is(&c.func, &["dynamics_api", "math", name]);
+                let constant = |k: usize| c.args.get(k).and_then(Self::constant);
+                let op = match c.args.len() {
+                    1 if path_is(&c.func, &["trig", "sin"]) => {
+                        Op::Call(Fun::Sin, self.expr(&c.args[0])?)
+                    }
+                    1 if path_is(&c.func, &["trig", "cos"]) => {
+                        Op::Call(Fun::Cos, self.expr(&c.args[0])?)
+                    }
+                    1 if math("sqrt") => Op::Sqrt(self.expr(&c.args[0])?),
+                    2 if math("powi") => match constant(1) {
+                        Some(n) if n == (n as i32) as f64 => {
+                            Op::Powi(self.expr(&c.args[0])?, n as i32)
+                        }
+                        _ => return Err(unsupported(e)),
+                    },
+                    2 if math("powf") => match constant(1) {
+                        Some(x) => Op::Powf(self.expr(&c.args[0])?, x),
+                        None => return Err(unsupported(e)),
+                    },
+                    _ => return Err(unsupported(e)),
                 };
-                let a = self.expr(&c.args[0])?;
-                self.b.op(Op::Call(f, a))
+                self.b.op(op)
             }
             _ => return Err(unsupported(e)),
         })
