@@ -8,6 +8,8 @@
 //! and its `staticlib` the core's size per system (docs/guide/deploy.md).
 
 #![no_std]
+// The generated docs give units in brackets (`[kg]`), which are not links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 /// The generated rotary pendulum (`systems/descriptions/rotary-pendulum.toml`).
 #[allow(
