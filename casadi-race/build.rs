@@ -86,6 +86,7 @@ mod race {
                 dynamics_gen::Options {
                     trig: dynamics_gen::Trig::Std,
                     one_division: false,
+                    ..Default::default()
                 },
             ),
         ];

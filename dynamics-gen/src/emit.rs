@@ -560,7 +560,13 @@ pub fn emit(model: &Model) -> Emitted {
 
 /// Generates the Rust source for `model`, with `sin` and `cos` computed as `trig` says.
 pub fn emit_with(model: &Model, trig: Trig) -> Emitted {
-    emit_inner(model, trig, true).0
+    emit_for(model, trig, true)
+}
+
+/// [`emit_with`] for a crate with `std` or without (then without `System::parameters`, the
+/// one method that allocates).
+pub fn emit_for(model: &Model, trig: Trig, std: bool) -> Emitted {
+    emit_inner(model, trig, Some(std)).0
 }
 
 /// A block's statements and output expressions, as emitted.

@@ -151,6 +151,10 @@ pub struct Options {
     /// `B` and `A` of one or two active coordinates with one division (default: true; see
     /// `Model::from_description_with`).
     pub one_division: bool,
+    /// The code is for a crate with `std` (default: true). False leaves out the one method
+    /// that allocates, `System::parameters` (a `Vec`, which `dynamics-api` declares with its
+    /// `std` feature only), so that the file compiles in a `#![no_std]` crate.
+    pub std: bool,
 }
 
 impl Default for Options {
@@ -158,6 +162,7 @@ impl Default for Options {
         Options {
             trig: Trig::default(),
             one_division: true,
+            std: true,
         }
     }
 }
@@ -172,7 +177,7 @@ pub fn generate_with(path: &str, text: &str, options: Options) -> Result<Generat
     let t1 = Instant::now();
     let model = Model::from_description_with(&desc, options.one_division)?;
     let t2 = Instant::now();
-    let Emitted { code, stats } = emit::emit_with(&model, options.trig);
+    let Emitted { code, stats } = emit::emit_for(&model, options.trig, options.std);
     if stats.non_finite {
         return Err(DescError::new(
             ErrorKind::InvalidValue,
@@ -320,8 +325,13 @@ pub fn load_file(path: &Path) -> Result<Model, Error> {
 
 /// Reads and generates one description file.
 pub fn generate_file(path: &Path) -> Result<Generated, Error> {
+    generate_file_with(path, Options::default())
+}
+
+/// [`generate_file`], with the choices of `options`.
+pub fn generate_file_with(path: &Path, options: Options) -> Result<Generated, Error> {
     let text = read_description(path)?;
-    Ok(generate(&path.display().to_string(), &text)?)
+    Ok(generate_with(&path.display().to_string(), &text, options)?)
 }
 
 /// The Rust module name of a command-line name: `rotary-pendulum` -> `rotary_pendulum`.
@@ -336,6 +346,8 @@ pub struct Config {
     out_dir: Option<PathBuf>,
     rerun: bool,
     exclude: Vec<String>,
+    only: Option<Vec<String>>,
+    std: bool,
 }
 
 impl Config {
@@ -345,7 +357,23 @@ impl Config {
             out_dir: None,
             rerun: true,
             exclude: Vec::new(),
+            only: None,
+            std: true,
         }
+    }
+
+    /// Generates only the descriptions with these file stems (default: every one).
+    pub fn only<I: IntoIterator<Item = S>, S: Into<String>>(&mut self, stems: I) -> &mut Self {
+        self.only = Some(stems.into_iter().map(Into::into).collect());
+        self
+    }
+
+    /// Whether the including crate has `std` (default: yes); `false` generates code for a
+    /// `#![no_std]` crate ([`Options::std`]). The registry (`systems.rs`, the erased systems)
+    /// needs `std` and is not written without it.
+    pub fn std(&mut self, on: bool) -> &mut Self {
+        self.std = on;
+        self
     }
 
     /// Where to write (default: the `OUT_DIR` environment variable).
@@ -385,7 +413,9 @@ impl Config {
             .filter(|p| p.extension().is_some_and(|x| x == "toml"))
             .filter(|p| {
                 let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned());
-                !stem.is_some_and(|s| self.exclude.contains(&s))
+                let stem = stem.unwrap_or_default();
+                !self.exclude.contains(&stem)
+                    && self.only.as_ref().is_none_or(|only| only.contains(&stem))
             })
             .collect();
         files.sort();
@@ -398,7 +428,11 @@ impl Config {
             if self.rerun {
                 println!("{}", rerun_line(f)?);
             }
-            let g = generate_file(f)?;
+            let options = Options {
+                std: self.std,
+                ..Options::default()
+            };
+            let g = generate_file_with(f, options)?;
             if self.rerun {
                 for input in &g.inputs {
                     println!("{}", rerun_line(input)?);
@@ -418,9 +452,11 @@ impl Config {
             write_if_changed(&path, &g.code).map_err(io(&path))?;
             all.push(g);
         }
-        let registry = registry(&all);
-        let path = out.join("systems.rs");
-        write_if_changed(&path, &registry).map_err(io(&path))?;
+        if self.std {
+            let registry = registry(&all);
+            let path = out.join("systems.rs");
+            write_if_changed(&path, &registry).map_err(io(&path))?;
+        }
         Ok(all)
     }
 }

@@ -4,7 +4,7 @@ use super::*;
 
 /// The whole file: the parameter struct and its `Default`, the system struct and `new`, the
 /// methods, the `System` implementation (defaults from `[control]` included) and the static
-/// info, formatted.
+/// info, formatted; without `std`, no `parameters` (it returns a `Vec`).
 pub(super) fn assemble(
     em: &Emitter,
     ty: &proc_macro2::Ident,
@@ -12,6 +12,7 @@ pub(super) fn assemble(
     methods: Vec<TokenStream>,
     drawing: &points::Items,
     extra_impl: &TokenStream,
+    std: bool,
 ) -> String {
     let (drawing_static, drawing_impl) = (&drawing.statics, &drawing.trait_items);
     let model = em.model;
@@ -22,6 +23,15 @@ pub(super) fn assemble(
         .map(|p| ident(&sanitize(&p.name)))
         .collect();
     let pvals: Vec<_> = model.params.iter().map(|p| float(p.value)).collect();
+    let parameters_fn = if std {
+        quote! {
+            fn parameters(&self) -> Vec<f64> {
+                vec![#(self.params.#pnames),*]
+            }
+        }
+    } else {
+        TokenStream::new()
+    };
     let pdocs: Vec<String> = model
         .params
         .iter()
@@ -262,9 +272,7 @@ pub(super) fn assemble(
                 #defaults
             }
 
-            fn parameters(&self) -> Vec<f64> {
-                vec![#(self.params.#pnames),*]
-            }
+            #parameters_fn
 
             fn with_parameters(&self, values: &[f64]) -> Option<Self> {
                 let [#(#pnames),*] = values else {

@@ -3,9 +3,9 @@
 
 use super::*;
 
-/// [`emit_with`]; `code` false skips the file's assembly and formatting. Returns what the
-/// tapes are lowered from too.
-pub(super) fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Captured) {
+/// [`emit_with`]; `code` is `Some(std)` to assemble and format the file (for a crate with
+/// `std` or without), `None` to skip it. Returns what the tapes are lowered from too.
+pub(super) fn emit_inner(model: &Model, trig: Trig, code: Option<bool>) -> (Emitted, Captured) {
     let mut cap = Captured::default();
     let mut em = Emitter::new(model, trig);
     let na = model.n_active();
@@ -141,7 +141,7 @@ pub(super) fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Cap
     ];
     for &(name, doc, roots, raw_roots, velocities, shape) in &specs {
         // The tapes take `potential` alone of these (none of them changes the graph).
-        if !code && name != "potential" {
+        if code.is_none() && name != "potential" {
             continue;
         }
         let mut named = FastMap::default();
@@ -224,7 +224,7 @@ pub(super) fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Cap
         .iter()
         .flat_map(|&(n, k)| labels_for(n, k, na))
         .collect();
-        if em.trig != Trig::Std && code {
+        if em.trig != Trig::Std && code.is_some() {
             let (method, item) = lanes::terms_x4(&em, &roots, &labels, na);
             x4_method = Some(method);
             x4_item = Some(item);
@@ -442,10 +442,9 @@ pub(super) fn emit_inner(model: &Model, trig: Trig, code: bool) -> (Emitted, Cap
         .map(|et| em.render(et, &FastMap::default(), Scope::Method).0);
     cap.state_names = em.state_names.clone();
     cap.n_symbols = em.g.n_symbols();
-    let code = if code {
-        assemble(&em, &ty, &nlit, methods, &drawing, &trait_items)
-    } else {
-        String::new()
+    let code = match code {
+        Some(std) => assemble(&em, &ty, &nlit, methods, &drawing, &trait_items, std),
+        None => String::new(),
     };
     (Emitted { code, stats }, cap)
 }

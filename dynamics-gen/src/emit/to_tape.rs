@@ -97,7 +97,7 @@ impl Tapes {
 /// The tapes of `model`: the emitter run as for the generated file (default [`Trig`], with
 /// no file assembled), its blocks lowered.
 pub fn tapes(model: &Model) -> Result<Tapes, TapeError> {
-    let (_, cap) = emit_inner(model, Trig::Inline, false);
+    let (_, cap) = emit_inner(model, Trig::Inline, None);
     lower(model, &cap)
 }
 
