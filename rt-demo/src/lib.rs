@@ -11,31 +11,34 @@
 // The generated docs give units in brackets (`[kg]`), which are not links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
-/// The generated rotary pendulum (`systems/descriptions/rotary-pendulum.toml`).
-#[allow(
-    clippy::approx_constant,
-    clippy::excessive_precision,
-    clippy::too_many_lines,
-    clippy::neg_multiply,
-    clippy::unnecessary_cast,
-    missing_docs
-)]
-pub mod rotary_pendulum {
-    include!(concat!(env!("OUT_DIR"), "/rotary_pendulum.rs"));
+/// A module holding the code `build.rs` generated into `OUT_DIR/$file`.
+macro_rules! generated {
+    ($(#[$doc:meta])* $name:ident, $file:literal) => {
+        $(#[$doc])*
+        #[allow(
+            clippy::approx_constant,
+            clippy::excessive_precision,
+            clippy::too_many_lines,
+            clippy::neg_multiply,
+            clippy::unnecessary_cast,
+            missing_docs
+        )]
+        pub mod $name {
+            include!(concat!(env!("OUT_DIR"), "/", $file));
+        }
+    };
 }
 
-/// The generated tiptoebot (`systems/descriptions/tiptoebot.toml`): two active joints.
-#[allow(
-    clippy::approx_constant,
-    clippy::excessive_precision,
-    clippy::too_many_lines,
-    clippy::neg_multiply,
-    clippy::unnecessary_cast,
-    missing_docs
-)]
-pub mod tiptoebot {
-    include!(concat!(env!("OUT_DIR"), "/tiptoebot.rs"));
-}
+generated!(
+    /// The generated rotary pendulum (`systems/descriptions/rotary-pendulum.toml`).
+    rotary_pendulum,
+    "rotary_pendulum.rs"
+);
+generated!(
+    /// The generated tiptoebot (`systems/descriptions/tiptoebot.toml`): two active joints.
+    tiptoebot,
+    "tiptoebot.rs"
+);
 
 use dynamics_api::{System, Vector};
 pub use rotary_pendulum::RotaryPendulum;
